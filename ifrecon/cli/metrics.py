@@ -1,0 +1,55 @@
+"""``ifrecon metrics IN…``: the paper's metrics, raw vs smoothed vs reconstructed."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from ifrecon.cli.common import add_reconstruction_args, input_files, params_from, progress
+from ifrecon.demonstration import Demonstration
+from ifrecon.filters import BASELINES, smooth
+from ifrecon.io import load
+from ifrecon.metrics import Comparison, DemoMetrics, compare, demo_metrics
+from ifrecon.params import ReconstructionParams
+from ifrecon.reconstruction import reconstruct
+
+
+def add_parser(sub: Any) -> None:
+    """Register the command."""
+    p = sub.add_parser(
+        "metrics", help="compare raw, smoothed and reconstructed demonstrations",
+        description="Compute the paper's metrics (time, path length, active dimensions, "
+        "Table 1's dimensions per block) for raw, smoothed and reconstructed demonstrations.",
+    )
+    p.add_argument("inputs", nargs="+", metavar="IN", help="demonstration files or directories")
+    add_reconstruction_args(p)
+    p.add_argument("--baseline", choices=sorted(BASELINES), default="butterworth",
+                   help="smoothing baseline to compare against (default butterworth)")
+    p.add_argument("--json", action="store_true", help="print JSON instead of tables")
+    p.set_defaults(run=run)
+
+
+def evaluate(demos: list[Demonstration], params: ReconstructionParams,
+             baseline: str = "butterworth") -> Comparison:
+    """Metrics of each demonstration raw, smoothed with ``baseline`` and reconstructed."""
+    data: dict[str, list[DemoMetrics]] = {"raw": [], "smoothed": [], "reconstructed": []}
+    for demo in demos:
+        rec = reconstruct(demo, params=params)
+        data["raw"].append(demo_metrics(demo, params, rec))
+        data["smoothed"].append(demo_metrics(smooth(demo, baseline), params))
+        data["reconstructed"].append(demo_metrics(rec.demo, params))
+    return compare(data)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Execute the command."""
+    params = params_from(args)
+    files = input_files(args.inputs)
+    demos = [load(f, args.interface) for f in progress(files, "load")]
+    result = evaluate(demos, params, args.baseline)
+    if args.json:
+        print(result.to_json())
+    else:
+        print(f"{len(demos)} demonstration(s); smoothed = {args.baseline}\n")
+        print(result)
+    return 0

@@ -1,0 +1,52 @@
+"""``ifrecon reconstruct IN -o OUT``: lift demonstrations and write them."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from ifrecon.cli.common import add_reconstruction_args, input_files, params_from, progress
+from ifrecon.exceptions import BadInput
+from ifrecon.io import load, save
+from ifrecon.reconstruction import reconstruct
+
+
+def add_parser(sub: Any) -> None:
+    """Register the command."""
+    p = sub.add_parser(
+        "reconstruct", help="lift demonstrations into the full control space",
+        description="Lift a demonstration (or every .csv/.npz in a directory) with the paper's "
+        "Algorithms 1-4 and write the lifted demonstration(s).",
+    )
+    p.add_argument("input", metavar="IN", help="demonstration file or directory")
+    p.add_argument("-o", "--output", metavar="OUT", required=True,
+                   help="output file (.csv or .npz), or a directory when IN is one")
+    add_reconstruction_args(p)
+    p.add_argument("--json", action="store_true", help="print the summaries as JSON")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Execute the command."""
+    params = params_from(args)
+    files = input_files([args.input])
+    out = Path(args.output)
+    many = Path(args.input).is_dir()
+    if many and out.suffix.lower() in (".csv", ".npz"):
+        raise BadInput(f"{out}: IN is a directory, so OUT must be a directory, not a file")
+    summaries: list[dict[str, Any]] = []
+    for path in progress(files, "reconstruct"):
+        demo = load(path, args.interface)
+        rec = reconstruct(demo, params=params)
+        target = out / path.name if many else out
+        save(rec.demo, target)
+        if args.json:
+            summaries.append(rec.to_dict() | {"output": str(target)})
+        else:
+            print(rec)
+            print(f"wrote {target}\n")
+    if args.json:
+        print(json.dumps(summaries if many else summaries[0], indent=2))
+    return 0

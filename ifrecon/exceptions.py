@@ -1,0 +1,92 @@
+"""Exceptions raised by ifrecon.
+
+Every error the library raises on purpose derives from :class:`IfreconError`, so a caller can
+catch one type. Input errors derive from :class:`BadInput`; the command line maps those to exit
+status 2 and anything else to 1.
+"""
+
+from __future__ import annotations
+
+
+class IfreconError(Exception):
+    """Root of every error raised by ifrecon."""
+
+
+class BadInput(IfreconError):
+    """The user's input (a file, an array, a parameter) is not what ifrecon expects."""
+
+
+class BadDemonstration(BadInput):
+    """A demonstration field holds a value it must not.
+
+    Attributes:
+        field: Name of the offending field (``"time"``, ``"orientation"``, a CSV column...).
+        row: 0-based sample index of the first bad row, or ``None`` when the whole field is bad.
+        found: What was found, in words.
+        expected: What was expected, in words.
+        source: File (or other origin) the demonstration came from, if known.
+        line: 1-based line of the file that holds ``row``, when the source is a CSV file.
+    """
+
+    def __init__(
+        self,
+        field: str,
+        row: int | None,
+        found: str,
+        expected: str,
+        source: str | None = None,
+        line: int | None = None,
+    ) -> None:
+        self.field = field
+        self.row = row
+        self.found = found
+        self.expected = expected
+        self.source = source
+        self.line = line
+        super().__init__(self._message())
+
+    def _message(self) -> str:
+        where = f"{self.source}: " if self.source else ""
+        at = ""
+        if self.row is not None:
+            at = f" row {self.row}"
+            if self.line is not None:
+                at += f" (line {self.line})"
+        return f"{where}field '{self.field}'{at}: found {self.found}; expected {self.expected}"
+
+    def located(self, source: str | None, line: int | None = None) -> BadDemonstration:
+        """Return a copy of this error that names the file (and line) it came from."""
+        return BadDemonstration(
+            self.field, self.row, self.found, self.expected, source or self.source, line
+        )
+
+
+class UnknownInterface(BadInput):
+    """An interface name that is neither built in nor a readable TOML file."""
+
+    def __init__(self, name: str, available: list[str]) -> None:
+        self.name = name
+        self.available = available
+        super().__init__(
+            f"unknown interface {name!r}: give one of {', '.join(available)} "
+            "or the path of an interface TOML file"
+        )
+
+
+class BadInterfaceFile(BadInput):
+    """An interface TOML file that cannot be read or does not follow the documented format."""
+
+    def __init__(self, path: str, problem: str) -> None:
+        self.path = path
+        self.problem = problem
+        super().__init__(f"{path}: {problem}")
+
+
+class BadParameter(BadInput):
+    """A reconstruction, filter or metric parameter outside its valid range."""
+
+    def __init__(self, name: str, value: object, expected: str) -> None:
+        self.name = name
+        self.value = value
+        self.expected = expected
+        super().__init__(f"parameter {name}={value!r}: expected {expected}")

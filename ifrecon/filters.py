@@ -1,0 +1,91 @@
+"""Smoothing baselines of the paper's Appendix A.1, for comparison with reconstruction.
+
+Positions are filtered per axis. Orientations are filtered in the tangent space at the first
+sample: each orientation becomes the rotation vector of q₀⁻¹ q_k (unwrapped along the path, so
+turns past π stay continuous), the vectors are filtered, and the result is mapped back with the
+exponential — every output orientation is a unit quaternion by construction. Time, gripper,
+mode, mask and clearance are left as recorded (a smoothed demonstration takes as long as the
+raw one, as in the paper's tables). Filters assume near-uniform sampling and use the median
+sample interval as the sampling period.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import signal
+from scipy.interpolate import make_smoothing_spline
+
+from ifrecon import quaternion as quat
+from ifrecon.demonstration import Demonstration
+from ifrecon.exceptions import BadParameter
+
+F64 = NDArray[np.float64]
+
+
+def _apply(demo: Demonstration, fn: Callable[[F64], F64]) -> Demonstration:
+    q0 = demo.orientation[0]
+    rel = quat.continuous(quat.multiply(quat.conjugate(q0)[None, :], demo.orientation))
+    x = np.concatenate((demo.position, quat.log_unwrapped(rel)), axis=1)
+    y = fn(x)
+    q = quat.multiply(q0[None, :], quat.exp(y[:, 3:]))
+    return demo.with_(position=y[:, :3], orientation=quat.normalize(q), joints=None)
+
+
+def butterworth(demo: Demonstration, order: int = 4, cutoff_hz: float = 2.0) -> Demonstration:
+    """Zero-phase low-pass Butterworth filter (the paper's choice: order 4, cutoff 2 Hz).
+
+    Args:
+        demo: The demonstration.
+        order: Filter order.
+        cutoff_hz: Cut-off frequency [Hz]; must be below half the sampling rate.
+    """
+    fs = 1.0 / float(np.median(np.diff(demo.time)))
+    if not 0 < cutoff_hz < fs / 2:
+        raise BadParameter("cutoff_hz", cutoff_hz, f"a frequency in (0, {fs / 2:g}) Hz "
+                           f"(half the sampling rate of {fs:g} Hz)")
+    if order < 1:
+        raise BadParameter("order", order, "an integer ≥ 1")
+    sos = signal.butter(order, cutoff_hz, fs=fs, output="sos")
+    padlen = min(3 * (2 * len(sos) + 1), len(demo) - 1)
+    return _apply(demo, lambda x: signal.sosfiltfilt(sos, x, axis=0, padlen=padlen))
+
+
+def savitzky_golay(demo: Demonstration, window: int = 11, polyorder: int = 3) -> Demonstration:
+    """Savitzky–Golay filter (the paper: window 11 samples, polynomial order 3)."""
+    if window % 2 == 0 or window <= polyorder:
+        raise BadParameter("window", window, f"an odd number of samples > polyorder={polyorder}")
+    if window > len(demo):
+        raise BadParameter("window", window, f"at most the demonstration's {len(demo)} samples")
+    return _apply(demo, lambda x: signal.savgol_filter(x, window, polyorder, axis=0))
+
+
+def bspline(demo: Demonstration, lam: float | None = None) -> Demonstration:
+    """Cubic smoothing B-spline (degree 3, the paper's spline filter).
+
+    Args:
+        demo: The demonstration.
+        lam: Smoothing weight; None chooses it by generalised cross-validation per dimension.
+    """
+    if len(demo) < 5:
+        raise BadParameter("demo", len(demo), "at least 5 samples for a cubic smoothing spline")
+    t = demo.time
+    return _apply(demo, lambda x: np.stack(
+        [make_smoothing_spline(t, x[:, i], lam=lam)(t) for i in range(x.shape[1])], axis=1))
+
+
+BASELINES: dict[str, Callable[..., Demonstration]] = {
+    "butterworth": butterworth,
+    "savgol": savitzky_golay,
+    "bspline": bspline,
+}
+
+
+def smooth(demo: Demonstration, method: str = "butterworth", **kwargs: Any) -> Demonstration:
+    """Apply the named baseline (``butterworth``, ``savgol`` or ``bspline``)."""
+    if method not in BASELINES:
+        raise BadParameter("method", method, f"one of {', '.join(BASELINES)}")
+    return BASELINES[method](demo, **kwargs)

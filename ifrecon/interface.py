@@ -1,0 +1,160 @@
+"""Control-mode interfaces: which end-effector dimensions each mode of an interface reaches.
+
+The robot control vector has seven dimensions, in this order (:data:`DIMENSIONS`):
+``vx, vy, vz`` linear velocity [m/s], ``wx, wy, wz`` angular velocity [rad/s] and ``g`` the
+gripper command. Linear velocities are expressed in the robot's **base frame**. Angular
+velocities are expressed in the frame named by :attr:`Interface.frame`: ``"base"`` (the
+default, as the built-in interfaces and the paper's xArm7 teleoperation) or ``"tool"`` (the
+end effector's own axes). That frame decides how rotations of two segments compose when they
+are merged and how angular activity is measured.
+
+Built in (the paper's Figure 2): ``sip-puff`` — seven one-hot modes vx, vy, vz, wx, wy, wz, g,
+selected by cycling; ``joystick`` — four modes (vx, vy), (vz, wz), (wx, wy), g, cycled with a
+button.
+
+A user's own interface is a TOML file::
+
+    name = "head-array"          # optional; defaults to the file's stem
+    cycles = true                # mode selection passes through intermediate modes
+    frame = "base"               # "base" or "tool": frame of the angular velocities
+    modes = [["vx", "vy"], ["vz"], ["wx", "wy", "wz"], ["g"]]   # mode 1, mode 2, ...
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ifrecon.exceptions import BadInterfaceFile, UnknownInterface
+
+DIMENSIONS: tuple[str, ...] = ("vx", "vy", "vz", "wx", "wy", "wz", "g")
+"""The seven control dimensions, in mask column order."""
+
+POSE_DIMENSIONS = 6
+"""The first six dimensions are the end-effector twist; the seventh is the gripper."""
+
+FRAMES = ("base", "tool")
+
+
+@dataclass(frozen=True)
+class Interface:
+    """A control-mode paradigm: the dimensions each 1-based mode index makes available.
+
+    Attributes:
+        name: Identifier (``"sip-puff"``, ``"joystick"`` or a user's).
+        modes: ``modes[k - 1]`` is the tuple of dimension names of mode ``k``.
+        cycles: True when selecting a mode passes through the modes in between, so the
+            one-sample transients of Algorithm 1 are removed; False for direct selection.
+        frame: Frame of the angular velocities, ``"base"`` or ``"tool"``.
+    """
+
+    name: str
+    modes: tuple[tuple[str, ...], ...]
+    cycles: bool = True
+    frame: str = "base"
+    _table: NDArray[np.bool_] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if not self.modes:
+            raise BadInterfaceFile(self.name, "an interface needs at least one mode")
+        for k, dims in enumerate(self.modes, start=1):
+            if not dims:
+                raise BadInterfaceFile(self.name, f"mode {k} has no dimensions")
+            for d in dims:
+                if d not in DIMENSIONS:
+                    raise BadInterfaceFile(
+                        self.name,
+                        f"mode {k} names dimension {d!r}; expected one of {', '.join(DIMENSIONS)}",
+                    )
+            if len(set(dims)) != len(dims):
+                raise BadInterfaceFile(self.name, f"mode {k} repeats a dimension: {list(dims)}")
+        if self.frame not in FRAMES:
+            raise BadInterfaceFile(
+                self.name, f"frame {self.frame!r}: expected one of {', '.join(FRAMES)}"
+            )
+        # Row 0 is the "lifted" pseudo-mode (no single mode); rows 1..K are the modes.
+        table = np.zeros((len(self.modes) + 1, len(DIMENSIONS)), dtype=bool)
+        for k, dims in enumerate(self.modes, start=1):
+            for d in dims:
+                table[k, DIMENSIONS.index(d)] = True
+        table.flags.writeable = False
+        object.__setattr__(self, "_table", table)
+
+    @property
+    def n_modes(self) -> int:
+        """Number of modes; valid mode indices are 1 … n_modes."""
+        return len(self.modes)
+
+    @property
+    def max_dimensions(self) -> int:
+        """The interface dimensionality l: most dimensions one mode reaches at once."""
+        return max(len(d) for d in self.modes)
+
+    def mask(self, mode: NDArray[np.int64]) -> NDArray[np.bool_]:
+        """Control-mode mask (N, 7) of a mode sequence (N,) whose entries are 1 … n_modes."""
+        out: NDArray[np.bool_] = self._table[mode]
+        return out
+
+    def mode_mask(self, k: int) -> NDArray[np.bool_]:
+        """Mask row (7,) of mode ``k`` (1-based)."""
+        out: NDArray[np.bool_] = self._table[k]
+        return out
+
+
+SIP_PUFF = Interface(
+    "sip-puff", (("vx",), ("vy",), ("vz",), ("wx",), ("wy",), ("wz",), ("g",)), cycles=True
+)
+JOYSTICK = Interface(
+    "joystick", (("vx", "vy"), ("vz", "wz"), ("wx", "wy"), ("g",)), cycles=True
+)
+BUILTIN: dict[str, Interface] = {i.name: i for i in (SIP_PUFF, JOYSTICK)}
+
+
+def load_interface(spec: str | Path | Interface) -> Interface:
+    """Return a built-in interface by name, or read one from a TOML file.
+
+    Args:
+        spec: ``"sip-puff"``, ``"joystick"``, a path to a ``.toml`` file, or an
+            :class:`Interface` (returned as is).
+
+    Raises:
+        UnknownInterface: ``spec`` is neither a built-in name nor an existing file.
+        BadInterfaceFile: the file does not follow the format in this module's docstring.
+    """
+    if isinstance(spec, Interface):
+        return spec
+    name = str(spec)
+    if name in BUILTIN:
+        return BUILTIN[name]
+    path = Path(name)
+    if not path.is_file():
+        raise UnknownInterface(name, sorted(BUILTIN))
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
+        raise BadInterfaceFile(str(path), f"cannot read TOML: {err}") from err
+    unknown = set(data) - {"name", "cycles", "frame", "modes"}
+    if unknown:
+        raise BadInterfaceFile(
+            str(path), f"unknown keys {sorted(unknown)}; expected name, cycles, frame, modes"
+        )
+    modes = data.get("modes")
+    if not isinstance(modes, list) or not all(
+        isinstance(m, list) and all(isinstance(d, str) for d in m) for m in modes
+    ):
+        raise BadInterfaceFile(
+            str(path), 'key "modes": expected a list of lists of dimension names'
+        )
+    cycles = data.get("cycles", True)
+    if not isinstance(cycles, bool):
+        raise BadInterfaceFile(str(path), f'key "cycles": found {cycles!r}; expected true/false')
+    frame = data.get("frame", "base")
+    label = str(data.get("name", path.stem))
+    try:
+        return Interface(label, tuple(tuple(m) for m in modes), cycles=cycles, frame=str(frame))
+    except BadInterfaceFile as err:
+        raise BadInterfaceFile(str(path), err.problem) from err

@@ -1,0 +1,160 @@
+"""Algorithm 2 of the paper, ApplyConstraints: pairwise merging of unconstrained segments.
+
+The loop is the paper's: walk the segments, merge each consecutive pair in which neither
+segment is constrained, skip past the merged pair, and repeat passes until a pass merges
+nothing. Each pass halves every run of mergeable segments, so a run of k segments needs
+⌈log₂ k⌉ passes, and each accepted merge builds the arrays of its merged segment once.
+
+Which merges happen is decided by a :class:`Merger`. :class:`PaperMerger` accepts every
+candidate (the paper). A robot-aware merger may instead **reject** a candidate (the pair stays
+sequential and is not proposed again) or **split** it (replace the pair by several segments,
+e.g. a merged part and a sequential remainder).
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+from typing import Literal, Protocol
+
+from ifrecon.compose import merge_segments
+from ifrecon.constraints import Constraint, violations
+from ifrecon.segment import Segment
+
+Decision = Literal["accepted", "rejected", "split"]
+
+
+@dataclass(frozen=True)
+class MergeOutcome:
+    """What a merger made of a candidate pair.
+
+    Attributes:
+        decision: ``"accepted"`` (one merged segment), ``"rejected"`` (the pair unchanged) or
+            ``"split"`` (the pair replaced by ``segments``, at least one of them merged).
+        segments: What replaces the pair, in time order.
+        reason: Why a merge was rejected or split (empty when accepted).
+    """
+
+    decision: Decision
+    segments: tuple[Segment, ...]
+    reason: str = ""
+
+
+class Merger(Protocol):
+    """Decides one candidate merge of two consecutive unconstrained segments."""
+
+    def __call__(self, left: Segment, right: Segment) -> MergeOutcome:
+        """Merge, reject or split the pair ``(left, right)``."""
+        ...
+
+
+@dataclass(frozen=True)
+class PaperMerger:
+    """The paper's merge: always compose (Algorithm 4), in the interface's rotation frame."""
+
+    frame: str = "base"
+
+    def __call__(self, left: Segment, right: Segment) -> MergeOutcome:
+        """Accept the candidate and return the composed segment."""
+        return MergeOutcome("accepted", (merge_segments(left, right, self.frame),))
+
+
+@dataclass(frozen=True)
+class MergeRecord:
+    """One candidate merge as the log records it.
+
+    Attributes:
+        pass_index: 1-based pass of Algorithm 2 in which it was proposed.
+        left: ``Segment.describe()`` of the earlier segment.
+        right: The same for the later segment.
+        decision: The merger's decision.
+        reason: The merger's reason (empty when accepted).
+        result: ``describe()`` of the segments that replaced the pair.
+    """
+
+    pass_index: int
+    left: str
+    right: str
+    decision: Decision
+    reason: str
+    result: tuple[str, ...]
+
+    def to_dict(self) -> dict[str, object]:
+        """JSON-ready form."""
+        return {"pass": self.pass_index, "left": self.left, "right": self.right,
+                "decision": self.decision, "reason": self.reason, "result": list(self.result)}
+
+
+@dataclass
+class MergeResult:
+    """Output of :func:`apply_constraints`.
+
+    Attributes:
+        segments: The final segments, in time order.
+        reasons: For each final segment, the constraints it violates (empty if none).
+        log: Every candidate merge, in the order proposed.
+        rejected: For each final segment, the rejection reason on its boundary with the next
+            one, or "" when no merge across it was rejected.
+        passes: Number of passes the loop ran.
+    """
+
+    segments: list[Segment]
+    reasons: list[tuple[str, ...]]
+    log: list[MergeRecord] = field(default_factory=list)
+    rejected: list[str] = field(default_factory=list)
+    passes: int = 0
+
+
+def apply_constraints(segments: list[Segment], constraints: tuple[Constraint, ...],
+                      merger: Merger) -> MergeResult:
+    """Algorithm 2: merge consecutive unconstrained segments until no merge applies.
+
+    Args:
+        segments: Output of Algorithm 1, in time order.
+        constraints: Checks that keep a segment as demonstrated (Algorithm 3 and the user's).
+        merger: Decides each candidate; see :class:`Merger`.
+    """
+    # Keyed by id(); each value keeps its segments alive so that an id is never reused.
+    reasons: dict[int, tuple[Segment, tuple[str, ...]]] = {}
+    vetoed: dict[tuple[int, int], tuple[Segment, Segment, str]] = {}
+
+    def blocked(s: Segment) -> tuple[str, ...]:
+        key = id(s)
+        if key not in reasons:
+            reasons[key] = (s, violations(s, constraints))
+        return reasons[key][1]
+
+    log: list[MergeRecord] = []
+    current = list(segments)
+    passes = 0
+    changed = True
+    while changed:
+        changed = False
+        passes += 1
+        out: list[Segment] = []
+        i = 0
+        while i < len(current):
+            left = current[i]
+            right = current[i + 1] if i + 1 < len(current) else None
+            if (right is None or blocked(left) or blocked(right)
+                    or (id(left), id(right)) in vetoed):
+                out.append(left)
+                i += 1
+                continue
+            outcome = merger(left, right)
+            log.append(MergeRecord(passes, left.describe(), right.describe(), outcome.decision,
+                                   outcome.reason, tuple(s.describe() for s in outcome.segments)))
+            out.extend(outcome.segments)
+            if outcome.decision == "rejected":
+                vetoed[(id(left), id(right))] = (left, right, outcome.reason)
+                out.pop()
+                i += 1  # the right segment may still merge with its other neighbour
+                continue
+            changed = True
+            i += 2
+        current = out
+    rejected = [
+        vetoed[(id(a), id(b))][2] if (id(a), id(b)) in vetoed else ""
+        for a, b in itertools.pairwise(current)
+    ] + [""]
+    return MergeResult(current, [blocked(s) for s in current], log, rejected, passes)

@@ -1,0 +1,222 @@
+"""The paper's evaluation metrics (Section 5) and the raw / smoothed / reconstructed comparison.
+
+Activity: a control dimension is *active* over the step from sample k to k+1 where its speed
+exceeds ``params.active_linear`` [m/s] (vx, vy, vz) or ``params.active_angular`` [rad/s]
+(wx, wy, wz). Linear speeds are finite differences in the base frame; angular speeds are the
+rotation between consecutive samples, in the interface's frame (``base`` or ``tool``). The
+gripper is not counted: as in the paper's Figure 4, "dimensions" are the six of the twist.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ifrecon import quaternion as quat
+from ifrecon.demonstration import Demonstration
+from ifrecon.interface import POSE_DIMENSIONS
+from ifrecon.params import ReconstructionParams
+from ifrecon.reconstruction import Reconstruction
+from ifrecon.table import format_table
+
+
+def twist(demo: Demonstration) -> NDArray[np.float64]:
+    """Finite-difference twist (N-1, 6): linear [m/s] then angular [rad/s] velocity."""
+    dt = np.diff(demo.time)[:, None]
+    q = demo.orientation
+    if demo.interface.frame == "tool":
+        dq = quat.multiply(quat.conjugate(q[:-1]), q[1:])
+    else:
+        dq = quat.multiply(q[1:], quat.conjugate(q[:-1]))
+    out = np.empty((len(demo) - 1, POSE_DIMENSIONS))
+    out[:, :3] = np.diff(demo.position, axis=0) / dt
+    out[:, 3:] = quat.log(dq) / dt
+    return out
+
+
+def active_dimensions(demo: Demonstration, params: ReconstructionParams | None = None
+                      ) -> NDArray[np.bool_]:
+    """Which of the six twist dimensions are active over each step, (N-1, 6) bool."""
+    params = params or ReconstructionParams()
+    limit = np.array([params.active_linear] * 3 + [params.active_angular] * 3)
+    out: NDArray[np.bool_] = np.abs(twist(demo)) > limit
+    return out
+
+
+def dimension_shares(demo: Demonstration, params: ReconstructionParams | None = None
+                     ) -> NDArray[np.float64]:
+    """Share of steps with 0, 1, …, 6 dimensions active at once, (7,), summing to 1.
+
+    The data of the paper's Figure 4 for one demonstration.
+    """
+    counts = active_dimensions(demo, params).sum(axis=1)
+    return np.bincount(counts, minlength=POSE_DIMENSIONS + 1) / len(counts)
+
+
+def path_length(demo: Demonstration) -> float:
+    """Length of the tool's path [m]."""
+    return float(np.linalg.norm(np.diff(demo.position, axis=0), axis=1).sum())
+
+
+def angular_path(demo: Demonstration) -> float:
+    """Total rotation along the path [rad] (sum of angles between consecutive samples)."""
+    return float(quat.angle_between(demo.orientation[:-1], demo.orientation[1:]).sum())
+
+
+def mode_switches(demo: Demonstration) -> int:
+    """Number of samples whose control-mode mask differs from the previous sample's."""
+    return int((demo.mask[1:] != demo.mask[:-1]).any(axis=1).sum())
+
+
+def block_dimensions(rec: Reconstruction, params: ReconstructionParams | None = None
+                     ) -> list[int]:
+    """Dimensions activated, in sequence, within each final segment of a reconstruction.
+
+    A final segment is a block bounded by constraints (everything mergeable inside it was
+    composed), so its count is the paper's Table 1 quantity: how many dimensions the user
+    might have moved at once had the interface allowed it. Counted on the raw samples.
+    """
+    active = active_dimensions(rec.raw, params)
+    out = []
+    for s in rec.segments:
+        steps = np.concatenate([np.arange(max(a - 1, 0), b - 1) for a, b in s.raw_ranges])
+        out.append(int(active[steps].any(axis=0).sum()) if len(steps) else 0)
+    return out
+
+
+@dataclass(frozen=True)
+class DemoMetrics:
+    """Metrics of one demonstration.
+
+    Attributes:
+        duration_s: Execution time [s].
+        path_length_m: Tool path length [m].
+        angular_path_rad: Total rotation [rad].
+        mode_switches: Changes of the control-mode mask.
+        max_active: Most dimensions active at once.
+        shares: Share of steps at 0 … 6 active dimensions (Figure 4).
+        max_block_dimensions: Table 1: most dimensions activated within one constraint-
+            bounded block (None unless computed from a reconstruction).
+    """
+
+    duration_s: float
+    path_length_m: float
+    angular_path_rad: float
+    mode_switches: int
+    max_active: int
+    shares: tuple[float, ...]
+    max_block_dimensions: int | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        return asdict(self)
+
+
+def demo_metrics(demo: Demonstration, params: ReconstructionParams | None = None,
+                 rec: Reconstruction | None = None) -> DemoMetrics:
+    """Compute :class:`DemoMetrics`; pass the demo's reconstruction to fill Table 1's value."""
+    shares = dimension_shares(demo, params)
+    return DemoMetrics(
+        duration_s=demo.duration,
+        path_length_m=path_length(demo),
+        angular_path_rad=angular_path(demo),
+        mode_switches=mode_switches(demo),
+        max_active=int(np.flatnonzero(shares)[-1]),
+        shares=tuple(float(s) for s in shares),
+        max_block_dimensions=None if rec is None else max(block_dimensions(rec, params)),
+    )
+
+
+COMPARED = (
+    ("duration_s", "Time (s)"),
+    ("path_length_m", "Dist. (m)"),
+    ("angular_path_rad", "Rot. (rad)"),
+    ("mode_switches", "Mode switches"),
+    ("max_active", "Max dims at once"),
+)
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Raw vs baseline vs reconstructed over a set of demonstrations (Tables 1–3 layout).
+
+    Attributes:
+        datasets: Per dataset name (``"raw"`` first), the metrics of each demonstration, in
+            the same demonstration order for every dataset.
+    """
+
+    datasets: dict[str, list[DemoMetrics]]
+
+    def summary(self) -> dict[str, dict[str, dict[str, float]]]:
+        """Per dataset and metric: mean, std and % change of the mean from raw."""
+        raw = self.datasets["raw"]
+        out: dict[str, dict[str, dict[str, float]]] = {}
+        for name, ms in self.datasets.items():
+            out[name] = {}
+            for key, _ in COMPARED:
+                vals = np.array([getattr(m, key) for m in ms], dtype=float)
+                base = np.mean([getattr(m, key) for m in raw])
+                change = 100.0 * (vals.mean() - base) / base if base else 0.0
+                out[name][key] = {"mean": float(vals.mean()), "std": float(vals.std()),
+                                  "change_pct": float(change)}
+        return out
+
+    def table1(self) -> dict[str, float] | None:
+        """Mean and std of Table 1's maximum dimensions per block, if computed."""
+        vals = [m.max_block_dimensions for m in self.datasets["raw"]]
+        if any(v is None for v in vals):
+            return None
+        arr = np.array(vals, dtype=float)
+        return {"mean": float(arr.mean()), "std": float(arr.std())}
+
+    def shares(self) -> dict[str, list[float]]:
+        """Figure 4's data: mean share of steps at 0 … 6 active dimensions, per dataset."""
+        return {name: np.mean([m.shares for m in ms], axis=0).tolist()
+                for name, ms in self.datasets.items()}
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form: summary, Table 1, Figure 4 shares and per-demo metrics."""
+        return {"summary": self.summary(), "table1": self.table1(), "shares": self.shares(),
+                "demos": {k: [m.to_dict() for m in v] for k, v in self.datasets.items()}}
+
+    def to_json(self) -> str:
+        """``to_dict`` as indented JSON."""
+        return json.dumps(self.to_dict(), indent=2)
+
+    def __str__(self) -> str:
+        """Tables 2–3 layout (mean ± std (% change)), then Table 1 and Figure 4 shares."""
+        summary = self.summary()
+        rows = []
+        for name in self.datasets:
+            for key, label in COMPARED:
+                s = summary[name][key]
+                cell = f"{s['mean']:.2f} ± {s['std']:.2f}"
+                if name != "raw":
+                    cell += f" ({s['change_pct']:+.1f}%)"
+                rows.append([name, label, cell])
+        n = len(self.datasets["raw"])
+        text = format_table(["dataset", "metric", f"mean ± std over {n} demo(s)"], rows)
+        t1 = self.table1()
+        if t1 is not None:
+            text += f"\nTable 1 — max dimensions per constraint-bounded block: " \
+                    f"{t1['mean']:.1f} ± {t1['std']:.1f}\n"
+        share_rows = [[name] + [f"{100 * v:.1f}" for v in vals]
+                      for name, vals in self.shares().items()]
+        text += "\n" + format_table(
+            ["% of steps at", *(f"{k}-D" for k in range(POSE_DIMENSIONS + 1))], share_rows)
+        return text
+
+
+def compare(datasets: Mapping[str, Sequence[DemoMetrics]]) -> Comparison:
+    """Build a :class:`Comparison`; ``datasets`` must hold ``"raw"`` and equal-length lists."""
+    if "raw" not in datasets:
+        raise ValueError("compare() needs a 'raw' dataset")
+    lengths = {len(v) for v in datasets.values()}
+    if len(lengths) != 1 or 0 in lengths:
+        raise ValueError(f"datasets must hold the same, non-zero number of demos; got {lengths}")
+    return Comparison({k: list(v) for k, v in datasets.items()})

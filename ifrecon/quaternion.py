@@ -1,0 +1,108 @@
+"""Vectorised unit-quaternion helpers, scalar-last order (x, y, z, w).
+
+These are small numpy kernels used on the hot paths (time warping, merging, metrics), where
+building scipy ``Rotation`` objects per call would cost more than the arithmetic itself.
+All angles are in [rad]. Arrays broadcast over leading dimensions; the last axis has size 4.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+
+
+def multiply(a: Array, b: Array) -> Array:
+    """Hamilton product ``a ⊗ b`` (rotation ``b`` first, then ``a``)."""
+    ax, ay, az, aw = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
+    bx, by, bz, bw = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = aw * bx + ax * bw + ay * bz - az * by
+    out[..., 1] = aw * by - ax * bz + ay * bw + az * bx
+    out[..., 2] = aw * bz + ax * by - ay * bx + az * bw
+    out[..., 3] = aw * bw - ax * bx - ay * by - az * bz
+    return out
+
+
+def conjugate(q: Array) -> Array:
+    """Inverse of a unit quaternion."""
+    out = q.copy()
+    out[..., :3] *= -1.0
+    return out
+
+
+def normalize(q: Array) -> Array:
+    """Scale each quaternion to unit norm."""
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
+def log(q: Array) -> Array:
+    """Rotation vector [rad] of each unit quaternion, angle in [0, π]."""
+    q = np.where(q[..., 3:4] < 0.0, -q, q)
+    v = q[..., :3]
+    s = np.linalg.norm(v, axis=-1)
+    angle = 2.0 * np.arctan2(s, q[..., 3])
+    # angle / s -> 2 as s -> 0; the series keeps tiny rotations exact.
+    scale = np.where(s > 1e-12, angle / np.where(s > 1e-12, s, 1.0), 2.0)
+    return v * scale[..., None]
+
+
+def exp(rotvec: Array) -> Array:
+    """Unit quaternion of each rotation vector [rad]."""
+    angle = np.linalg.norm(rotvec, axis=-1)
+    half = 0.5 * angle
+    scale = np.where(angle > 1e-12, np.sin(half) / np.where(angle > 1e-12, angle, 1.0), 0.5)
+    out = np.empty((*rotvec.shape[:-1], 4))
+    out[..., :3] = rotvec * scale[..., None]
+    out[..., 3] = np.cos(half)
+    return out
+
+
+def angle_between(a: Array, b: Array) -> Array:
+    """Rotation angle [rad] from ``a`` to ``b``, in [0, π]."""
+    # atan2 of the relative rotation stays accurate near 0, where arccos(a·b) loses digits.
+    r = multiply(conjugate(a), b)
+    out: Array = 2.0 * np.arctan2(np.linalg.norm(r[..., :3], axis=-1), np.abs(r[..., 3]))
+    return out
+
+
+def slerp(q0: Array, q1: Array, f: Array) -> Array:
+    """Spherical linear interpolation from ``q0`` (f = 0) to ``q1`` (f = 1), shortest arc.
+
+    ``f`` is exactly reproduced at its ends: f = 0 returns ``q0`` and f = 1 returns ``±q1``.
+    """
+    f = f[..., None]
+    d = np.sum(q0 * q1, axis=-1, keepdims=True)
+    q1 = np.where(d < 0.0, -q1, q1)
+    d = np.abs(d)
+    theta = np.arccos(np.clip(d, 0.0, 1.0))
+    sin_theta = np.sin(theta)
+    small = sin_theta < 1e-9
+    safe = np.where(small, 1.0, sin_theta)
+    w0 = np.where(small, 1.0 - f, np.sin((1.0 - f) * theta) / safe)
+    w1 = np.where(small, f, np.sin(f * theta) / safe)
+    out: Array = w0 * q0 + w1 * q1
+    # Only the near-parallel (linear) branch leaves the unit sphere by more than rounding.
+    return np.where(small, normalize(out), out)
+
+
+def continuous(q: Array) -> Array:
+    """Flip signs so consecutive quaternions lie in the same hemisphere (q_k · q_{k-1} ≥ 0)."""
+    dots = np.sum(q[1:] * q[:-1], axis=-1)
+    sign = np.concatenate(([1.0], np.cumprod(np.where(dots < 0.0, -1.0, 1.0))))
+    out: Array = q * sign[:, None]
+    return out
+
+
+def log_unwrapped(q: Array) -> Array:
+    """Rotation vectors [rad] of a hemisphere-continuous sequence, angles in [0, 2π).
+
+    Unlike :func:`log`, the sign of w is kept, so a path that turns past π from the reference
+    keeps a continuous rotation vector instead of jumping to the antipodal one.
+    """
+    v = q[..., :3]
+    s = np.linalg.norm(v, axis=-1)
+    angle = 2.0 * np.arctan2(s, q[..., 3])
+    scale = np.where(s > 1e-12, angle / np.where(s > 1e-12, s, 1.0), 2.0)
+    return v * scale[..., None]

@@ -1,0 +1,255 @@
+"""The paper's interface-aware reconstruction end to end, and its result object."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ifrecon.constraints import Constraint, EnvironmentConstraint, ShortConstraint, TaskConstraint
+from ifrecon.demonstration import Demonstration
+from ifrecon.interface import DIMENSIONS, Interface, load_interface
+from ifrecon.merge import Merger, MergeRecord, PaperMerger, apply_constraints
+from ifrecon.params import ReconstructionParams
+from ifrecon.segment import Segment, segment_by_mode
+from ifrecon.table import format_table
+
+
+@dataclass(frozen=True)
+class SegmentSummary:
+    """One segment of the lifted demonstration.
+
+    Attributes:
+        index: Position among the final segments (0-based).
+        start: First lifted sample of the segment.
+        stop: One past its last lifted sample.
+        raw_ranges: Raw sample ranges ``(start, stop)`` composed into it.
+        modes: Raw modes composed, in demonstrated order.
+        dimensions: Dimension names it may move.
+        constraints: Constraints it violates (``"task"``, ``"environment"``, ``"short"``...).
+    """
+
+    index: int
+    start: int
+    stop: int
+    raw_ranges: tuple[tuple[int, int], ...]
+    modes: tuple[int, ...]
+    dimensions: tuple[str, ...]
+    constraints: tuple[str, ...]
+
+    @property
+    def merged(self) -> bool:
+        """True when it composes more than one raw segment."""
+        return len(self.modes) > 1
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        return {"index": self.index, "start": self.start, "stop": self.stop,
+                "raw_ranges": [list(r) for r in self.raw_ranges], "modes": list(self.modes),
+                "dimensions": list(self.dimensions), "constraints": list(self.constraints)}
+
+
+@dataclass(frozen=True)
+class Boundary:
+    """Why two consecutive final segments were not composed.
+
+    Attributes:
+        sample: First lifted sample after the boundary.
+        raw_sample: First raw sample after the boundary.
+        reasons: ``"task"``, ``"environment"``, ``"short"`` or a user constraint's name for a
+            constrained side, and ``"interface-preserved: …"`` when the merger rejected the
+            merge, keeping the sequence the interface imposed.
+    """
+
+    sample: int
+    raw_sample: int
+    reasons: tuple[str, ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        return {"sample": self.sample, "raw_sample": self.raw_sample,
+                "reasons": list(self.reasons)}
+
+
+@dataclass(frozen=True, eq=False)
+class Reconstruction:
+    """Result of :func:`reconstruct`.
+
+    Attributes:
+        raw: The demonstration as given.
+        demo: The lifted demonstration.
+        segments: The final segments, in time order.
+        boundaries: The boundary between each pair of consecutive final segments.
+        log: Every candidate merge of Algorithm 2, in the order proposed.
+        segment_of: For each lifted sample, the index of its final segment, (N_lifted,).
+        initial_segments: Number of segments Algorithm 1 produced.
+        cycling: Raw samples dropped as transient mode cycling.
+        dropped: Raw ranges of motionless segments shorter than ε that were dropped.
+        passes: Passes of Algorithm 2.
+        params: Parameters used.
+    """
+
+    raw: Demonstration
+    demo: Demonstration
+    segments: tuple[SegmentSummary, ...]
+    boundaries: tuple[Boundary, ...]
+    log: tuple[MergeRecord, ...]
+    segment_of: NDArray[np.int64]
+    initial_segments: int
+    cycling: NDArray[np.int64]
+    dropped: tuple[tuple[int, int], ...]
+    passes: int
+    params: ReconstructionParams
+
+    def count(self, decision: str) -> int:
+        """Number of candidate merges with the given decision."""
+        return sum(1 for r in self.log if r.decision == decision)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (the lifted arrays themselves are saved with ``ifrecon.save``)."""
+        return {
+            "source": self.raw.source,
+            "interface": self.raw.interface.name,
+            "raw": {"samples": len(self.raw), "duration_s": self.raw.duration},
+            "lifted": {"samples": len(self.demo), "duration_s": self.demo.duration},
+            "initial_segments": self.initial_segments,
+            "cycling_samples_dropped": len(self.cycling),
+            "short_segments_dropped": [list(r) for r in self.dropped],
+            "passes": self.passes,
+            "merges": {d: self.count(d) for d in ("accepted", "rejected", "split")},
+            "segments": [s.to_dict() for s in self.segments],
+            "boundaries": [b.to_dict() for b in self.boundaries],
+            "log": [r.to_dict() for r in self.log],
+        }
+
+    def to_json(self) -> str:
+        """``to_dict`` as indented JSON."""
+        return json.dumps(self.to_dict(), indent=2)
+
+    def __str__(self) -> str:
+        """A human-readable summary with one row per final segment."""
+        head = (
+            f"{self.raw.source or 'demonstration'} ({self.raw.interface.name}): "
+            f"{len(self.raw)} → {len(self.demo)} samples, "
+            f"{self.raw.duration:.2f} s → {self.demo.duration:.2f} s\n"
+            f"Algorithm 1: {self.initial_segments} segments, {len(self.cycling)} cycling "
+            f"samples and {len(self.dropped)} motionless short segments dropped\n"
+            f"Algorithm 2: {self.count('accepted')} merges accepted, "
+            f"{self.count('rejected')} rejected, {self.count('split')} split "
+            f"in {self.passes} passes → {len(self.segments)} segments\n"
+        )
+        rows = [
+            [str(s.index), f"{s.start}-{s.stop - 1}",
+             " ".join(f"{a}-{b - 1}" for a, b in s.raw_ranges),
+             ",".join(map(str, s.modes)), ",".join(s.dimensions), ",".join(s.constraints) or "-"]
+            for s in self.segments
+        ]
+        return head + format_table(
+            ["#", "lifted rows", "raw rows", "modes", "dims", "constraints"], rows
+        )
+
+
+def default_constraints(params: ReconstructionParams) -> tuple[Constraint, ...]:
+    """The paper's checks (Algorithm 3): environment (clearance < δ) then task (gripper)."""
+    return (EnvironmentConstraint(params.delta), TaskConstraint(params.gripper_tolerance))
+
+
+def _assemble(raw: Demonstration, segments: list[Segment]
+              ) -> tuple[Demonstration, NDArray[np.int64], list[int]]:
+    sizes = [s.steps for s in segments]
+    n = 1 + sum(sizes)
+    t = np.empty(n)
+    p = np.empty((n, 3))
+    q = np.empty((n, 4))
+    g = np.empty(n)
+    c = None if raw.clearance is None else np.empty(n)
+    mode = np.empty(n, dtype=np.int64)
+    mask = np.empty((n, len(DIMENSIONS)), dtype=bool)
+    seg_of = np.empty(n, dtype=np.int64)
+    # Sample 0 is the raw start pose: every segment's motion is relative to the one before.
+    t[0], p[0], q[0], g[0] = raw.time[0], raw.position[0], raw.orientation[0], raw.gripper[0]
+    mode[0], mask[0], seg_of[0] = raw.mode[0], raw.mask[0], 0
+    if c is not None and raw.clearance is not None:
+        c[0] = raw.clearance[0]
+    starts = []
+    k = 1
+    clock = float(raw.time[0])
+    for i, s in enumerate(segments):
+        starts.append(k)
+        m = s.steps
+        if m == 0:
+            continue
+        # Where no time has been removed yet the raw clock is kept bit for bit.
+        t[k:k + m] = s.t[1:] if s.t[0] == clock else clock + (s.t[1:] - s.t[0])
+        p[k:k + m], q[k:k + m], g[k:k + m] = s.p[1:], s.q[1:], s.g[1:]
+        if c is not None and s.c is not None:
+            c[k:k + m] = s.c[1:]
+        mode[k:k + m] = s.mode
+        mask[k:k + m] = s.dims
+        seg_of[k:k + m] = i
+        k += m
+        clock = float(t[k - 1])
+    lifted = Demonstration(
+        time=t, position=p, orientation=q, gripper=g, mode=mode, interface=raw.interface,
+        mask=mask, clearance=c, joints=None, robot=raw.robot, source=raw.source,
+    )
+    return lifted, seg_of, starts
+
+
+def reconstruct(
+    demo: Demonstration,
+    interface: str | Interface | None = None,
+    *,
+    params: ReconstructionParams | None = None,
+    constraints: tuple[Constraint, ...] | None = None,
+    merger: Merger | None = None,
+    **overrides: Any,
+) -> Reconstruction:
+    """Lift a demonstration into the robot's full control space (the paper's Algorithms 1–4).
+
+    Args:
+        demo: The demonstration, recorded through a limited interface.
+        interface: Interface name, TOML path or object; defaults to ``demo.interface``. When
+            given, the mask is re-derived from the modes under it.
+        params: Parameters; defaults to :class:`ReconstructionParams()`.
+        constraints: Checks that keep segments as demonstrated; default: the paper's
+            environment (clearance < δ) and task (gripper change) constraints. Segments flagged
+            short by Algorithm 1 are always kept.
+        merger: Decides candidate merges; default :class:`~ifrecon.merge.PaperMerger`.
+        **overrides: Fields of :class:`ReconstructionParams` to change (``epsilon=50``...).
+
+    Returns:
+        The lifted demonstration with its segments, boundaries and merge log. Its joints are
+        None: joint angles of a lifted path come from the robot-aware stage.
+    """
+    if interface is not None:
+        iface = load_interface(interface)
+        if iface != demo.interface:
+            demo = demo.with_(interface=iface, mask=None)
+    params = (params or ReconstructionParams()).updated(**overrides)
+    checks = (ShortConstraint(),) + (
+        default_constraints(params) if constraints is None else tuple(constraints)
+    )
+    seg = segment_by_mode(demo, params)
+    result = apply_constraints(seg.segments, checks, merger or PaperMerger(demo.interface.frame))
+    lifted, seg_of, starts = _assemble(demo, result.segments)
+    stops = [*starts[1:], len(lifted)]
+    summaries = tuple(
+        SegmentSummary(i, 0 if i == 0 else starts[i], stops[i], tuple(s.ranges), s.modes,
+                       s.dimension_names, result.reasons[i])
+        for i, s in enumerate(result.segments)
+    )
+    boundaries = []
+    for i in range(1, len(result.segments)):
+        reasons = tuple(dict.fromkeys(result.reasons[i - 1] + result.reasons[i]))
+        if result.rejected[i - 1]:
+            reasons += (f"interface-preserved: {result.rejected[i - 1]}",)
+        boundaries.append(Boundary(starts[i], int(result.segments[i].rows[0]), reasons))
+    return Reconstruction(
+        raw=demo, demo=lifted, segments=summaries, boundaries=tuple(boundaries),
+        log=tuple(result.log), segment_of=seg_of, initial_segments=len(seg.segments),
+        cycling=seg.cycling, dropped=tuple(seg.dropped), passes=result.passes, params=params,
+    )

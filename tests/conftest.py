@@ -1,0 +1,28 @@
+"""Shared fixtures: demonstrations built in code."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ifrecon import Demonstration
+from ifrecon.synthetic import PICK_AND_PLACE, PLACE_OBSTACLE, staircase
+
+
+def simple_demo(n: int = 5, **changes: object) -> Demonstration:
+    """A tiny valid sip/puff demonstration moving along x in mode 1."""
+    fields: dict[str, object] = dict(
+        time=np.arange(n) * 0.01,
+        position=np.c_[np.arange(n) * 0.001, np.zeros(n), np.full(n, 0.3)],
+        orientation=np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)),
+        gripper=np.zeros(n),
+        mode=np.ones(n, dtype=int),
+        interface="sip-puff",
+    )
+    fields.update(changes)
+    return Demonstration(**fields)  # type: ignore[arg-type]
+
+
+@pytest.fixture(scope="session")
+def pick_place() -> Demonstration:
+    return staircase(PICK_AND_PLACE, "sip-puff", obstacles=[PLACE_OBSTACLE])

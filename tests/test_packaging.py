@@ -1,0 +1,39 @@
+"""A wheel install (not only editable) carries everything the package reads at run time."""
+
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory):
+    out = tmp_path_factory.mktemp("wheel")
+    r = subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q",
+         "-w", str(out), str(ROOT)], capture_output=True, text=True, check=False)
+    assert r.returncode == 0, r.stderr
+    return next(out.glob("ifrecon-*.whl"))
+
+
+def test_wheel_holds_the_example_data(wheel):
+    names = zipfile.ZipFile(wheel).namelist()
+    assert "ifrecon/data/pick_and_place_sip_puff.csv" in names
+    assert "ifrecon/py.typed" in names
+
+
+def test_demo_runs_from_the_installed_wheel(wheel, tmp_path):
+    target = tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target",
+                    str(target), str(wheel)], check=True)
+    code = "import ifrecon, sys; from ifrecon.cli import main; " \
+           "assert ifrecon.__file__.startswith(sys.argv[1]); sys.exit(main(['demo']))"
+    r = subprocess.run([sys.executable, "-I", "-c", f"import sys; sys.path.insert(0, "
+                        f"{str(target)!r}); " + code, str(target)],
+                       cwd=tmp_path, capture_output=True, text=True, check=False)
+    assert r.returncode == 0, r.stderr
+    assert "Table 1" in r.stdout

@@ -1,0 +1,75 @@
+import numpy as np
+import pytest
+
+from ifrecon import ReconstructionParams, segment_by_mode
+from ifrecon.interface import Interface
+from ifrecon.segment import cycling_samples
+from tests.helpers import from_steps, runs
+
+
+def test_single_transient_modes_are_cycling_samples():
+    modes = [1] * 10 + [2, 3] + [4] * 10
+    d = from_steps(modes, np.zeros((21, 6)))
+    assert np.flatnonzero(cycling_samples(d)).tolist() == [10, 11]
+
+
+def test_direct_selection_interfaces_keep_every_sample():
+    iface = Interface("direct", (("vx",), ("vy",), ("vz",), ("g",)), cycles=False)
+    modes = [1] * 10 + [2, 3] + [4] * 10
+    d = from_steps(modes, np.zeros((21, 6)), iface)
+    assert not cycling_samples(d).any()
+
+
+def test_a_gripper_change_is_never_cycling():
+    modes = [1] * 5 + [7] + [2] * 5
+    g = [0.0] * 5 + [1.0] * 6
+    d = from_steps(modes, np.zeros((10, 6)), gripper=g)
+    assert not cycling_samples(d).any()
+
+
+def test_segments_split_at_mode_switches_and_skip_cycling():
+    d = runs([(1, 150, {"vx": 1e-3}), (2, 1, {}), (3, 150, {"vz": 1e-3})])
+    seg = segment_by_mode(d)
+    assert [s.modes for s in seg.segments] == [(1,), (3,)]
+    assert seg.cycling.tolist() == [151]
+    assert seg.segments[0].ranges == [(0, 151)]
+    assert seg.segments[1].ranges == [(152, 302)]
+    # the second segment's path starts at the first one's last pose
+    np.testing.assert_array_equal(seg.segments[1].p[0], seg.segments[0].p[-1])
+
+
+def test_motionless_short_segments_are_dropped_and_their_neighbours_join():
+    d = runs([(1, 150, {"vx": 1e-3}), (2, 5, {}), (1, 150, {"vx": 1e-3})])
+    seg = segment_by_mode(d)
+    assert seg.dropped == [(151, 156)]
+    assert len(seg.segments) == 1 and seg.segments[0].modes == (1,)
+    assert seg.segments[0].ranges == [(0, 151), (156, 306)]
+
+
+def test_moving_short_segments_are_kept_and_flagged():
+    d = runs([(1, 150, {"vx": 1e-3}), (2, 20, {"vy": 1e-3}), (3, 150, {"vz": 1e-3})])
+    seg = segment_by_mode(d)
+    assert [s.short for s in seg.segments] == [False, True, False]
+
+
+def test_epsilon_in_seconds_uses_the_sampling_interval():
+    d = runs([(1, 150, {"vx": 1e-3}), (2, 60, {"vy": 1e-3}), (3, 150, {"vz": 1e-3})])
+    assert segment_by_mode(d, ReconstructionParams(epsilon_s=0.5)).epsilon == 50
+    seg = segment_by_mode(d, ReconstructionParams(epsilon_s=0.5))
+    assert [s.short for s in seg.segments] == [False, False, False]
+    seg = segment_by_mode(d, ReconstructionParams(epsilon=61))
+    assert [s.short for s in seg.segments] == [False, True, False]
+
+
+def test_the_last_segment_is_kept_even_if_short_and_still():
+    d = runs([(1, 150, {"vx": 1e-3}), (2, 5, {})])
+    seg = segment_by_mode(d)
+    assert len(seg.segments) == 2 and seg.dropped == []
+
+
+@pytest.mark.parametrize("bad", [{"epsilon": 0}, {"epsilon_s": -1.0}, {"active_linear": -1.0}])
+def test_bad_parameters_are_rejected(bad):
+    from ifrecon.exceptions import BadParameter
+
+    with pytest.raises(BadParameter, match=next(iter(bad))):
+        ReconstructionParams(**bad)
