@@ -19,7 +19,27 @@ from ifrecon.segment import Segment, segment_by_mode
 
 __version__ = "0.1.0"
 
-__all__ = [
+# The robot-aware parts need the ``robots`` extra (Pinocchio, OSQP); they load on first use
+# so that ``import ifrecon`` works without it.
+_LAZY = {
+    "Robot": "ifrecon.kinematics.robot",
+    "load_robot": "ifrecon.kinematics.robot",
+    "DifferentialIK": "ifrecon.kinematics.ik",
+    "IKSettings": "ifrecon.kinematics.ik",
+    "FeasibilityReport": "ifrecon.kinematics.feasibility",
+    "Tolerances": "ifrecon.kinematics.feasibility",
+    "check_feasibility": "ifrecon.kinematics.feasibility",
+}
+
+
+def __getattr__(name: str) -> object:
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'ifrecon' has no attribute {name!r}")
+
+__all__ = [  # noqa: RUF022 - grouped: core first, then the robot-aware names
     "DIMENSIONS",
     "JOYSTICK",
     "SIP_PUFF",
@@ -48,4 +68,11 @@ __all__ = [
     "savitzky_golay",
     "segment_by_mode",
     "smooth",
+    "DifferentialIK",
+    "FeasibilityReport",
+    "IKSettings",
+    "Robot",
+    "Tolerances",
+    "check_feasibility",
+    "load_robot",
 ]

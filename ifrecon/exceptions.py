@@ -90,3 +90,46 @@ class BadParameter(BadInput):
         self.value = value
         self.expected = expected
         super().__init__(f"parameter {name}={value!r}: expected {expected}")
+
+
+class RobotNotFound(BadInput):
+    """A robot name that is neither shipped, nor in example-robot-data, nor a TOML file."""
+
+    def __init__(self, name: str, available: list[str]) -> None:
+        self.name = name
+        self.available = available
+        super().__init__(
+            f"unknown robot {name!r}. Available robots: {', '.join(available)}; "
+            "or give the path of a robot TOML file"
+        )
+
+
+class FrameNotFound(BadInput):
+    """A frame name the robot model does not have."""
+
+    def __init__(self, frame: str, robot: str, available: list[str]) -> None:
+        self.frame = frame
+        self.robot = robot
+        self.available = available
+        super().__init__(
+            f"robot {robot!r} has no frame {frame!r}. Available frames: {', '.join(available)}"
+        )
+
+
+class BadRobotConfig(BadInput):
+    """A robot TOML file that does not follow the documented format."""
+
+    def __init__(self, path: str, problem: str) -> None:
+        self.path = path
+        self.problem = problem
+        super().__init__(f"{path}: {problem}")
+
+
+class MissingDependency(IfreconError):
+    """An optional dependency a feature needs is not installed."""
+
+    def __init__(self, feature: str, extra: str) -> None:
+        super().__init__(
+            f"{feature} needs the optional dependencies of ifrecon[{extra}]: "
+            f"install them with `pip install 'ifrecon[{extra}]'`"
+        )

@@ -24,6 +24,24 @@ def test_wheel_holds_the_example_data(wheel):
     names = zipfile.ZipFile(wheel).namelist()
     assert "ifrecon/data/pick_and_place_sip_puff.csv" in names
     assert "ifrecon/py.typed" in names
+    assert "ifrecon/robot_data/xarm7.toml" in names
+    assert "ifrecon/robot_data/jaco2.toml" in names
+    assert "ifrecon/urdf_data/j2s7s300.urdf" in names
+
+
+def test_robots_load_from_the_installed_wheel(wheel, tmp_path):
+    pytest.importorskip("pinocchio")
+    target = tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target",
+                    str(target), str(wheel)], check=True)
+    code = ("import sys; sys.path.insert(0, sys.argv[1]); "
+            "from ifrecon.kinematics.robot import load_robot, config_dir; "
+            "assert str(config_dir()).startswith(sys.argv[1]), config_dir(); "
+            "print(load_robot('jaco2').nq, load_robot('xarm7').nv)")
+    r = subprocess.run([sys.executable, "-I", "-c", code, str(target)], cwd=tmp_path,
+                       capture_output=True, text=True, check=False)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["11", "7"]
 
 
 def test_demo_runs_from_the_installed_wheel(wheel, tmp_path):

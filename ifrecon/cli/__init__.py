@@ -1,7 +1,7 @@
 """The ``ifrecon`` command line: one module per command, no library logic here.
 
 Exit status: 0 success, 2 bad input (the message names the file, field and row), 1 internal
-error. Commands that judge feasibility add their own statuses.
+error. ``check`` exits 3 when some demonstration is infeasible.
 """
 
 from __future__ import annotations
@@ -11,12 +11,12 @@ import sys
 from collections.abc import Sequence
 
 from ifrecon import __version__
-from ifrecon.cli import demo, metrics, reconstruct
+from ifrecon.cli import check, demo, metrics, reconstruct
 from ifrecon.exceptions import BadInput
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT = 0, 1, 2
 
-COMMANDS = (reconstruct, metrics, demo)
+COMMANDS = (reconstruct, metrics, check, demo)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,302 @@
+"""Can the arm execute a demonstration? Track its poses with the IK stage and judge.
+
+:func:`check_feasibility` starts from the demonstration's recorded joints (or an IK solution
+from the home pose), tracks every sample's pose of the given frame with one QP step per
+sample interval, and records what the arm did. A sample fails when
+
+* the tracking error exceeds the tolerance (default 1 mm, 1°) — the reason names the cause:
+  a joint held at its position limit (``"joint4 at its lower limit from row 1234"``), a joint
+  at its velocity limit (``"velocity: joint2 at its limit 3.14 rad/s from row 88"``), or else
+  ``"unreachable"``;
+* the arm is singular there (σ_min/σ_max of the scaled Jacobian below
+  ``Tolerances.singular``);
+* the recorded start configuration lies outside the joint limits.
+
+The verdict names the first failing sample and its reason. The tracked joint trajectory is
+part of the report, so a feasible demonstration comes back with the joints that execute it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ifrecon.demonstration import Demonstration
+from ifrecon.exceptions import BadDemonstration
+from ifrecon.kinematics.ik import DifferentialIK, IKSettings
+from ifrecon.kinematics.robot import Robot, load_robot, pin
+from ifrecon.table import format_table
+
+F64 = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """What counts as executing a demonstration.
+
+    Attributes:
+        position: Largest tracking error of the frame's position [m] (1 mm).
+        orientation: Largest tracking error of its orientation [rad] (1°).
+        singular: Samples where σ_min/σ_max of the scaled Jacobian falls below this are
+            singular and fail. Measured at the xArm7's tool frame (L = 0.3 m): 0.107 at home,
+            0.031 at joint6 = 0.1 rad and 0.019 at the wrist singularity joint6 = 0, where
+            joints 5 and 7 align.
+        at_limit: A joint within this [rad] of the IK's limit margin counts as at its limit.
+        velocity_ratio: A joint at or above this share of its velocity limit counts as
+            saturated.
+    """
+
+    position: float = 1e-3
+    orientation: float = math.radians(1.0)
+    singular: float = 0.025
+    at_limit: float = 1e-4
+    velocity_ratio: float = 0.999
+
+
+@dataclass(frozen=True, eq=False)
+class FeasibilityReport:
+    """Per-sample record of tracking a demonstration, and the verdict.
+
+    Attributes:
+        robot: Robot name.
+        frame: Frame whose poses were tracked.
+        source: The demonstration's source.
+        feasible: True when no sample failed.
+        first_failure: Row of the first failing sample, or None.
+        reason: Why it failed ("" when feasible).
+        joint_names: Joint names (nv,).
+        joints: Tracked joint angles [rad] (N, nv), continuous joints unwrapped.
+        position_error: Tracking error of the position [m] (N,).
+        orientation_error: Tracking error of the orientation [rad] (N,).
+        margin: Distance of each joint to its nearer limit [rad] (N, nv); inf if continuous.
+        velocity_ratio: |θ̇| / θ̇_max per joint (N, nv); row 0 is 0.
+        singularity: σ_min/σ_max of the scaled Jacobian (N,).
+        manipulability: ∏σᵢ of the scaled Jacobian (N,).
+        tolerances: The tolerances applied.
+        solver: QP backend used.
+        failed_steps: Rows where the QP solver failed and a clipped fallback step was taken.
+    """
+
+    robot: str
+    frame: str
+    source: str | None
+    feasible: bool
+    first_failure: int | None
+    reason: str
+    joint_names: tuple[str, ...]
+    joints: F64
+    position_error: F64
+    orientation_error: F64
+    margin: F64
+    velocity_ratio: F64
+    singularity: F64
+    manipulability: F64
+    tolerances: Tolerances
+    solver: str
+    failed_steps: tuple[int, ...] = field(default=())
+
+    @property
+    def worst_margin(self) -> tuple[float, str]:
+        """Smallest distance to a limit [rad] over the trajectory, and the joint."""
+        m = np.where(np.isfinite(self.margin), self.margin, np.inf)
+        if not np.isfinite(m).any():
+            return math.inf, "-"
+        k = int(np.argmin(m.min(axis=0)))
+        return float(m[:, k].min()), self.joint_names[k]
+
+    def summary(self) -> dict[str, Any]:
+        """The table row as a dict."""
+        margin, joint = self.worst_margin
+        return {
+            "source": self.source, "robot": self.robot, "frame": self.frame,
+            "feasible": self.feasible, "first_failure": self.first_failure,
+            "reason": self.reason, "worst_margin_rad": margin, "worst_margin_joint": joint,
+            "min_singularity": float(self.singularity.min()),
+            "max_position_error_m": float(self.position_error.max()),
+            "max_orientation_error_rad": float(self.orientation_error.max()),
+            "max_velocity_ratio": float(self.velocity_ratio.max()),
+            "solver": self.solver, "samples": len(self.joints),
+        }
+
+    def to_dict(self, per_sample: bool = False) -> dict[str, Any]:
+        """JSON-ready form; ``per_sample`` adds the arrays."""
+        out = self.summary() | {"tolerances": asdict(self.tolerances)}
+        if per_sample:
+            for name in ("joints", "position_error", "orientation_error", "margin",
+                         "velocity_ratio", "singularity", "manipulability"):
+                values = np.asarray(getattr(self, name), dtype=object)
+                values[~np.isfinite(getattr(self, name))] = None  # JSON has no inf
+                out[name] = values.tolist()
+        return out
+
+    def to_json(self) -> str:
+        """``to_dict`` as indented JSON."""
+        return json.dumps(self.to_dict(), indent=2)
+
+    def __str__(self) -> str:
+        """One table row."""
+        return format_table(*summary_table([self]))
+
+    def with_joints(self, demo: Demonstration) -> Demonstration:
+        """``demo`` with this report's tracked joint angles as its joints."""
+        return demo.with_(joints=self.joints, robot=self.robot)
+
+
+def summary_table(reports: list[FeasibilityReport]) -> tuple[list[str], list[list[str]]]:
+    """Header and rows of the feasibility table, one row per report."""
+    header = ["demo", "feasible", "worst margin", "min sing.", "max err", "first failure"]
+    rows = []
+    for r in reports:
+        s = r.summary()
+        margin = "inf" if math.isinf(s["worst_margin_rad"]) else \
+            f"{math.degrees(s['worst_margin_rad']):.1f}° {s['worst_margin_joint']}"
+        err = f"{1e3 * s['max_position_error_m']:.2f} mm " \
+              f"{math.degrees(s['max_orientation_error_rad']):.2f}°"
+        fail = "-" if r.feasible else f"row {r.first_failure}: {r.reason}"
+        rows.append([str(r.source or "-"), "yes" if r.feasible else "NO", margin,
+                     f"{s['min_singularity']:.3f}", err, fail])
+    return header, rows
+
+
+def _since(flags: NDArray[np.bool_], row: int) -> int:
+    """First row of the run of True values in ``flags`` that ends at ``row``."""
+    k = row
+    while k > 0 and flags[k - 1]:
+        k -= 1
+    return k
+
+
+def _diagnose(row: int, robot: Robot, angles: F64, vel: F64, tol: Tolerances,
+              ik_margin: float, window: int = 25) -> str:
+    """Why tracking failed at ``row``.
+
+    A joint held at a position limit, a joint at its velocity limit, or the target out of
+    reach. Causes up to ``window`` rows earlier count, since the error grows for a few samples
+    after a joint stops.
+    """
+    slack = ik_margin + tol.at_limit
+    with np.errstate(invalid="ignore"):
+        at_lower = angles - robot.lower <= slack
+        at_upper = robot.upper - angles <= slack
+    saturated = vel >= tol.velocity_ratio
+    rows = range(row, max(-1, row - window), -1)
+    for flags, what in ((at_lower, "lower limit"), (at_upper, "upper limit")):
+        for r in rows:
+            hit = np.flatnonzero(flags[r])
+            if len(hit):
+                k = int(hit[0])
+                return f"{robot.joint_names[k]} at its {what} from row {_since(flags[:, k], r)}"
+    for r in rows:
+        hit = np.flatnonzero(saturated[r])
+        if len(hit):
+            k = int(hit[0])
+            return (f"velocity: {robot.joint_names[k]} at its limit "
+                    f"{robot.velocity[k]:.3g} rad/s from row {_since(saturated[:, k], r)}")
+    return "unreachable: the pose is out of the arm's reach"
+
+
+def initial_angles(ik: DifferentialIK, demo: Demonstration, robot: Robot) -> F64 | None:
+    """Start configuration: the demo's first recorded joints, else IK from home (or None)."""
+    if demo.joints is not None:
+        if demo.joints.shape[1] != robot.nv:
+            raise BadDemonstration("joints", None, f"{demo.joints.shape[1]} joint columns",
+                                   f"{robot.nv} for robot {robot.name}", demo.source)
+        return np.array(demo.joints[0], dtype=float)
+    ik.reset(robot.home)
+    target = robot.to_world(pin.XYZQUATToSE3(np.r_[demo.position[0], demo.orientation[0]]))
+    if ik.solve(target, max_steps=2000):
+        return ik.angles.copy()
+    return None
+
+
+def check_feasibility(
+    demo: Demonstration,
+    robot: str | Robot,
+    q0: F64 | None = None,
+    frame: str | None = None,
+    *,
+    solver: str = "osqp",
+    tolerances: Tolerances | None = None,
+    settings: IKSettings | None = None,
+) -> FeasibilityReport:
+    """Track ``demo``'s poses on ``robot`` and judge whether the arm can execute them.
+
+    Args:
+        demo: The demonstration; its poses are of ``frame``, in the robot's base frame.
+        robot: A :class:`Robot` or a name / TOML path for :func:`load_robot`.
+        q0: Start joint angles [rad] (nv,); default the demo's first recorded joints, else
+            an IK solution for the first pose found from the home configuration.
+        frame: Frame the poses are of (default: the robot's tool frame).
+        solver: QP backend: ``"osqp"`` (native, warm-started) or a qpsolvers name.
+        tolerances: What counts as executing (defaults: 1 mm, 1°, singularity 0.025).
+        settings: IK weights, margins and thresholds.
+
+    Returns:
+        The report, with the tracked joint trajectory and the verdict.
+    """
+    robot = load_robot(robot)
+    tol = tolerances or Tolerances()
+    ik = DifferentialIK(robot, frame, settings, solver)
+    n, nv = len(demo), robot.nv
+    joints = np.zeros((n, nv))
+    pos_err = np.zeros(n)
+    rot_err = np.zeros(n)
+    ratio = np.zeros(n)
+    manip = np.zeros(n)
+    vel = np.zeros((n, nv))
+    failed: list[int] = []
+    reason = ""
+    first: int | None = None
+
+    start = np.asarray(q0, dtype=float) if q0 is not None else initial_angles(ik, demo, robot)
+    targets = np.concatenate((demo.position, demo.orientation), axis=1)
+    base = robot.to_world(pin.SE3.Identity())
+    if start is None:
+        first, reason = 0, "unreachable: no IK solution for the first pose from home"
+        start = ik.angles.copy()
+    margins0 = robot.margins(start)
+    if first is None and (margins0 < 0).any():
+        k = int(np.flatnonzero(margins0 < 0)[0])
+        first, reason = 0, f"{robot.joint_names[k]} outside its limits at row 0"
+    ik.reset(start)
+    joints[0] = start
+    e0 = ik.error(base * pin.XYZQUATToSE3(targets[0]))
+    pos_err[0] = float(np.linalg.norm(e0[:3])) * ik.settings.length_scale
+    rot_err[0] = float(np.linalg.norm(e0[3:]))
+    sv = ik.singular_values
+    ratio[0], manip[0] = float(sv[-1] / sv[0]), float(np.prod(sv))
+    dts = np.diff(demo.time)
+    vmax = robot.velocity
+    for k in range(1, n):
+        dq = ik.step(base * pin.XYZQUATToSE3(targets[k]), float(dts[k - 1]))
+        st = ik.state
+        joints[k] = ik.angles
+        vel[k] = np.abs(dq) / (vmax * dts[k - 1])
+        pos_err[k], rot_err[k] = st.position_error, st.orientation_error
+        ratio[k], manip[k] = st.ratio, st.manipulability
+        if not st.solved:
+            failed.append(k)
+    margin = robot.margins(joints)
+    if first is None:
+        bad_track = (pos_err > tol.position) | (rot_err > tol.orientation)
+        bad_sing = ratio < tol.singular
+        rows = np.flatnonzero(bad_track | bad_sing)
+        if len(rows):
+            first = int(rows[0])
+            if bad_track[first]:
+                reason = _diagnose(first, robot, joints, vel, tol, ik.settings.limit_margin)
+            else:
+                reason = (f"singular: σ_min/σ_max {ratio[first]:.3f} < {tol.singular} "
+                          f"from row {first}")
+    return FeasibilityReport(
+        robot=robot.name, frame=ik.frame, source=demo.source, feasible=first is None,
+        first_failure=first, reason=reason, joint_names=robot.joint_names, joints=joints,
+        position_error=pos_err, orientation_error=rot_err, margin=margin, velocity_ratio=vel,
+        singularity=ratio, manipulability=manip, tolerances=tol, solver=solver,
+        failed_steps=tuple(failed),
+    )

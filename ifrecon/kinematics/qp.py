@@ -1,0 +1,87 @@
+"""Box-constrained QP backends for the differential-IK step: min ½xᵀHx + gᵀx, lo ≤ x ≤ hi.
+
+``osqp`` (default) uses OSQP's own API: the solver is set up once, then each step only
+updates H's values, g and the bounds, and starts warm from the previous solution. Any other
+name is a qpsolvers backend (``daqp``, ``proxqp``, ``quadprog``…), called through
+``qpsolvers.solve_qp`` for comparison.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ifrecon.exceptions import BadParameter, MissingDependency
+
+F64 = NDArray[np.float64]
+
+
+class BoxQP(Protocol):
+    """A reusable solver for one problem size."""
+
+    name: str
+
+    def solve(self, H: F64, g: F64, lo: F64, hi: F64) -> F64 | None:
+        """The minimiser, or None when the solver fails."""
+        ...
+
+
+class OsqpBoxQP:
+    """OSQP through its native API, set up once, updated and warm-started every step."""
+
+    name = "osqp"
+
+    def __init__(self, n: int) -> None:
+        try:
+            import osqp
+            from scipy import sparse
+        except ImportError as err:
+            raise MissingDependency("the osqp IK solver", "robots") from err
+        self._rows, self._cols = np.triu_indices(n)
+        pattern = sparse.csc_matrix(np.triu(np.ones((n, n))))
+        # csc order of the upper triangle: column-major, rows ascending within a column
+        order = np.lexsort((self._rows, self._cols))
+        self._rows, self._cols = self._rows[order], self._cols[order]
+        self._solver = osqp.OSQP()
+        self._solver.setup(
+            P=pattern, q=np.zeros(n), A=sparse.identity(n, format="csc"), l=-np.ones(n),
+            u=np.ones(n), verbose=False, warm_starting=True, polishing=False,
+            eps_abs=1e-7, eps_rel=1e-7, max_iter=4000, check_termination=10,
+        )
+        self._ok = ("solved", "solved inaccurate")
+
+    def solve(self, H: F64, g: F64, lo: F64, hi: F64) -> F64 | None:
+        """Update the problem's numbers and solve it."""
+        self._solver.update(Px=H[self._rows, self._cols], q=g, l=lo, u=hi)
+        res = self._solver.solve(raise_error=False)
+        if res.info.status not in self._ok:
+            return None
+        out: F64 = res.x
+        return out
+
+
+class QpsolversBoxQP:
+    """Any backend of qpsolvers (a new problem every call)."""
+
+    def __init__(self, name: str) -> None:
+        try:
+            import qpsolvers
+        except ImportError as err:
+            raise MissingDependency("qpsolvers IK backends", "robots") from err
+        if name not in qpsolvers.available_solvers:
+            raise BadParameter("solver", name, "osqp or an installed qpsolvers backend: "
+                               f"{', '.join(sorted(qpsolvers.available_solvers))}")
+        self.name = name
+        self._solve = qpsolvers.solve_qp
+
+    def solve(self, H: F64, g: F64, lo: F64, hi: F64) -> F64 | None:
+        """Solve with qpsolvers."""
+        x = self._solve(H, g, lb=lo, ub=hi, solver=self.name)
+        return None if x is None else np.asarray(x, dtype=float)
+
+
+def make_qp(solver: str, n: int) -> BoxQP:
+    """The backend named ``solver`` for problems of ``n`` variables."""
+    return OsqpBoxQP(n) if solver == "osqp" else QpsolversBoxQP(solver)

@@ -1,0 +1,1 @@
+"""Robot configurations shipped with ifrecon (TOML files read at run time)."""

@@ -1,0 +1,153 @@
+import json
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
+
+from ifrecon import save
+from ifrecon.cli import main
+from ifrecon.kinematics.feasibility import check_feasibility
+from ifrecon.kinematics.robot import load_robot
+from tests.kinematics_helpers import demo_from_joints
+
+
+@pytest.fixture(scope="module")
+def xarm():
+    return load_robot("xarm7")
+
+
+@pytest.fixture(scope="module")
+def jaco():
+    return load_robot("jaco2")
+
+
+def _sweep(robot, joint, start_deg, stop_deg, n=400):
+    path = np.tile(robot.home, (n, 1))
+    path[:, joint] = np.radians(np.linspace(start_deg, stop_deg, n))
+    return path
+
+
+def test_a_feasible_path_is_feasible_and_returns_its_joints(xarm):
+    path = _sweep(xarm, 0, 0, 40)
+    report = check_feasibility(demo_from_joints(xarm, path), xarm)
+    assert report.feasible and report.first_failure is None and report.reason == ""
+    assert report.position_error.max() < 1e-4
+    assert (report.margin >= 0).all()
+    # the tracked joints reproduce the poses
+    p, _ = xarm.fk(report.joints[-1])
+    np.testing.assert_allclose(p, xarm.fk(path[-1])[0], atol=1e-4)
+
+
+def test_a_path_beyond_a_joint_limit_fails_at_the_right_row_naming_the_joint(xarm):
+    path = _sweep(xarm, 3, 60, -20)  # joint4's manual limit is -6°
+    demo = demo_from_joints(xarm, path)
+    report = check_feasibility(demo, xarm)
+    assert not report.feasible
+    assert report.reason.startswith("joint4 at its lower limit from row ")
+    crossing = int(np.flatnonzero(np.degrees(path[:, 3]) < -6.0)[0])
+    margin_row = int(np.flatnonzero(np.degrees(path[:, 3]) < -5.0)[0])
+    assert margin_row - 2 <= report.first_failure <= crossing + 5
+    since = int(report.reason.rsplit(" ", 1)[1])
+    assert margin_row - 5 <= since <= report.first_failure
+    # never beyond the limit, whatever the demo asks
+    assert (report.margin >= 0).all()
+
+
+def test_the_wrist_singularity_is_flagged(xarm):
+    path = _sweep(xarm, 5, 30, -30)  # joint6 through 0: joints 5 and 7 align
+    report = check_feasibility(demo_from_joints(xarm, path), xarm)
+    assert not report.feasible and report.reason.startswith("singular")
+    zero = int(np.argmin(np.abs(path[:, 5])))
+    # the redundant arm need not follow the demo's joint path exactly, so it meets the
+    # singular region near, not exactly at, the row where the demo's joint6 crosses 0
+    assert zero - 40 <= report.first_failure <= zero + 40
+    assert report.singularity.min() < 0.025
+    assert report.singularity[0] > 0.05
+
+
+def test_too_fast_a_path_fails_on_velocity(xarm):
+    path = _sweep(xarm, 0, 0, 90, n=20)  # 90° in 0.2 s: 7.9 rad/s > 3.14 rad/s
+    report = check_feasibility(demo_from_joints(xarm, path), xarm)
+    assert not report.feasible
+    assert report.reason.startswith("velocity: joint1 at its limit 3.14 rad/s")
+    assert report.velocity_ratio.max() <= 1 + 1e-9
+
+
+def test_jaco_continuous_joints_wrap_across_pi(jaco):
+    path = np.tile(jaco.home, (300, 1))
+    path[:, 0] = np.radians(np.linspace(150, 210, 300))  # joint 1 passes 180°
+    path[:, 6] = np.radians(np.linspace(-170, -190, 300))  # joint 7 passes -180°
+    demo = demo_from_joints(jaco, path, with_joints=True)
+    report = check_feasibility(demo, jaco)
+    assert report.feasible, report.reason
+    # the redundant arm may share the motion among joints, but joints 1 and 7 carry it
+    # across ±π without a 2π jump: the angles are unwrapped, not folded into (-π, π]
+    assert np.abs(np.diff(report.joints, axis=0)).max() < 0.01
+    assert report.joints[-1, 0] > math.pi + 0.3
+    assert report.joints[-1, 6] < -math.pi - 0.1
+    assert not math.isinf(report.worst_margin[0])
+
+
+def test_start_from_ik_when_no_joints_are_recorded(jaco):
+    path = _sweep(jaco, 1, 208, 190, n=200)
+    report = check_feasibility(demo_from_joints(jaco, path), jaco)
+    assert report.feasible and report.position_error[0] < 1e-4
+
+
+def test_recorded_start_outside_the_limits_fails_at_row_0(xarm):
+    path = _sweep(xarm, 3, -10, 20, n=100)  # starts at joint4 = -10° < -6°
+    report = check_feasibility(demo_from_joints(xarm, path, with_joints=True), xarm)
+    assert not report.feasible and report.first_failure == 0
+    assert report.reason == "joint4 outside its limits at row 0"
+
+
+def test_unreachable_first_pose(xarm):
+    path = _sweep(xarm, 0, 0, 10, n=50)
+    demo = demo_from_joints(xarm, path)
+    demo = demo.with_(position=demo.position + np.array([2.0, 0, 0]))
+    report = check_feasibility(demo, xarm)
+    assert not report.feasible and report.first_failure == 0
+    assert report.reason.startswith("unreachable")
+
+
+def test_report_serialises(xarm):
+    report = check_feasibility(demo_from_joints(xarm, _sweep(xarm, 0, 0, 5, n=20)), xarm)
+    data = json.loads(report.to_json())
+    assert data["feasible"] and data["robot"] == "xarm7" and data["frame"] == "tcp"
+    assert "feasible" in str(report)
+    assert len(report.to_dict(per_sample=True)["joints"]) == 20
+
+
+# ---------------------------------------------------------------- the CLI
+def test_check_cli_exit_statuses(tmp_path, xarm, capsys):
+    good = tmp_path / "good.csv"
+    bad = tmp_path / "bad.csv"
+    save(demo_from_joints(xarm, _sweep(xarm, 0, 0, 20, n=100)), good)
+    save(demo_from_joints(xarm, _sweep(xarm, 3, 60, -20)), bad)
+    assert main(["check", str(good), "--robot", "xarm7"]) == 0
+    assert "yes" in capsys.readouterr().out
+    assert main(["check", str(good), str(bad), "--robot", "xarm7"]) == 3
+    out = capsys.readouterr().out
+    assert "NO" in out and "joint4 at its lower limit" in out
+    assert main(["check", str(good), "--robot", "xarm9"]) == 2
+    assert "Available robots" in capsys.readouterr().err
+    assert main(["check", str(good), "--robot", "xarm7", "--frame", "nose"]) == 2
+    assert "Available frames" in capsys.readouterr().err
+    assert main(["check", str(tmp_path / "none.csv"), "--robot", "xarm7"]) == 2
+
+
+def test_check_cli_json_and_write_joints(tmp_path, xarm, capsys):
+    good = tmp_path / "good.csv"
+    save(demo_from_joints(xarm, _sweep(xarm, 0, 0, 20, n=100)), good)
+    out = tmp_path / "with_joints.csv"
+    assert main(["check", str(good), "--robot", "xarm7", "--json", "--solver", "osqp",
+                 "--write-joints", str(out)]) == 0
+    assert json.loads(capsys.readouterr().out)["feasible"] is True
+    from ifrecon import load
+
+    written = load(out)
+    assert written.joints is not None and written.joints.shape == (100, 7)
+    # the written joints are a valid start: checking the file again passes
+    assert main(["check", str(out), "--robot", "xarm7", "--frame", "tcp"]) == 0

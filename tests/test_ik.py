@@ -1,0 +1,96 @@
+import numpy as np
+import pytest
+
+pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
+
+from ifrecon.kinematics.ik import DifferentialIK, IKSettings
+from ifrecon.kinematics.robot import load_robot, pin
+from ifrecon.kinematics.singularity import singular_task
+
+
+@pytest.fixture(scope="module", params=["xarm7", "jaco2"])
+def robot(request):
+    return load_robot(request.param)
+
+
+def _random_reachable(robot, rng):
+    lo = np.where(robot.continuous, -np.pi, robot.lower + 0.2)
+    hi = np.where(robot.continuous, np.pi, robot.upper - 0.2)
+    # stay near home so the target is reachable from it by local IK
+    return np.clip(robot.home + rng.normal(scale=0.35, size=robot.nv), lo, hi)
+
+
+def test_ik_converges_on_reachable_targets_and_error_decreases(robot):
+    rng = np.random.default_rng(3)
+    ik = DifferentialIK(robot)
+    for _ in range(8):
+        goal = _random_reachable(robot, rng)
+        target = robot.to_world(robot.placement(goal))
+        ik.reset(robot.home)
+        errors = []
+        for _ in range(400):
+            ik.step(target, 0.05)
+            errors.append(ik.state.position_error + 0.3 * ik.state.orientation_error)
+            assert (robot.margins(ik.angles) >= 0).all()
+        assert errors[-1] < 1e-5
+        assert errors[50] < errors[0]
+
+
+def test_steps_respect_velocity_and_position_limits(robot):
+    ik = DifferentialIK(robot)
+    far = robot.to_world(pin.SE3(np.eye(3), np.array([0.0, 0.0, 3.0])))  # out of reach
+    for _ in range(300):
+        dq = ik.step(far, 0.01)
+        assert (np.abs(dq) <= robot.velocity * 0.01 + 1e-12).all()
+        m = robot.margins(ik.angles)
+        assert (m >= IKSettings().limit_margin - 1e-9).all()
+
+
+def test_a_joint_outside_its_margin_is_brought_back_inward():
+    robot = load_robot("xarm7")
+    ik = DifferentialIK(robot)
+    start = robot.home.copy()
+    start[3] = robot.lower[3] + 0.001  # inside the limit, but inside the 1° margin
+    ik.reset(start)
+    target = ik.pose.copy()
+    ik.step(target, 0.01)
+    assert ik.angles[3] > start[3]
+
+
+@pytest.mark.parametrize("solver", ["daqp", "quadprog", "proxqp"])
+def test_qpsolvers_backends_agree_with_native_osqp(solver):
+    pytest.importorskip("qpsolvers")
+    import qpsolvers
+
+    if solver not in qpsolvers.available_solvers:
+        pytest.skip(f"{solver} is not installed")
+    robot = load_robot("xarm7")
+    a, b = DifferentialIK(robot), DifferentialIK(robot, solver=solver)
+    start = a.pose.copy()
+    for k in range(1, 60):
+        target = pin.SE3(start.rotation, start.translation + np.array([0.001 * k, 0, 0]))
+        a.step(target, 0.01)
+        b.step(target, 0.01)
+    np.testing.assert_allclose(a.angles, b.angles, atol=1e-5)
+
+
+def test_jparse_step_is_bounded_and_keeps_useful_directions():
+    rng = np.random.default_rng(0)
+    U, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+    V, _ = np.linalg.qr(rng.normal(size=(7, 7)))
+    s = np.array([1.0, 0.8, 0.6, 0.5, 0.4, 1e-6])
+    J = (U * s) @ V[:6]
+    e = U @ np.ones(6)
+    task = singular_task(J, e, 0.1)
+    assert task.singular and task.ratio < 1e-5
+    dq = np.linalg.lstsq(task.jacobian, task.target, rcond=None)[0]
+    assert np.linalg.norm(dq) < 100  # plain pinv would give ~1e6
+    # the well-conditioned components of the motion are kept
+    np.testing.assert_allclose((U.T @ (J @ dq))[:5], 1.0, atol=1e-6)
+
+
+def test_unknown_solver_is_rejected():
+    from ifrecon.exceptions import BadParameter
+
+    with pytest.raises(BadParameter, match="solver"):
+        DifferentialIK(load_robot("xarm7"), solver="gurobi-x")
