@@ -108,4 +108,36 @@ def merge_segments(s1: Segment, s2: Segment, frame: str = "base") -> Segment:
         g=g2.copy(),
         c=reconcile(c1, c2),
         first=s1.first,
+        parts=(s1, s2),
+    )
+
+
+def _rows_at(seg: Segment, steps: int) -> int:
+    """How many of a segment's raw rows belong to its first ``steps`` steps (by fraction)."""
+    return round(len(seg.rows) * steps / max(seg.steps, 1))
+
+
+def head(seg: Segment, steps: int) -> Segment:
+    """The first ``steps`` steps of a segment: path points 0 … steps.
+
+    Together with :func:`tail` at the same ``steps`` it covers the segment exactly: the tail's
+    entry is the head's last point. Raw rows are shared out by fraction (for reporting).
+    """
+    cut = slice(0, steps + 1)
+    r = _rows_at(seg, steps)
+    return Segment(
+        rows=seg.rows[:r], modes=seg.modes, dims=seg.dims, short=seg.short, t=seg.t[cut],
+        p=seg.p[cut], q=seg.q[cut], g=seg.g[cut], c=None if seg.c is None else seg.c[cut],
+        first=seg.first, joints=None if seg.joints is None else seg.joints[cut],
+    )
+
+
+def tail(seg: Segment, steps: int) -> Segment:
+    """The segment after its first ``steps`` steps: path points steps … n."""
+    cut = slice(steps, None)
+    r = _rows_at(seg, steps)
+    return Segment(
+        rows=seg.rows[r:], modes=seg.modes, dims=seg.dims, short=seg.short, t=seg.t[cut],
+        p=seg.p[cut], q=seg.q[cut], g=seg.g[cut], c=None if seg.c is None else seg.c[cut],
+        first=False, joints=None if seg.joints is None else seg.joints[cut],
     )

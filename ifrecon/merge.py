@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, field
-from typing import Literal, Protocol
+from typing import Any, Literal, Protocol
 
 from ifrecon.compose import merge_segments
 from ifrecon.constraints import Constraint, violations
@@ -33,17 +33,24 @@ class MergeOutcome:
             ``"split"`` (the pair replaced by ``segments``, at least one of them merged).
         segments: What replaces the pair, in time order.
         reason: Why a merge was rejected or split (empty when accepted).
+        detail: Structured facts behind the reason (joint, sample, measure…), JSON-ready.
     """
 
     decision: Decision
     segments: tuple[Segment, ...]
     reason: str = ""
+    detail: dict[str, Any] = field(default_factory=dict)
 
 
 class Merger(Protocol):
-    """Decides one candidate merge of two consecutive unconstrained segments."""
+    """Decides one candidate merge of two consecutive unconstrained segments.
 
-    def __call__(self, left: Segment, right: Segment) -> MergeOutcome:
+    ``before`` is the segment that precedes ``left`` in the reconstruction so far (None for
+    the first), so that a robot-aware merger knows the joint state the pair starts from.
+    """
+
+    def __call__(self, left: Segment, right: Segment, before: Segment | None = None
+                 ) -> MergeOutcome:
         """Merge, reject or split the pair ``(left, right)``."""
         ...
 
@@ -54,7 +61,8 @@ class PaperMerger:
 
     frame: str = "base"
 
-    def __call__(self, left: Segment, right: Segment) -> MergeOutcome:
+    def __call__(self, left: Segment, right: Segment, before: Segment | None = None
+                 ) -> MergeOutcome:
         """Accept the candidate and return the composed segment."""
         return MergeOutcome("accepted", (merge_segments(left, right, self.frame),))
 
@@ -70,6 +78,7 @@ class MergeRecord:
         decision: The merger's decision.
         reason: The merger's reason (empty when accepted).
         result: ``describe()`` of the segments that replaced the pair.
+        detail: Structured facts behind the reason (joint, sample, measure…), JSON-ready.
     """
 
     pass_index: int
@@ -78,11 +87,13 @@ class MergeRecord:
     decision: Decision
     reason: str
     result: tuple[str, ...]
+    detail: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, object]:
         """JSON-ready form."""
         return {"pass": self.pass_index, "left": self.left, "right": self.right,
-                "decision": self.decision, "reason": self.reason, "result": list(self.result)}
+                "decision": self.decision, "reason": self.reason, "result": list(self.result),
+                "detail": self.detail}
 
 
 @dataclass
@@ -96,6 +107,7 @@ class MergeResult:
         rejected: For each final segment, the rejection reason on its boundary with the next
             one, or "" when no merge across it was rejected.
         passes: Number of passes the loop ran.
+        vetoed: Every pair kept apart, keyed by ``(id(a), id(b))``: (a, b, reason).
     """
 
     segments: list[Segment]
@@ -103,6 +115,7 @@ class MergeResult:
     log: list[MergeRecord] = field(default_factory=list)
     rejected: list[str] = field(default_factory=list)
     passes: int = 0
+    vetoed: dict[tuple[int, int], tuple[Segment, Segment, str]] = field(default_factory=dict)
 
 
 def apply_constraints(segments: list[Segment], constraints: tuple[Constraint, ...],
@@ -141,15 +154,20 @@ def apply_constraints(segments: list[Segment], constraints: tuple[Constraint, ..
                 out.append(left)
                 i += 1
                 continue
-            outcome = merger(left, right)
+            outcome = merger(left, right, before=out[-1] if out else None)
             log.append(MergeRecord(passes, left.describe(), right.describe(), outcome.decision,
-                                   outcome.reason, tuple(s.describe() for s in outcome.segments)))
+                                   outcome.reason, tuple(s.describe() for s in outcome.segments),
+                                   outcome.detail))
             out.extend(outcome.segments)
             if outcome.decision == "rejected":
                 vetoed[(id(left), id(right))] = (left, right, outcome.reason)
                 out.pop()
                 i += 1  # the right segment may still merge with its other neighbour
                 continue
+            if outcome.decision == "split":  # the split's own boundaries are final
+                pieces = outcome.segments
+                for a, b in itertools.pairwise(pieces):
+                    vetoed[(id(a), id(b))] = (a, b, outcome.reason)
             changed = True
             i += 2
         current = out
@@ -157,4 +175,4 @@ def apply_constraints(segments: list[Segment], constraints: tuple[Constraint, ..
         vetoed[(id(a), id(b))][2] if (id(a), id(b)) in vetoed else ""
         for a, b in itertools.pairwise(current)
     ] + [""]
-    return MergeResult(current, [blocked(s) for s in current], log, rejected, passes)
+    return MergeResult(current, [blocked(s) for s in current], log, rejected, passes, vetoed)

@@ -9,8 +9,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon.constraints import Constraint, EnvironmentConstraint, ShortConstraint, TaskConstraint
+from ifrecon.constraints import (
+    Constraint,
+    EnvironmentConstraint,
+    ShortConstraint,
+    TaskConstraint,
+    violations,
+)
 from ifrecon.demonstration import Demonstration
+from ifrecon.exceptions import BadParameter
 from ifrecon.interface import DIMENSIONS, Interface, load_interface
 from ifrecon.merge import Merger, MergeRecord, PaperMerger, apply_constraints
 from ifrecon.params import ReconstructionParams
@@ -90,6 +97,8 @@ class Reconstruction:
         dropped: Raw ranges of motionless segments shorter than ε that were dropped.
         passes: Passes of Algorithm 2.
         params: Parameters used.
+        feasibility: With a robot: the final check of the lifted demonstration on it.
+        raw_feasibility: With a robot: the check of the raw demonstration.
     """
 
     raw: Demonstration
@@ -103,6 +112,8 @@ class Reconstruction:
     dropped: tuple[tuple[int, int], ...]
     passes: int
     params: ReconstructionParams
+    feasibility: Any = None
+    raw_feasibility: Any = None
 
     def count(self, decision: str) -> int:
         """Number of candidate merges with the given decision."""
@@ -123,6 +134,8 @@ class Reconstruction:
             "segments": [s.to_dict() for s in self.segments],
             "boundaries": [b.to_dict() for b in self.boundaries],
             "log": [r.to_dict() for r in self.log],
+            "robot": None if self.feasibility is None else {
+                "raw": self.raw_feasibility.summary(), "lifted": self.feasibility.summary()},
         }
 
     def to_json(self) -> str:
@@ -147,9 +160,21 @@ class Reconstruction:
              ",".join(map(str, s.modes)), ",".join(s.dimensions), ",".join(s.constraints) or "-"]
             for s in self.segments
         ]
-        return head + format_table(
+        text = head + format_table(
             ["#", "lifted rows", "raw rows", "modes", "dims", "constraints"], rows
         )
+        decided = [r for r in self.log if r.decision != "accepted"]
+        if decided:
+            text += "\nMerges not accepted:\n" + format_table(
+                ["pass", "candidate", "decision", "reason"],
+                [[str(r.pass_index or "final"), f"{r.left} + {r.right}".rstrip(" +"),
+                  r.decision, r.reason] for r in decided])
+        if self.feasibility is not None:
+            for label, rep in (("raw", self.raw_feasibility), ("lifted", self.feasibility)):
+                verdict = "feasible" if rep.feasible else \
+                    f"INFEASIBLE from row {rep.first_failure}: {rep.reason}"
+                text += f"{label} on {rep.robot}: {verdict}\n"
+        return text
 
 
 def default_constraints(params: ReconstructionParams) -> tuple[Constraint, ...]:
@@ -206,6 +231,11 @@ def reconstruct(
     params: ReconstructionParams | None = None,
     constraints: tuple[Constraint, ...] | None = None,
     merger: Merger | None = None,
+    robot: Any = None,
+    scene: Any = None,
+    frame: str | None = None,
+    solver: str = "osqp",
+    tolerances: Any = None,
     **overrides: Any,
 ) -> Reconstruction:
     """Lift a demonstration into the robot's full control space (the paper's Algorithms 1–4).
@@ -218,12 +248,23 @@ def reconstruct(
         constraints: Checks that keep segments as demonstrated; default: the paper's
             environment (clearance < δ) and task (gripper change) constraints. Segments flagged
             short by Algorithm 1 are always kept.
-        merger: Decides candidate merges; default :class:`~ifrecon.merge.PaperMerger`.
+        merger: Decides candidate merges; default :class:`~ifrecon.merge.PaperMerger`, or
+            with ``robot`` the :class:`~ifrecon.kinematics.merger.KinematicMerger`.
+        robot: None (the paper's algorithm), or a robot name / TOML path /
+            :class:`~ifrecon.Robot`: every candidate merge is then tracked on the arm and
+            accepted, split or rejected, and the output carries the joints that execute it.
+        scene: With a robot, a scene file or :class:`~ifrecon.kinematics.scene.Scene`:
+            clearance is computed from it for the tool and the arm's links, merges that come
+            closer than δ are split or rejected, and the output's clearance is recomputed.
+        frame: With a robot, the frame the demonstration's poses are of (default: the
+            robot's tool frame).
+        solver: With a robot, the IK's QP backend.
+        tolerances: With a robot, :class:`~ifrecon.Tolerances` of the feasibility checks.
         **overrides: Fields of :class:`ReconstructionParams` to change (``epsilon=50``...).
 
     Returns:
-        The lifted demonstration with its segments, boundaries and merge log. Its joints are
-        None: joint angles of a lifted path come from the robot-aware stage.
+        The lifted demonstration with its segments, boundaries and merge log. Without a
+        robot its joints are None (a lifted path's joint angles are not guessed).
     """
     if interface is not None:
         iface = load_interface(interface)
@@ -233,23 +274,53 @@ def reconstruct(
     checks = (ShortConstraint(),) + (
         default_constraints(params) if constraints is None else tuple(constraints)
     )
+    raw = demo
+    stage = None
+    if robot is not None:
+        from ifrecon.kinematics.lifting import RobotStage
+
+        stage = RobotStage(robot, demo, frame=frame, scene=scene, delta=params.delta,
+                           rotation_frame=demo.interface.frame, tolerances=tolerances,
+                           solver=solver)
+        demo = stage.prepared
+        merger = merger or stage.merger
+    elif scene is not None:
+        raise BadParameter("scene", scene, "a robot as well: clearance to a scene needs the "
+                           "arm's geometry (pass robot=)")
     seg = segment_by_mode(demo, params)
     result = apply_constraints(seg.segments, checks, merger or PaperMerger(demo.interface.frame))
-    lifted, seg_of, starts = _assemble(demo, result.segments)
+    segments, log, vetoed = result.segments, list(result.log), dict(result.vetoed)
+    feasibility = None
+    if stage is not None:
+        def assemble(segs: list[Segment]) -> tuple[Demonstration, NDArray[np.int64]]:
+            d, of, _ = _assemble(demo, segs)
+            return d, of
+
+        segments, lifted, feasibility, extra, more = stage.finalize(segments, assemble)
+        log += extra
+        vetoed.update(more)
+        _, seg_of, starts = _assemble(demo, segments)
+    else:
+        lifted, seg_of, starts = _assemble(demo, segments)
+    reasons = [violations(s, checks) for s in segments]
     stops = [*starts[1:], len(lifted)]
     summaries = tuple(
         SegmentSummary(i, 0 if i == 0 else starts[i], stops[i], tuple(s.ranges), s.modes,
-                       s.dimension_names, result.reasons[i])
-        for i, s in enumerate(result.segments)
+                       s.dimension_names, reasons[i])
+        for i, s in enumerate(segments)
     )
     boundaries = []
-    for i in range(1, len(result.segments)):
-        reasons = tuple(dict.fromkeys(result.reasons[i - 1] + result.reasons[i]))
-        if result.rejected[i - 1]:
-            reasons += (f"interface-preserved: {result.rejected[i - 1]}",)
-        boundaries.append(Boundary(starts[i], int(result.segments[i].rows[0]), reasons))
+    for i in range(1, len(segments)):
+        why = tuple(dict.fromkeys(reasons[i - 1] + reasons[i]))
+        key = (id(segments[i - 1]), id(segments[i]))
+        if key in vetoed:
+            why += (f"interface-preserved: {vetoed[key][2]}",)
+        row = int(segments[i].rows[0]) if len(segments[i].rows) else -1
+        boundaries.append(Boundary(starts[i], row, why))
     return Reconstruction(
-        raw=demo, demo=lifted, segments=summaries, boundaries=tuple(boundaries),
-        log=tuple(result.log), segment_of=seg_of, initial_segments=len(seg.segments),
+        raw=raw, demo=lifted, segments=summaries, boundaries=tuple(boundaries),
+        log=tuple(log), segment_of=seg_of, initial_segments=len(seg.segments),
         cycling=seg.cycling, dropped=tuple(seg.dropped), passes=result.passes, params=params,
+        feasibility=feasibility,
+        raw_feasibility=None if stage is None else stage.raw_report,
     )

@@ -54,6 +54,10 @@ class Segment:
         c: Path clearances [m] (n+1,), or None.
         first: True for the demonstration's first segment, whose entry is its own first
             sample (raw sample 0) rather than the previous segment's last.
+        joints: Joint angles [rad] along the path (n+1, nv), when a robot-aware stage has
+            tracked it (or the demonstration recorded them); else None.
+        parts: The segments this one was composed from (empty for a raw segment), so that a
+            later stage can take a merge back.
     """
 
     rows: NDArray[np.int64]
@@ -66,6 +70,8 @@ class Segment:
     g: F64
     c: F64 | None
     first: bool = False
+    joints: F64 | None = None
+    parts: tuple[Segment, ...] = ()
 
     @property
     def steps(self) -> int:
@@ -161,6 +167,7 @@ def make_segment(demo: Demonstration, entry: int, rows: NDArray[np.int64], short
         rows=rows, modes=(mode,), dims=np.asarray(demo.mask[rows].any(axis=0)), short=short,
         t=demo.time[idx], p=demo.position[idx], q=demo.orientation[idx], g=demo.gripper[idx],
         c=None if demo.clearance is None else demo.clearance[idx], first=first,
+        joints=None if demo.joints is None else demo.joints[idx],
     )
 
 

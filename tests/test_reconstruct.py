@@ -111,7 +111,7 @@ def test_custom_constraint_is_honoured():
 
 
 def test_a_merger_can_reject_and_the_pair_stays_sequential():
-    def never(left, right):
+    def never(left, right, before=None):
         return MergeOutcome("rejected", (left, right), "joint4 beyond its limit at sample 7")
 
     d = runs([(1, 150, {"vx": 1e-3}), (2, 150, {"vy": 1e-3}), (3, 150, {"vz": 1e-3})])
@@ -122,21 +122,22 @@ def test_a_merger_can_reject_and_the_pair_stays_sequential():
     np.testing.assert_array_equal(rec.demo.position, d.position)
 
 
-def test_a_merger_can_split():
-    from ifrecon.compose import merge_segments
+def test_a_merger_can_split_and_the_split_boundary_stays():
+    from ifrecon.compose import head, merge_segments, tail
 
-    calls = []
-
-    def once(left, right):
-        calls.append(1)
-        if len(calls) == 1:
-            return MergeOutcome("split", (left, right), "kept apart")
-        return MergeOutcome("accepted", (merge_segments(left, right),))
+    def half(left, right, before=None):
+        k = right.steps // 2
+        return MergeOutcome("split", (merge_segments(left, head(right, k)), tail(right, k)),
+                            "second half kept apart")
 
     d = runs([(1, 150, {"vx": 1e-3}), (2, 150, {"vy": 1e-3})])
-    rec = reconstruct(d, merger=once)
-    assert [r.decision for r in rec.log] == ["split", "accepted"]
-    _invariants(rec)
+    rec = reconstruct(d, merger=half)
+    assert [r.decision for r in rec.log] == ["split"]
+    assert len(rec.segments) == 2
+    assert rec.boundaries[0].reasons == ("interface-preserved: second half kept apart",)
+    _block_ends_match(rec)
+    np.testing.assert_allclose(rec.demo.position[-1], d.position[-1], atol=TOL)
+    assert rec.demo.duration < d.duration
 
 
 def test_passes_grow_logarithmically():

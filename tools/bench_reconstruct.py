@@ -12,8 +12,9 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+from typing import Any
 
-from ifrecon import reconstruct
+from ifrecon import Demonstration, reconstruct
 from ifrecon.constraints import ShortConstraint
 from ifrecon.merge import PaperMerger, apply_constraints
 from ifrecon.params import ReconstructionParams
@@ -24,16 +25,23 @@ from ifrecon.synthetic import staircase
 DIMS = ("vx", "vy", "vz", "wx", "wy", "wz")
 
 
-def benchmark_demo():
-    """40 one-axis moves of about 1.5 s each, a gripper action every 10 moves: 60 s."""
+def benchmark_demo(linear: float = 0.09, angular: float = 0.45, **kwargs: Any
+                   ) -> Demonstration:
+    """40 one-axis moves of about 1.5 s each, a gripper action every 10 moves: 60 s.
+
+    Args:
+        linear: Length of each translation [m].
+        angular: Angle of each rotation [rad].
+        **kwargs: Passed to :func:`ifrecon.synthetic.staircase` (e.g. the start pose).
+    """
     moves = []
     for k in range(40):
         if k % 10 == 9:
             moves.append({"g": float((k // 10) % 2 == 0)})
             continue
         d = DIMS[k % 6]
-        moves.append({d: (0.09 if d[0] == "v" else 0.45) * (1 if k % 4 < 2 else -1)})
-    return staircase(moves, "sip-puff", pause=20)
+        moves.append({d: (linear if d[0] == "v" else angular) * (1 if k % 4 < 2 else -1)})
+    return staircase(moves, "sip-puff", pause=20, **kwargs)
 
 
 def median_time(fn, repeat: int) -> float:

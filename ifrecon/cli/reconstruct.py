@@ -24,6 +24,14 @@ def add_parser(sub: Any) -> None:
     p.add_argument("-o", "--output", metavar="OUT", required=True,
                    help="output file (.csv or .npz), or a directory when IN is one")
     add_reconstruction_args(p)
+    p.add_argument("--robot", metavar="xarm7|jaco2|NAME|FILE.toml",
+                   help="make the lift kinematics-aware: every merge is tracked on this arm and "
+                   "accepted, split or rejected; OUT gets the joint angles that execute it")
+    p.add_argument("--frame", metavar="NAME",
+                   help="with --robot: frame the demonstration poses are of (default: tool)")
+    p.add_argument("--scene", metavar="FILE",
+                   help="with --robot: obstacles (TOML or JSON); merges must keep clearance δ")
+    p.add_argument("--solver", default="osqp", help="with --robot: the IK's QP backend")
     p.add_argument("--json", action="store_true", help="print the summaries as JSON")
     p.set_defaults(run=run)
 
@@ -31,6 +39,20 @@ def add_parser(sub: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     """Execute the command."""
     params = params_from(args)
+    if (args.frame or args.scene) and not args.robot:
+        raise BadInput("--frame and --scene need --robot")
+    robot = None
+    if args.robot:
+        from ifrecon.kinematics.robot import load_robot
+
+        robot = load_robot(args.robot)
+        if args.frame:
+            robot.frame_id(args.frame)
+    scene = None
+    if args.scene:
+        from ifrecon.kinematics.scene import load_scene
+
+        scene = load_scene(args.scene)
     files = input_files([args.input])
     out = Path(args.output)
     many = Path(args.input).is_dir()
@@ -39,7 +61,8 @@ def run(args: argparse.Namespace) -> int:
     summaries: list[dict[str, Any]] = []
     for path in progress(files, "reconstruct"):
         demo = load(path, args.interface)
-        rec = reconstruct(demo, params=params)
+        rec = reconstruct(demo, params=params, robot=robot, scene=scene, frame=args.frame,
+                          solver=args.solver)
         target = out / path.name if many else out
         save(rec.demo, target)
         if args.json:

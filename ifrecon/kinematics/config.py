@@ -9,6 +9,7 @@ A configuration is a TOML file (the shipped ones are in the repository's ``robot
     tool_frame = "tcp"              # default frame of the demonstration poses
     limits_source = "..."           # where the limits come from (free text, optional)
     description = "..."             # optional
+    tool_radius = 0.04              # [m] radius of the tool capsule for clearance (default)
 
     [tool]                          # optional: add a frame (e.g. the gripper's TCP)
     name = "tcp"
@@ -85,6 +86,7 @@ class RobotConfig:
     description: str = ""
     limits_source: str = ""
     path: str = ""
+    tool_radius: float = 0.04
 
 
 def _number(path: str, where: str, value: Any) -> float:
@@ -107,7 +109,7 @@ def parse_config(data: dict[str, Any], path: str) -> RobotConfig:
     if missing:
         raise BadRobotConfig(path, f"missing keys {missing}; a configuration needs "
                              f"{', '.join(required)}")
-    known = set(required) | {"tool", "description", "limits_source"}
+    known = set(required) | {"tool", "description", "limits_source", "tool_radius"}
     unknown = sorted(set(data) - known)
     if unknown:
         raise BadRobotConfig(path, f"unknown keys {unknown}; expected {', '.join(sorted(known))}")
@@ -153,6 +155,7 @@ def parse_config(data: dict[str, Any], path: str) -> RobotConfig:
         flange_frame=str(data["flange_frame"]), tool_frame=str(data["tool_frame"]),
         joints=tuple(joints), tool=tool, description=str(data.get("description", "")),
         limits_source=str(data.get("limits_source", "")), path=path,
+        tool_radius=_number(path, "tool_radius", data.get("tool_radius", 0.04)),
     )
 
 

@@ -171,33 +171,151 @@ def _since(flags: NDArray[np.bool_], row: int) -> int:
     return k
 
 
-def _diagnose(row: int, robot: Robot, angles: F64, vel: F64, tol: Tolerances,
-              ik_margin: float, window: int = 25) -> str:
+@dataclass(frozen=True)
+class Failure:
+    """Why and where a tracked path fails.
+
+    Attributes:
+        row: Index of the first failing sample of the path.
+        kind: ``"limit"``, ``"velocity"``, ``"singular"``, ``"unreachable"`` or ``"outside"``
+            (the start configuration lies outside the limits).
+        reason: A sentence naming the joint, the row and the measure.
+        joint: The joint involved, if any.
+        measure: The quantity that failed: margin [rad], velocity ratio, σ_min/σ_max or the
+            tracking error [m].
+    """
+
+    row: int
+    kind: str
+    reason: str
+    joint: str | None = None
+    measure: float = math.nan
+
+
+@dataclass
+class Tracking:
+    """Per-sample record of one IK tracking run (arrays have one row per tracked sample).
+
+    Attributes:
+        joints: Joint angles [rad] (n, nv).
+        position_error: [m] (n,).
+        orientation_error: [rad] (n,).
+        ratio: σ_min/σ_max of the scaled Jacobian (n,).
+        manipulability: ∏σᵢ of the scaled Jacobian (n,).
+        velocity_ratio: |θ̇| / θ̇_max (n, nv).
+        failed_steps: Rows where the QP solver failed (a clipped fallback step was taken).
+        complete: False when tracking stopped early at a failure.
+    """
+
+    joints: F64
+    position_error: F64
+    orientation_error: F64
+    ratio: F64
+    manipulability: F64
+    velocity_ratio: F64
+    failed_steps: list[int]
+    complete: bool = True
+
+
+def track(ik: DifferentialIK, start: F64, position: F64, orientation: F64, time: F64,
+          stop_at: Tolerances | None = None) -> Tracking:
+    """Track poses (base frame) of ``ik.frame`` from joint angles ``start``.
+
+    Args:
+        ik: The IK stage; it is reset to ``start``.
+        start: Joint angles [rad] (nv,) at sample 0.
+        position: Target positions [m] (n, 3).
+        orientation: Target quaternions (x, y, z, w) (n, 4).
+        time: Sample times [s] (n,).
+        stop_at: When given, stop at the first sample that fails these tolerances.
+    """
+    robot = ik.robot
+    n, nv = len(position), robot.nv
+    joints = np.zeros((n, nv))
+    pos_err, rot_err = np.zeros(n), np.zeros(n)
+    ratio, manip = np.zeros(n), np.zeros(n)
+    vel = np.zeros((n, nv))
+    failed: list[int] = []
+    base = robot.to_world(pin.SE3.Identity())
+    targets = np.concatenate((position, orientation), axis=1)
+    ik.reset(start)
+    joints[0] = start
+    e0 = ik.error(base * pin.XYZQUATToSE3(targets[0]))
+    pos_err[0] = float(np.linalg.norm(e0[:3])) * ik.settings.length_scale
+    rot_err[0] = float(np.linalg.norm(e0[3:]))
+    sv = ik.singular_values
+    ratio[0], manip[0] = float(sv[-1] / sv[0]), float(np.prod(sv))
+    dts = np.diff(time)
+    vmax = robot.velocity
+    st = ik.state
+    done = n
+    for k in range(1, n):
+        dq = ik.step(base * pin.XYZQUATToSE3(targets[k]), float(dts[k - 1]))
+        joints[k] = ik.angles
+        vel[k] = np.abs(dq) / (vmax * dts[k - 1])
+        pos_err[k], rot_err[k] = st.position_error, st.orientation_error
+        ratio[k], manip[k] = st.ratio, st.manipulability
+        if not st.solved:
+            failed.append(k)
+        if stop_at is not None and (st.position_error > stop_at.position
+                                    or st.orientation_error > stop_at.orientation
+                                    or st.ratio < stop_at.singular):
+            done = k + 1
+            break
+    cut = slice(0, done)
+    return Tracking(joints[cut], pos_err[cut], rot_err[cut], ratio[cut], manip[cut], vel[cut],
+                    failed, done == n)
+
+
+def judge(tr: Tracking, robot: Robot, tol: Tolerances, ik_margin: float) -> Failure | None:
+    """The first failing sample of a tracking run and why, or None if it executes."""
+    bad_track = (tr.position_error > tol.position) | (tr.orientation_error > tol.orientation)
+    bad_sing = tr.ratio < tol.singular
+    rows = np.flatnonzero(bad_track | bad_sing)
+    if not len(rows):
+        return None
+    first = int(rows[0])
+    if not bad_track[first]:
+        return Failure(first, "singular", f"singular: σ_min/σ_max {tr.ratio[first]:.3f} < "
+                       f"{tol.singular} from row {first}", None, float(tr.ratio[first]))
+    return _diagnose(first, robot, tr, tol, ik_margin)
+
+
+def _diagnose(row: int, robot: Robot, tr: Tracking, tol: Tolerances, ik_margin: float,
+              window: int = 25) -> Failure:
     """Why tracking failed at ``row``.
 
     A joint held at a position limit, a joint at its velocity limit, or the target out of
     reach. Causes up to ``window`` rows earlier count, since the error grows for a few samples
     after a joint stops.
     """
+    angles, vel = tr.joints, tr.velocity_ratio
     slack = ik_margin + tol.at_limit
     with np.errstate(invalid="ignore"):
         at_lower = angles - robot.lower <= slack
         at_upper = robot.upper - angles <= slack
     saturated = vel >= tol.velocity_ratio
     rows = range(row, max(-1, row - window), -1)
+    margins = robot.margins(angles)
     for flags, what in ((at_lower, "lower limit"), (at_upper, "upper limit")):
         for r in rows:
             hit = np.flatnonzero(flags[r])
             if len(hit):
                 k = int(hit[0])
-                return f"{robot.joint_names[k]} at its {what} from row {_since(flags[:, k], r)}"
+                name = robot.joint_names[k]
+                return Failure(row, "limit",
+                               f"{name} at its {what} from row {_since(flags[:, k], r)}",
+                               name, float(margins[r, k]))
     for r in rows:
         hit = np.flatnonzero(saturated[r])
         if len(hit):
             k = int(hit[0])
-            return (f"velocity: {robot.joint_names[k]} at its limit "
-                    f"{robot.velocity[k]:.3g} rad/s from row {_since(saturated[:, k], r)}")
-    return "unreachable: the pose is out of the arm's reach"
+            name = robot.joint_names[k]
+            return Failure(row, "velocity", f"velocity: {name} at its limit "
+                           f"{robot.velocity[k]:.3g} rad/s from row {_since(saturated[:, k], r)}",
+                           name, float(vel[r, k]))
+    return Failure(row, "unreachable", "unreachable: the pose is out of the arm's reach",
+                   None, float(tr.position_error[row]))
 
 
 def initial_angles(ik: DifferentialIK, demo: Demonstration, robot: Robot) -> F64 | None:
@@ -242,61 +360,27 @@ def check_feasibility(
     robot = load_robot(robot)
     tol = tolerances or Tolerances()
     ik = DifferentialIK(robot, frame, settings, solver)
-    n, nv = len(demo), robot.nv
-    joints = np.zeros((n, nv))
-    pos_err = np.zeros(n)
-    rot_err = np.zeros(n)
-    ratio = np.zeros(n)
-    manip = np.zeros(n)
-    vel = np.zeros((n, nv))
-    failed: list[int] = []
-    reason = ""
-    first: int | None = None
-
+    failure: Failure | None = None
     start = np.asarray(q0, dtype=float) if q0 is not None else initial_angles(ik, demo, robot)
-    targets = np.concatenate((demo.position, demo.orientation), axis=1)
-    base = robot.to_world(pin.SE3.Identity())
     if start is None:
-        first, reason = 0, "unreachable: no IK solution for the first pose from home"
+        failure = Failure(0, "unreachable",
+                          "unreachable: no IK solution for the first pose from home")
         start = ik.angles.copy()
     margins0 = robot.margins(start)
-    if first is None and (margins0 < 0).any():
+    if failure is None and (margins0 < 0).any():
         k = int(np.flatnonzero(margins0 < 0)[0])
-        first, reason = 0, f"{robot.joint_names[k]} outside its limits at row 0"
-    ik.reset(start)
-    joints[0] = start
-    e0 = ik.error(base * pin.XYZQUATToSE3(targets[0]))
-    pos_err[0] = float(np.linalg.norm(e0[:3])) * ik.settings.length_scale
-    rot_err[0] = float(np.linalg.norm(e0[3:]))
-    sv = ik.singular_values
-    ratio[0], manip[0] = float(sv[-1] / sv[0]), float(np.prod(sv))
-    dts = np.diff(demo.time)
-    vmax = robot.velocity
-    for k in range(1, n):
-        dq = ik.step(base * pin.XYZQUATToSE3(targets[k]), float(dts[k - 1]))
-        st = ik.state
-        joints[k] = ik.angles
-        vel[k] = np.abs(dq) / (vmax * dts[k - 1])
-        pos_err[k], rot_err[k] = st.position_error, st.orientation_error
-        ratio[k], manip[k] = st.ratio, st.manipulability
-        if not st.solved:
-            failed.append(k)
-    margin = robot.margins(joints)
-    if first is None:
-        bad_track = (pos_err > tol.position) | (rot_err > tol.orientation)
-        bad_sing = ratio < tol.singular
-        rows = np.flatnonzero(bad_track | bad_sing)
-        if len(rows):
-            first = int(rows[0])
-            if bad_track[first]:
-                reason = _diagnose(first, robot, joints, vel, tol, ik.settings.limit_margin)
-            else:
-                reason = (f"singular: σ_min/σ_max {ratio[first]:.3f} < {tol.singular} "
-                          f"from row {first}")
+        failure = Failure(0, "outside", f"{robot.joint_names[k]} outside its limits at row 0",
+                          robot.joint_names[k], float(margins0[k]))
+    tr = track(ik, start, demo.position, demo.orientation, demo.time)
+    if failure is None:
+        failure = judge(tr, robot, tol, ik.settings.limit_margin)
     return FeasibilityReport(
-        robot=robot.name, frame=ik.frame, source=demo.source, feasible=first is None,
-        first_failure=first, reason=reason, joint_names=robot.joint_names, joints=joints,
-        position_error=pos_err, orientation_error=rot_err, margin=margin, velocity_ratio=vel,
-        singularity=ratio, manipulability=manip, tolerances=tol, solver=solver,
-        failed_steps=tuple(failed),
+        robot=robot.name, frame=ik.frame, source=demo.source, feasible=failure is None,
+        first_failure=None if failure is None else failure.row,
+        reason="" if failure is None else failure.reason, joint_names=robot.joint_names,
+        joints=tr.joints, position_error=tr.position_error,
+        orientation_error=tr.orientation_error, margin=robot.margins(tr.joints),
+        velocity_ratio=tr.velocity_ratio, singularity=tr.ratio,
+        manipulability=tr.manipulability, tolerances=tol, solver=solver,
+        failed_steps=tuple(tr.failed_steps),
     )

@@ -1,0 +1,158 @@
+"""The robot-aware merger: every candidate merge is tracked on the arm before it is accepted.
+
+:class:`KinematicMerger` plugs into Algorithm 2 (:func:`ifrecon.merge.apply_constraints`).
+For a candidate pair (L, R) it composes the pair (Algorithm 4), tracks the merged path with
+the IK stage from the joint state at which it begins in the reconstruction so far (the end of
+the segment before L), and checks joint position and velocity limits, singularity and —
+with a scene — clearance to the obstacles. Then:
+
+* **accepted** — the merged segment executes;
+* **split** — it does not, so only the part the arm can execute is composed. Two shapes keep
+  the exact end pose: compose all of L with the first part of R, then the rest of R
+  (``[L ⊕ R₁, R₂]``); or the first part of L, then its rest composed with R
+  (``[L₁, L₂ ⊕ R]``). The split point starts from where tracking failed and moves back until
+  the composed part executes, trying the larger composition first;
+* **rejected** — no split executes: L and R stay sequential, as demonstrated.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ifrecon.compose import head, merge_segments, tail
+from ifrecon.kinematics.feasibility import Failure, Tolerances, judge, track
+from ifrecon.kinematics.ik import DifferentialIK, IKSettings
+from ifrecon.kinematics.robot import Robot
+from ifrecon.kinematics.scene import ClearanceModel
+from ifrecon.merge import MergeOutcome
+from ifrecon.segment import Segment
+
+F64 = NDArray[np.float64]
+
+
+class KinematicMerger:
+    """Accept, split or reject candidate merges by what the arm can execute.
+
+    Args:
+        robot: The arm.
+        frame: Frame the demonstration poses are of (default: the robot's tool frame).
+        tolerances: What counts as executing.
+        settings: IK settings.
+        solver: QP backend.
+        rotation_frame: Frame in which merged rotations compose (the interface's).
+        clearance: Scene clearance model, or None to ignore obstacles.
+        delta: Smallest clearance [m] a merged path may have to the scene.
+        split: Try splits before rejecting.
+        raw_failure: Row and reason where the raw demonstration itself fails on the arm, if
+            it does: candidates with samples from there on are rejected without tracking,
+            since the arm's state there is not known.
+    """
+
+    def __init__(self, robot: Robot, frame: str | None = None,
+                 tolerances: Tolerances | None = None, settings: IKSettings | None = None,
+                 solver: str = "osqp", rotation_frame: str = "base",
+                 clearance: ClearanceModel | None = None, delta: float = 0.05,
+                 split: bool = True, raw_failure: tuple[int, str] | None = None) -> None:
+        self.robot = robot
+        self.ik = DifferentialIK(robot, frame, settings, solver)
+        self.tol = tolerances or Tolerances()
+        self.rotation_frame = rotation_frame
+        self.clearance = clearance
+        self.delta = delta
+        self.split = split
+        self.raw_failure = raw_failure
+        self.tracked_steps = 0  # work done, for benchmarks
+
+    def execute(self, seg: Segment, start: F64) -> tuple[Segment, Failure | None]:
+        """Track a segment's path from joint angles ``start``.
+
+        Returns:
+            The segment with its joints, and the first failure (None if the arm executes it).
+        """
+        tr = track(self.ik, start, seg.p, seg.q, seg.t, stop_at=self.tol)
+        self.tracked_steps += len(tr.joints)
+        failure = judge(tr, self.robot, self.tol, self.ik.settings.limit_margin)
+        if failure is None and not tr.complete:  # stopped early on a failure judge missed
+            failure = Failure(len(tr.joints) - 1, "unreachable", "tracking stopped")
+        if failure is None and self.clearance is not None:
+            dist, pairs = self.clearance.along(tr.joints)
+            bad = np.flatnonzero(dist < self.delta)
+            if len(bad):
+                k = int(bad[0])
+                part, obst = pairs[k]
+                failure = Failure(k, "environment", f"clearance {dist[k]:.3f} m < δ "
+                                  f"{self.delta:g} m between {part} and {obst!r} at row {k}",
+                                  part, float(dist[k]))
+        return replace(seg, joints=tr.joints), failure
+
+    def _start(self, left: Segment, before: Segment | None) -> F64:
+        src = before if before is not None and before.joints is not None else None
+        if src is not None and src.joints is not None:
+            return np.array(src.joints[-1])
+        if left.joints is None:
+            raise ValueError("the first segment has no joint angles to start from")
+        return np.array(left.joints[0])
+
+    def __call__(self, left: Segment, right: Segment, before: Segment | None = None
+                 ) -> MergeOutcome:
+        """Decide one candidate merge (see the module docstring)."""
+        if self.raw_failure is not None:
+            row, why = self.raw_failure
+            if any(len(s.rows) and s.rows[-1] >= row for s in (left, right)):
+                return MergeOutcome("rejected", (left, right),
+                                    f"the raw demonstration already fails here (row {row}: "
+                                    f"{why})", {"kind": "raw", "row": row})
+        start = self._start(left, before)
+        merged, failure = self.execute(merge_segments(left, right, self.rotation_frame), start)
+        if failure is None:
+            return MergeOutcome("accepted", (merged,))
+        detail = {"kind": failure.kind, "joint": failure.joint,
+                  "row": failure.row, "of": merged.steps,
+                  "measure": None if math.isnan(failure.measure) else failure.measure}
+        reason = f"{failure.reason} of the merged segment ({failure.row}/{merged.steps})"
+        if self.split:
+            pieces = self._split(left, right, start, failure.row / max(merged.steps, 1))
+            if pieces is not None:
+                return MergeOutcome("split", pieces, reason, detail)
+        return MergeOutcome("rejected", (left, right), reason, detail)
+
+    def _split(self, left: Segment, right: Segment, start: F64, at: float
+               ) -> tuple[Segment, ...] | None:
+        """Largest executable split of the pair, or None (see the module docstring)."""
+        for f in (0.9 * at, 0.6 * at, 0.3 * at):
+            k = int(f * right.steps)
+            if 1 <= k < right.steps:  # [L ⊕ R₁, R₂]
+                m, fail = self.execute(merge_segments(left, head(right, k),
+                                                      self.rotation_frame), start)
+                if fail is None:
+                    rest, fail = self.execute(tail(right, k), _end(m))
+                    if fail is None:
+                        return (m, rest)
+            k = int((1.0 - f) * left.steps)
+            if 1 <= k < left.steps:  # [L₁, L₂ ⊕ R]
+                first, fail = self.execute(head(left, k), start)
+                if fail is None:
+                    m, fail = self.execute(merge_segments(tail(left, k), right,
+                                                          self.rotation_frame), _end(first))
+                    if fail is None:
+                        return (first, m)
+        return None
+
+
+def _end(seg: Segment) -> F64:
+    """Joint angles at a tracked segment's last point."""
+    if seg.joints is None:
+        raise ValueError(f"segment {seg.describe()} has not been tracked")
+    return np.array(seg.joints[-1])
+
+
+def describe_failure(failure: Failure) -> dict[str, Any]:
+    """JSON-ready facts of a failure."""
+    return {"row": failure.row, "kind": failure.kind, "reason": failure.reason,
+            "joint": failure.joint,
+            "measure": None if math.isnan(failure.measure) else failure.measure}

@@ -1,0 +1,182 @@
+"""Kinematics-aware lifting (issue 4): merges the arm cannot execute are split or rejected."""
+
+import json
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
+
+from ifrecon import PaperMerger, reconstruct, save
+from ifrecon.cli import main
+from ifrecon.kinematics.feasibility import check_feasibility
+from ifrecon.kinematics.robot import load_robot
+from ifrecon.kinematics.scene import ClearanceModel, Obstacle, Scene
+from ifrecon.synthetic import staircase
+
+# Found by search (tools-free, fixed here): tilt the tool about y, then lower it. Each
+# one-axis move is fine on the xArm7, but doing both at once drives joint6 below its limit.
+TILT_THEN_LOWER = [{"wy": -1.34}, {"vz": -0.22}]
+OFFSET = np.array([-0.11, 0.02, 0.13])
+
+
+@pytest.fixture(scope="module")
+def xarm():
+    return load_robot("xarm7")
+
+
+@pytest.fixture(scope="module")
+def jaco():
+    return load_robot("jaco2")
+
+
+def _from_home(robot, moves, offset=OFFSET, **kw):
+    """The same script of moves, started from the robot's home tool pose plus an offset."""
+    p, q = robot.fk(robot.home)
+    kw = {"speed": 0.03, "angular_speed": 0.15} | kw
+    return staircase(moves, "sip-puff", start_position=p + offset, start_orientation=q, **kw)
+
+
+@pytest.fixture(scope="module")
+def xarm_case(xarm):
+    d = _from_home(xarm, TILT_THEN_LOWER)
+    return d, reconstruct(d), reconstruct(d, robot=xarm)
+
+
+def test_naive_lift_breaks_the_xarm7_joint_limit_but_the_raw_demo_does_not(xarm, xarm_case):
+    d, paper, _ = xarm_case
+    assert check_feasibility(d, xarm).feasible
+    naive = check_feasibility(paper.demo, xarm)
+    assert not naive.feasible and naive.reason.startswith("joint6 at its lower limit")
+
+
+def test_kinematics_aware_output_is_feasible_and_the_log_names_the_joint(xarm, xarm_case):
+    _, paper, rec = xarm_case
+    assert rec.feasibility.feasible
+    assert check_feasibility(rec.demo, xarm).feasible
+    assert rec.demo.joints is not None and rec.demo.joints.shape == (len(rec.demo), 7)
+    decided = [r for r in rec.log if r.decision in ("split", "rejected")]
+    assert decided and "joint6" in decided[0].reason
+    assert decided[0].detail["joint"] == "joint6" and decided[0].detail["kind"] == "limit"
+    # still lifted where it can be: shorter than raw, though not as short as the naive lift
+    assert paper.demo.duration <= rec.demo.duration < rec.raw.duration
+    assert "joint6" in str(rec) and json.loads(rec.to_json())["robot"]["lifted"]["feasible"]
+
+
+def test_the_same_script_lifts_fully_on_jaco2(jaco):
+    d = _from_home(jaco, TILT_THEN_LOWER)
+    paper = reconstruct(d)
+    rec = reconstruct(d, robot=jaco)
+    assert rec.count("accepted") == paper.count("accepted") == 1
+    assert rec.count("split") == rec.count("rejected") == 0
+    # all merges accepted: the poses are exactly the paper's
+    np.testing.assert_array_equal(rec.demo.position, paper.demo.position)
+    np.testing.assert_array_equal(rec.demo.orientation, paper.demo.orientation)
+    assert rec.feasibility.feasible
+
+
+def test_without_a_robot_the_result_is_the_paper_faithful_one(pick_place):
+    plain = reconstruct(pick_place)
+    paper = reconstruct(pick_place, merger=PaperMerger())
+    assert plain.demo.equals(paper.demo) and plain.feasibility is None
+    assert plain.demo.joints is None
+
+
+def test_a_merge_through_a_box_is_split_and_the_output_keeps_its_clearance(xarm):
+    p, q = xarm.fk(xarm.home)
+    box = Obstacle("box", "box", (0.10, 0.10, 0.14), tuple(p + np.array([0.0, 0.16, 0.02])))
+    scene = Scene((box,))
+    d = staircase([{"vz": 0.2}, {"vy": 0.2}], "sip-puff", start_position=p,
+                  start_orientation=q, speed=0.05)
+    cm = ClearanceModel(xarm, scene)
+    raw_clear, _ = cm.along(check_feasibility(d, xarm).joints)
+    delta = 0.05
+    assert raw_clear.min() >= delta  # the staircase went around the box
+    naive, _ = cm.along(check_feasibility(reconstruct(d).demo, xarm).joints)
+    assert naive.min() < 0  # the naive diagonal cuts through it
+    rec = reconstruct(d, robot=xarm, scene=scene, delta=delta)
+    decided = [r for r in rec.log if r.decision in ("split", "rejected")]
+    assert decided and "'box'" in decided[0].reason and decided[0].detail["kind"] == "environment"
+    assert rec.demo.clearance is not None and rec.demo.clearance.min() >= delta
+    assert rec.feasibility.feasible
+
+
+def test_scene_without_robot_is_refused():
+    from ifrecon.exceptions import BadParameter
+    from tests.helpers import runs
+
+    with pytest.raises(BadParameter, match="robot"):
+        reconstruct(runs([(1, 150, {"vx": 1e-3})]), scene=Scene(()))
+
+
+def test_cli_reconstruct_with_robot_writes_joints_that_check_passes(tmp_path, xarm, capsys):
+    src = tmp_path / "in.csv"
+    save(_from_home(xarm, TILT_THEN_LOWER), src)
+    out = tmp_path / "out.csv"
+    assert main(["reconstruct", str(src), "-o", str(out), "--robot", "xarm7"]) == 0
+    text = capsys.readouterr().out
+    assert "split" in text and "joint6" in text
+    assert "joint_7" in out.read_text().splitlines()[2]
+    assert main(["check", str(out), "--robot", "xarm7"]) == 0
+    # the naive lift of the same input does not pass
+    naive = tmp_path / "naive.csv"
+    assert main(["reconstruct", str(src), "-o", str(naive)]) == 0
+    assert main(["check", str(naive), "--robot", "xarm7"]) == 3
+    assert main(["reconstruct", str(src), "-o", str(naive), "--scene", "x.toml"]) == 2
+
+
+def test_cli_scene_file(tmp_path, xarm, capsys):
+    p, q = xarm.fk(xarm.home)
+    c = p + np.array([0.0, 0.16, 0.02])
+    scene = tmp_path / "scene.toml"
+    scene.write_text(f'[[obstacle]]\nname = "box"\ntype = "box"\nsize = [0.1, 0.1, 0.14]\n'
+                     f"xyz = [{c[0]}, {c[1]}, {c[2]}]\n")
+    src = tmp_path / "in.csv"
+    save(staircase([{"vz": 0.2}, {"vy": 0.2}], "sip-puff", start_position=p,
+                   start_orientation=q, speed=0.05), src)
+    out = tmp_path / "out.csv"
+    assert main(["reconstruct", str(src), "-o", str(out), "--robot", "xarm7",
+                 "--scene", str(scene)]) == 0
+    assert "clearance" in capsys.readouterr().out
+    assert main(["check", str(out), "--robot", "xarm7"]) == 0
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[[obstacle]]\ntype = "cone"\n')
+    assert main(["reconstruct", str(src), "-o", str(out), "--robot", "xarm7",
+                 "--scene", str(bad)]) == 2
+    assert "cone" not in capsys.readouterr().out
+
+
+DIMS = ["vx", "vy", "vz", "wx", "wy", "wz"]
+
+
+@st.composite
+def scripts(draw):
+    moves = []
+    for _ in range(draw(st.integers(2, 4))):
+        dim = draw(st.sampled_from(DIMS))
+        scale = 0.15 if dim[0] == "v" else 1.2
+        moves.append({dim: draw(st.floats(-scale, scale).filter(lambda v: abs(v) > 0.02))})
+    offset = draw(st.tuples(*[st.floats(-0.08, 0.08)] * 3))
+    return moves, np.array(offset)
+
+
+@pytest.mark.parametrize("name", ["xarm7", "jaco2"])
+def test_property_every_robot_aware_output_passes_check(name):
+    robot = load_robot(name)
+
+    @settings(max_examples=10, deadline=None, derandomize=True,
+              suppress_health_check=[HealthCheck.too_slow])
+    @given(scripts())
+    def run(script):
+        moves, offset = script
+        d = _from_home(robot, moves, offset, speed=0.04, angular_speed=0.25, pause=5)
+        assume(check_feasibility(d, robot).feasible)  # the raw demo ran on the arm
+        rec = reconstruct(d, robot=robot, epsilon=20)
+        assert rec.feasibility.feasible
+        report = check_feasibility(rec.demo, robot)
+        assert report.feasible, report.reason
+        np.testing.assert_allclose(report.joints, rec.demo.joints, atol=1e-9)
+
+    run()
