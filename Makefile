@@ -10,13 +10,13 @@ STAMP  := $(VENV)/.installed
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[dev,robots,solvers]'
+	$(BIN)/python -m pip install -q -e '.[dev,robots,solvers,plots]'
 	touch $(STAMP)
 
 install: $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/ifrecon demo
+	$(BIN)/ifrecon demo --out demo-results
 
 lint: $(STAMP)
 	$(BIN)/ruff check ifrecon tests tools

@@ -40,7 +40,7 @@ class EnvironmentConstraint:
     Segments without clearance data never violate it.
     """
 
-    delta: float = 0.05
+    delta: float = 0.02
     name: str = "environment"
 
     def violated(self, segment: Segment) -> bool:

@@ -20,8 +20,11 @@ class ReconstructionParams:
         epsilon_s: Minimum segment length [s]; when set it replaces ``epsilon``, converted with
             the demonstration's median sample interval.
         delta: Environment-constraint threshold δ [m]: a segment whose clearance falls below
-            it anywhere is not lifted. 0.05 m by default: closer than that, a tool moving at
-            sip/puff speeds (about 5 cm/s) is within a second of contact.
+            it anywhere is not lifted. 0.02 m by default (the paper gives no value): the
+            paper's tasks work within centimetres of objects (stirring in a bowl, a peg with
+            millimetres of play), so a larger δ would freeze whole tasks, while 2 cm still
+            keeps every approach and contact phase as demonstrated (under half a second from
+            contact at sip/puff speeds of about 5 cm/s).
         gripper_tolerance: A gripper change larger than this (command units, in [0, 1]) counts
             as the gripper opening or closing (task constraint); smaller ones are sensor noise.
         still_position: A short segment that moves the tool less than this [m] from where it
@@ -33,7 +36,7 @@ class ReconstructionParams:
 
     epsilon: int = 100
     epsilon_s: float | None = None
-    delta: float = 0.05
+    delta: float = 0.02
     gripper_tolerance: float = 1e-3
     still_position: float = 1e-3
     still_rotation: float = 1e-2

@@ -150,5 +150,5 @@ PICK_AND_PLACE_JOYSTICK: list[Move] = [
 ]
 """The same task through the joystick: x then y in mode 1 (the one-axis habit), later x+y."""
 
-PLACE_OBSTACLE = Sphere((0.32, 0.22, 0.2), 0.03)
+PLACE_OBSTACLE = Sphere((0.32, 0.19, 0.2), 0.03)
 """An obstacle beside the place location, so the final descent is environment-constrained."""

@@ -96,11 +96,12 @@ def test_internal_errors_exit_1(monkeypatch, tmp_path, capsys):
     assert "internal error" in capsys.readouterr().err
 
 
-def test_demo_command_runs_on_the_shipped_examples(tmp_path, capsys):
-    assert main(["demo", "--out", str(tmp_path)]) == 0
+def test_metrics_on_the_shipped_examples(capsys):
+    from ifrecon.examples import example_paths
+
+    assert main(["metrics", *map(str, example_paths())]) == 0
     out = capsys.readouterr().out
-    assert "sip-puff" in out and "joystick" in out and "Table 1" in out
-    assert len(list(tmp_path.glob("*_lifted.csv"))) == 2
+    assert "2 demonstration(s)" in out and "Table 1" in out
 
 
 def test_console_script_is_installed():

@@ -4,7 +4,7 @@ import importlib.util
 from pathlib import Path
 
 from ifrecon import load
-from ifrecon.cli.demo import example_paths
+from ifrecon.examples import example_paths
 
 ROOT = Path(__file__).resolve().parent.parent
 

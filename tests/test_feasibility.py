@@ -8,7 +8,7 @@ pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed
 
 from ifrecon import save
 from ifrecon.cli import main
-from ifrecon.kinematics.feasibility import check_feasibility
+from ifrecon.kinematics.feasibility import Tolerances, check_feasibility
 from ifrecon.kinematics.robot import load_robot
 from tests.kinematics_helpers import demo_from_joints
 
@@ -57,14 +57,20 @@ def test_a_path_beyond_a_joint_limit_fails_at_the_right_row_naming_the_joint(xar
 
 def test_the_wrist_singularity_is_flagged(xarm):
     path = _sweep(xarm, 5, 30, -30)  # joint6 through 0: joints 5 and 7 align
-    report = check_feasibility(demo_from_joints(xarm, path), xarm)
-    assert not report.feasible and report.reason.startswith("singular")
+    demo = demo_from_joints(xarm, path)
+    report = check_feasibility(demo, xarm)
     zero = int(np.argmin(np.abs(path[:, 5])))
-    # the redundant arm need not follow the demo's joint path exactly, so it meets the
-    # singular region near, not exactly at, the row where the demo's joint6 crosses 0
-    assert zero - 40 <= report.first_failure <= zero + 40
-    assert report.singularity.min() < 0.025
-    assert report.singularity[0] > 0.05
+    # flagged: the redundant arm need not follow the demo's joint path exactly, so it meets
+    # the singular region near, not exactly at, the row where the demo's joint6 crosses 0
+    assert report.singular_from is not None and zero - 40 <= report.singular_from <= zero + 40
+    assert report.singularity.min() < 0.025 and report.singularity[0] > 0.05
+    # JParse keeps tracking within tolerance through it, so by default it is not a failure...
+    assert report.feasible and report.position_error.max() < 1e-3
+    assert f"row {report.singular_from}" in str(report)
+    # ...unless asked for
+    strict = check_feasibility(demo, xarm, tolerances=Tolerances(fail_on_singular=True))
+    assert not strict.feasible and strict.reason.startswith("singular")
+    assert strict.first_failure == report.singular_from
 
 
 def test_too_fast_a_path_fails_on_velocity(xarm):

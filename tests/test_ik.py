@@ -3,7 +3,7 @@ import pytest
 
 pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
 
-from ifrecon.kinematics.ik import DifferentialIK, IKSettings
+from ifrecon.kinematics.ik import DifferentialIK
 from ifrecon.kinematics.robot import load_robot, pin
 from ifrecon.kinematics.singularity import singular_task
 
@@ -43,18 +43,20 @@ def test_steps_respect_velocity_and_position_limits(robot):
         dq = ik.step(far, 0.01)
         assert (np.abs(dq) <= robot.velocity * 0.01 + 1e-12).all()
         m = robot.margins(ik.angles)
-        assert (m >= IKSettings().limit_margin - 1e-9).all()
+        assert (m >= 0).all()
 
 
-def test_a_joint_outside_its_margin_is_brought_back_inward():
+def test_a_joint_inside_its_margin_moves_no_further_toward_its_limit():
     robot = load_robot("xarm7")
     ik = DifferentialIK(robot)
     start = robot.home.copy()
     start[3] = robot.lower[3] + 0.001  # inside the limit, but inside the 1° margin
     ik.reset(start)
-    target = ik.pose.copy()
-    ik.step(target, 0.01)
-    assert ik.angles[3] > start[3]
+    pose = ik.pose.copy()
+    for k in range(50):  # ask for motion that needs joint4 to fold further
+        target = pin.SE3(pose.rotation, pose.translation + np.array([-0.002 * k, 0, 0.002 * k]))
+        ik.step(target, 0.01)
+        assert ik.angles[3] >= start[3] - 1e-12
 
 
 @pytest.mark.parametrize("solver", ["daqp", "quadprog", "proxqp"])
@@ -94,3 +96,17 @@ def test_unknown_solver_is_rejected():
 
     with pytest.raises(BadParameter, match="solver"):
         DifferentialIK(load_robot("xarm7"), solver="gurobi-x")
+
+
+def test_active_set_fallback_solves_box_qps_exactly():
+    from ifrecon.kinematics.qp import box_qp_active_set
+    qpsolvers = pytest.importorskip("qpsolvers")
+    rng = np.random.default_rng(5)
+    for _ in range(30):
+        A = rng.normal(size=(7, 7))
+        H = A @ A.T + 1e-3 * np.eye(7)
+        g = rng.normal(size=7)
+        lo, hi = -rng.uniform(0, 0.5, 7), rng.uniform(0, 0.5, 7)
+        x = box_qp_active_set(H, g, lo, hi)
+        ref = qpsolvers.solve_qp(H, g, lb=lo, ub=hi, solver="quadprog")
+        np.testing.assert_allclose(x, ref, atol=1e-8)

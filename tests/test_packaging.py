@@ -49,7 +49,9 @@ def test_demo_runs_from_the_installed_wheel(wheel, tmp_path):
     subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target",
                     str(target), str(wheel)], check=True)
     code = "import ifrecon, sys; from ifrecon.cli import main; " \
-           "assert ifrecon.__file__.startswith(sys.argv[1]); sys.exit(main(['demo']))"
+           "assert ifrecon.__file__.startswith(sys.argv[1]); " \
+           "from ifrecon.examples import example_paths; " \
+           "sys.exit(main(['metrics', *map(str, example_paths())]))"
     r = subprocess.run([sys.executable, "-I", "-c", f"import sys; sys.path.insert(0, "
                         f"{str(target)!r}); " + code, str(target)],
                        cwd=tmp_path, capture_output=True, text=True, check=False)

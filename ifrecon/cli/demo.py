@@ -1,48 +1,70 @@
-"""``ifrecon demo``: the main job on the embedded example demonstrations."""
+"""``ifrecon demo``: the paper's evaluation end to end on simulated demonstrations."""
 
 from __future__ import annotations
 
 import argparse
-from importlib import resources
-from pathlib import Path
+import sys
+import time
 from typing import Any
 
-from ifrecon.cli.metrics import evaluate
-from ifrecon.io import load, save
-from ifrecon.params import ReconstructionParams
-from ifrecon.reconstruction import reconstruct
-
-EXAMPLES = ("pick_and_place_sip_puff.csv", "pick_and_place_joystick.csv")
-
-
-def example_paths() -> list[Path]:
-    """The example demonstrations shipped inside the package."""
-    base = resources.files("ifrecon") / "data"
-    return [Path(str(base / name)) for name in EXAMPLES]
+DEFAULT_OUT = "demo-results"
 
 
 def add_parser(sub: Any) -> None:
     """Register the command."""
     p = sub.add_parser(
-        "demo", help="reconstruct the shipped example demonstrations and print the metrics",
-        description="Reconstruct the example pick-and-place demonstrations shipped with "
-        "ifrecon (sip/puff and joystick) and print the paper's metrics tables.",
+        "demo", help="simulate the six ADL tasks, lift, check and print the paper's tables",
+        description="Simulate the paper's dataset (six tasks, sip/puff and joystick, 5 "
+        "successful demonstrations each, at most 20 attempts), reconstruct it with the "
+        "paper's algorithm and the kinematics-aware one, check feasibility on the arm, and "
+        "print Tables 1-3 and the feasibility table beside the paper's numbers. Writes CSV, "
+        "JSON and PNG figures into --out.",
     )
-    p.add_argument("--out", metavar="DIR", help="also write the lifted demonstrations here")
+    p.add_argument("--robot", default="xarm7", metavar="xarm7|jaco2|NAME|FILE.toml")
+    p.add_argument("--tasks", nargs="+", metavar="TASK",
+                   help="a subset of: pick-and-place pour peg-in-hole stir cut-food brush-hair")
+    p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
+                   help=f"folder for results, demos and figures (default {DEFAULT_OUT})")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--successes", type=int, default=5,
+                   help="successful demonstrations per task and interface (default 5)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="processes (default: one per core)")
+    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Execute the command."""
-    params = ReconstructionParams()
-    for path in example_paths():
-        demo = load(path)
-        rec = reconstruct(demo, params=params)
-        print(rec)
-        if args.out:
-            target = Path(args.out) / path.name.replace(".csv", "_lifted.csv")
-            save(rec.demo, target)
-            print(f"wrote {target}")
-        print(f"Metrics ({demo.interface.name}), smoothed = butterworth\n")
-        print(evaluate([demo], params))
+    from ifrecon.kinematics.robot import load_robot
+    from ifrecon.sim.evaluation import INTERFACES, report, run_all, write_results
+    from ifrecon.sim.paper import TASK_ORDER
+    from ifrecon.sim.tasks import task
+
+    robot = load_robot(args.robot)
+    tasks = [task(t).name for t in (args.tasks or TASK_ORDER)]
+    jobs = len(tasks) * len(INTERFACES)
+    t0 = time.perf_counter()
+    bar = None
+    if sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=jobs, desc="simulate + reconstruct + check", unit="pair",
+                   file=sys.stderr)
+    else:
+        print(f"simulating {jobs} task/interface pairs on {robot.name} ...", file=sys.stderr)
+    results = run_all(robot.name, tasks, args.seed, args.out, args.workers,
+                      bar.update if bar else None, args.successes)
+    if bar:
+        bar.close()
+    text, data = report(results, robot.name)
+    data["seconds"] = time.perf_counter() - t0
+    print(text)
+    written = write_results(args.out, data, results)
+    if not args.no_figures:
+        from ifrecon.sim.figures import write_figures
+
+        written += write_figures(results, args.out)
+    print(f"wrote {', '.join(str(p) for p in written)} and the demonstrations under "
+          f"{args.out}/demos ({data['seconds']:.0f} s)")
     return 0

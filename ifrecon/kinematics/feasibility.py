@@ -43,9 +43,13 @@ class Tolerances:
         position: Largest tracking error of the frame's position [m] (1 mm).
         orientation: Largest tracking error of its orientation [rad] (1°).
         singular: Samples where σ_min/σ_max of the scaled Jacobian falls below this are
-            singular and fail. Measured at the xArm7's tool frame (L = 0.3 m): 0.107 at home,
-            0.031 at joint6 = 0.1 rad and 0.019 at the wrist singularity joint6 = 0, where
-            joints 5 and 7 align.
+            flagged singular (``FeasibilityReport.singular_from``). Measured at the xArm7's
+            tool frame (L = 0.3 m): 0.126 at home, 0.031 at joint6 = 0.1 rad and 0.019 at
+            the wrist singularity joint6 = 0, where joints 5 and 7 align.
+        fail_on_singular: Also fail where a sample is singular. Off by default: the JParse
+            step keeps tracking bounded near singularities, so a redundant arm usually passes
+            through one (the xArm7 must, to turn its tool from pointing down to pointing
+            forward); a flagged sample fails when tracking suffers there anyway.
         at_limit: A joint within this [rad] of the IK's limit margin counts as at its limit.
         velocity_ratio: A joint at or above this share of its velocity limit counts as
             saturated.
@@ -56,6 +60,7 @@ class Tolerances:
     singular: float = 0.025
     at_limit: float = 1e-4
     velocity_ratio: float = 0.999
+    fail_on_singular: bool = False
 
 
 @dataclass(frozen=True, eq=False)
@@ -80,6 +85,7 @@ class FeasibilityReport:
         tolerances: The tolerances applied.
         solver: QP backend used.
         failed_steps: Rows where the QP solver failed and a clipped fallback step was taken.
+        singular_from: First row flagged singular (σ_min/σ_max below the tolerance), or None.
     """
 
     robot: str
@@ -99,6 +105,7 @@ class FeasibilityReport:
     tolerances: Tolerances
     solver: str
     failed_steps: tuple[int, ...] = field(default=())
+    singular_from: int | None = None
 
     @property
     def worst_margin(self) -> tuple[float, str]:
@@ -121,6 +128,7 @@ class FeasibilityReport:
             "max_orientation_error_rad": float(self.orientation_error.max()),
             "max_velocity_ratio": float(self.velocity_ratio.max()),
             "solver": self.solver, "samples": len(self.joints),
+            "singular_from": self.singular_from,
         }
 
     def to_dict(self, per_sample: bool = False) -> dict[str, Any]:
@@ -149,7 +157,8 @@ class FeasibilityReport:
 
 def summary_table(reports: list[FeasibilityReport]) -> tuple[list[str], list[list[str]]]:
     """Header and rows of the feasibility table, one row per report."""
-    header = ["demo", "feasible", "worst margin", "min sing.", "max err", "first failure"]
+    header = ["demo", "feasible", "worst margin", "min sing.", "max err", "first failure",
+              "singular from"]
     rows = []
     for r in reports:
         s = r.summary()
@@ -158,8 +167,9 @@ def summary_table(reports: list[FeasibilityReport]) -> tuple[list[str], list[lis
         err = f"{1e3 * s['max_position_error_m']:.2f} mm " \
               f"{math.degrees(s['max_orientation_error_rad']):.2f}°"
         fail = "-" if r.feasible else f"row {r.first_failure}: {r.reason}"
+        sing = "-" if r.singular_from is None else f"row {r.singular_from}"
         rows.append([str(r.source or "-"), "yes" if r.feasible else "NO", margin,
-                     f"{s['min_singularity']:.3f}", err, fail])
+                     f"{s['min_singularity']:.3f}", err, fail, sing])
     return header, rows
 
 
@@ -259,7 +269,8 @@ def track(ik: DifferentialIK, start: F64, position: F64, orientation: F64, time:
             failed.append(k)
         if stop_at is not None and (st.position_error > stop_at.position
                                     or st.orientation_error > stop_at.orientation
-                                    or st.ratio < stop_at.singular):
+                                    or (stop_at.fail_on_singular
+                                        and st.ratio < stop_at.singular)):
             done = k + 1
             break
     cut = slice(0, done)
@@ -270,7 +281,7 @@ def track(ik: DifferentialIK, start: F64, position: F64, orientation: F64, time:
 def judge(tr: Tracking, robot: Robot, tol: Tolerances, ik_margin: float) -> Failure | None:
     """The first failing sample of a tracking run and why, or None if it executes."""
     bad_track = (tr.position_error > tol.position) | (tr.orientation_error > tol.orientation)
-    bad_sing = tr.ratio < tol.singular
+    bad_sing = (tr.ratio < tol.singular) if tol.fail_on_singular else np.zeros_like(bad_track)
     rows = np.flatnonzero(bad_track | bad_sing)
     if not len(rows):
         return None
@@ -318,6 +329,68 @@ def _diagnose(row: int, robot: Robot, tr: Tracking, tol: Tolerances, ik_margin: 
                    None, float(tr.position_error[row]))
 
 
+def recorded(demo: Demonstration, robot: Robot, frame: str | None, tol: Tolerances
+             ) -> Tracking | None:
+    """The demonstration's own recorded joints as a tracking record, if they match its poses.
+
+    A demonstration that recorded joint angles ran on the arm: its joints are judged as they
+    are (limits, speeds, singularity) instead of re-solved. They must reproduce the recorded
+    poses (forward kinematics within the tolerances) at every row; otherwise None, and the
+    poses are tracked from the first recorded configuration instead.
+    """
+    if demo.joints is None or demo.joints.shape[1] != robot.nv:
+        return None
+    fid = robot.frame_id(frame)
+    model, data = robot.model, robot.model.createData()
+    n = len(demo)
+    pos_err, rot_err = np.zeros(n), np.zeros(n)
+    ratio, manip = np.zeros(n), np.zeros(n)
+    base = robot.to_world(pin.SE3.Identity())
+    scale = np.array([1 / IKSettings().length_scale] * 3 + [1.0] * 3)[:, None]
+    q = np.zeros(robot.nq)
+    for k in range(n):
+        robot.q_into(demo.joints[k], q)
+        J = pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        pin.updateFramePlacement(model, data, fid)
+        target = base * pin.XYZQUATToSE3(np.r_[demo.position[k], demo.orientation[k]])
+        pose = data.oMf[fid]
+        pos_err[k] = float(np.linalg.norm(target.translation - pose.translation))
+        rot_err[k] = float(np.linalg.norm(pin.log3(target.rotation @ pose.rotation.T)))
+        s = np.linalg.svd(J * scale, compute_uv=False)
+        ratio[k], manip[k] = float(s[-1] / s[0]), float(np.prod(s))
+    if (pos_err > tol.position).any() or (rot_err > tol.orientation).any():
+        return None
+    vel = np.zeros((n, robot.nv))
+    vel[1:] = np.abs(np.diff(demo.joints, axis=0)) / (robot.velocity * np.diff(demo.time)[:, None])
+    return Tracking(np.array(demo.joints), pos_err, rot_err, ratio, manip, vel, [])
+
+
+def judge_recorded(tr: Tracking, robot: Robot, tol: Tolerances) -> Failure | None:
+    """First row where recorded joints leave their limits or exceed their speed."""
+    margins = robot.margins(tr.joints)
+    outside = np.flatnonzero((margins < 0).any(axis=1))
+    fast = np.flatnonzero((tr.velocity_ratio > 1.0 + 1e-6).any(axis=1))
+    sing = np.flatnonzero(tr.ratio < tol.singular) if tol.fail_on_singular else np.array([], int)
+    rows = [(int(r[0]), kind) for r, kind in ((outside, "outside"), (fast, "velocity"),
+                                              (sing, "singular")) if len(r)]
+    if not rows:
+        return None
+    row, kind = min(rows)
+    if kind == "outside":
+        k = int(np.argmin(margins[row]))
+        name = robot.joint_names[k]
+        return Failure(row, "limit", f"{name} outside its limits at row {row}", name,
+                       float(margins[row, k]))
+    if kind == "velocity":
+        k = int(np.argmax(tr.velocity_ratio[row]))
+        name = robot.joint_names[k]
+        return Failure(row, "velocity", f"velocity: {name} exceeds its limit "
+                       f"{robot.velocity[k]:.3g} rad/s at row {row}", name,
+                       float(tr.velocity_ratio[row, k]))
+    return Failure(row, "singular", f"singular: σ_min/σ_max {tr.ratio[row]:.3f} < "
+                   f"{tol.singular} from row {row}", None, float(tr.ratio[row]))
+
+
 def initial_angles(ik: DifferentialIK, demo: Demonstration, robot: Robot) -> F64 | None:
     """Start configuration: the demo's first recorded joints, else IK from home (or None)."""
     if demo.joints is not None:
@@ -348,7 +421,9 @@ def check_feasibility(
         demo: The demonstration; its poses are of ``frame``, in the robot's base frame.
         robot: A :class:`Robot` or a name / TOML path for :func:`load_robot`.
         q0: Start joint angles [rad] (nv,); default the demo's first recorded joints, else
-            an IK solution for the first pose found from the home configuration.
+            an IK solution for the first pose found from the home configuration. When the
+            demo records joints that reproduce its poses and no q0 is given, those joints are
+            judged as recorded (the demonstration ran on the arm) instead of re-tracked.
         frame: Frame the poses are of (default: the robot's tool frame).
         solver: QP backend: ``"osqp"`` (native, warm-started) or a qpsolvers name.
         tolerances: What counts as executing (defaults: 1 mm, 1°, singularity 0.025).
@@ -371,9 +446,15 @@ def check_feasibility(
         k = int(np.flatnonzero(margins0 < 0)[0])
         failure = Failure(0, "outside", f"{robot.joint_names[k]} outside its limits at row 0",
                           robot.joint_names[k], float(margins0[k]))
-    tr = track(ik, start, demo.position, demo.orientation, demo.time)
-    if failure is None:
+    own = recorded(demo, robot, frame, tol) if q0 is None else None
+    if own is not None:
+        tr = own
+        failure = judge_recorded(tr, robot, tol)
+    else:
+        tr = track(ik, start, demo.position, demo.orientation, demo.time)
+    if failure is None and own is None:
         failure = judge(tr, robot, tol, ik.settings.limit_margin)
+    flagged = np.flatnonzero(tr.ratio < tol.singular)
     return FeasibilityReport(
         robot=robot.name, frame=ik.frame, source=demo.source, feasible=failure is None,
         first_failure=None if failure is None else failure.row,
@@ -383,4 +464,5 @@ def check_feasibility(
         velocity_ratio=tr.velocity_ratio, singularity=tr.ratio,
         manipulability=tr.manipulability, tolerances=tol, solver=solver,
         failed_steps=tuple(tr.failed_steps),
+        singular_from=int(flagged[0]) if len(flagged) else None,
     )

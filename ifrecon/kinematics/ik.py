@@ -13,8 +13,8 @@ Each step moves the joints by Δθ [rad] toward the next target pose of a frame,
 * λ is damping; the μ term pulls limited joints toward the middle of their range, weakly,
   so it acts mostly in the arm's null space and keeps joints away from their limits;
 * the bounds hold joint positions a margin m inside their limits and joint speeds at or
-  below their limits v (dt is the sample interval [s]). A joint that starts outside its
-  margin is moved back inward as fast as its speed allows.
+  below their limits v (dt is the sample interval [s]). A joint inside its margin band may
+  not move further toward its limit, but is not forced back.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ifrecon.exceptions import BadParameter
-from ifrecon.kinematics.qp import make_qp
+from ifrecon.kinematics.qp import box_qp_active_set, make_qp
 from ifrecon.kinematics.robot import Robot, pin
 from ifrecon.kinematics.singularity import singular_task
 
@@ -75,7 +75,7 @@ class StepState:
         ratio: σ_min/σ_max of the scaled Jacobian at the new configuration.
         manipulability: ∏σᵢ of the scaled Jacobian at the new configuration.
         singular: JParse treatment was applied in this step.
-        solved: The QP solver succeeded (else a clipped damped least-squares step was used).
+        solved: The QP solver succeeded (else the exact active-set fallback was used).
     """
 
     position_error: float = 0.0
@@ -163,13 +163,14 @@ class DifferentialIK:
         g = -(Js.T @ task.target)
         g -= self._posture * (self._mid - self.angles)
         vmax = self.robot.velocity * dt
-        lo = np.maximum(-vmax, self._lo - self.angles)
-        hi = np.minimum(vmax, self._hi - self.angles)
-        lo = np.minimum(lo, hi)  # outside the margin: back inward as fast as allowed
+        # Inside the margin band (or beyond a limit) a joint may not move further out, but is
+        # not forced back in: pushing it back at full speed would jerk the tool off its path.
+        lo = np.maximum(-vmax, np.minimum(self._lo - self.angles, 0.0))
+        hi = np.minimum(vmax, np.maximum(self._hi - self.angles, 0.0))
         dq = self.qp.solve(H, g, lo, hi)
         solved = dq is not None
         if dq is None:
-            dq = np.clip(np.linalg.solve(H, -g), lo, hi)
+            dq = box_qp_active_set(H, g, lo, hi)
         else:
             np.clip(dq, lo, hi, out=dq)  # solver tolerance must never leave the limits
         self.angles += dq

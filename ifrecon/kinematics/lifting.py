@@ -9,13 +9,14 @@ demonstration at the end.
    raw segment knows its joint angles, and — with a scene — recomputes the raw clearance from
    the scene, so the environment constraint sees the arm's links as well as the tool;
 2. it provides the :class:`~ifrecon.kinematics.merger.KinematicMerger` for Algorithm 2;
-3. :meth:`finalize` tracks the assembled lifted demonstration from the raw start, in one
-   continuous run — the same computation ``check_feasibility`` makes on the output, so the
-   output passes it. Where that run fails inside a composed segment (its start state differs
-   from the one its candidate check assumed), the segment is taken apart into the segments it
-   was composed from; where it fails in a raw segment, the nearest composed segment before it
-   is taken apart. Each step removes a merge, and with none left the output is the raw
-   demonstration: the output is never less feasible than the input.
+3. :meth:`finalize` walks the assembled output in time order from the raw start, keeping each
+   segment's joints where they start at the current state and tracking the rest. Where that
+   fails inside a composed segment (its start state differs from the one its candidate check
+   assumed), the segment is taken apart into the segments it was composed from; where it fails
+   in a raw segment, the nearest composed segment before it is. Each step removes a merge, and
+   with none left the output carries the raw joints: it is never less feasible than the input.
+   The output's joints reproduce its poses, so ``check_feasibility`` judges them as recorded
+   and passes wherever the final walk did.
 """
 
 from __future__ import annotations
@@ -27,7 +28,14 @@ from typing import Any
 import numpy as np
 
 from ifrecon.demonstration import Demonstration
-from ifrecon.kinematics.feasibility import FeasibilityReport, Tolerances, check_feasibility
+from ifrecon.kinematics.feasibility import (
+    Failure,
+    FeasibilityReport,
+    Tolerances,
+    check_feasibility,
+    judge,
+    track,
+)
 from ifrecon.kinematics.ik import IKSettings
 from ifrecon.kinematics.merger import KinematicMerger
 from ifrecon.kinematics.robot import Robot, load_robot
@@ -54,7 +62,7 @@ class RobotStage:
     """
 
     def __init__(self, robot: str | Robot, demo: Demonstration, *, frame: str | None = None,
-                 scene: str | Scene | None = None, delta: float = 0.05,
+                 scene: str | Scene | None = None, delta: float = 0.02,
                  rotation_frame: str = "base", tolerances: Tolerances | None = None,
                  settings: IKSettings | None = None, solver: str = "osqp") -> None:
         self.robot = load_robot(robot)
@@ -82,10 +90,23 @@ class RobotStage:
         return check_feasibility(demo, self.robot, q0=q0, frame=self.frame, solver=self.solver,
                                  tolerances=self.tol, settings=self.settings)
 
-    def finalize(self, segments: list[Segment], assemble: Assemble
+    def finalize(self, segments: list[Segment], assemble: Assemble, repair: bool = True
                  ) -> tuple[list[Segment], Demonstration, FeasibilityReport, list[MergeRecord],
                             dict[tuple[int, int], tuple[Segment, Segment, str]]]:
-        """Check the assembled output and take merges apart until it executes.
+        """Give the assembled output its joints and take merges apart until it executes.
+
+        Segments are walked in time order from the raw start configuration. A segment whose
+        stored joint path starts at the current joint state (a raw segment after raw ones, a
+        merge whose candidate check began there) keeps it; any other is tracked from the
+        current state. Where that fails — or, with a scene, a composed segment comes closer
+        than δ — a merge is taken apart (the failing composed segment, else the nearest one
+        before the failing raw segment) and the walk starts over.
+
+        Args:
+            segments: The segments after Algorithm 2.
+            assemble: Builds the lifted demonstration and its sample → segment map.
+            repair: False to only judge the output (no merge is taken back): how the arm
+                fares with a lift that was not checked, e.g. the paper's.
 
         Returns:
             The final segments, the lifted demonstration (joints and, with a scene, clearance
@@ -95,31 +116,54 @@ class RobotStage:
         segments = list(segments)
         log: list[MergeRecord] = []
         vetoed: dict[tuple[int, int], tuple[Segment, Segment, str]] = {}
-        q0 = self.raw_report.joints[0]
-        raw_fail = self.raw_report.first_failure
+        ik = self.merger.ik
+        margin = ik.settings.limit_margin
         while True:
             lifted, seg_of = assemble(segments)
-            report = self._check(lifted.with_(joints=None), q0)
-            row, reason = report.first_failure, report.reason
+            joints = np.empty((len(lifted), self.robot.nv))
+            state = np.array(self.raw_report.joints[0])
+            joints[0] = state
+            failure: tuple[int, str, int] | None = None
+            k = 1
+            for j, seg in enumerate(segments):
+                n = seg.steps
+                if n == 0:
+                    continue
+                if seg.joints is not None and np.allclose(seg.joints[0], state, atol=1e-9):
+                    joints[k:k + n] = seg.joints[1:]
+                else:
+                    sl = slice(k - 1, k + n)
+                    tr = track(ik, state, lifted.position[sl], lifted.orientation[sl],
+                               lifted.time[sl], stop_at=self.tol)
+                    f = judge(tr, self.robot, self.tol, margin)
+                    if f is None and not tr.complete:
+                        f = Failure(len(tr.joints) - 1, "unreachable", "tracking stopped")
+                    if f is not None and repair and (seg.parts
+                                                     or any(x.parts for x in segments[:j])):
+                        failure = (j, f.reason, k - 1 + f.row)
+                        break
+                    got = tr.joints[1:]
+                    joints[k:k + len(got)] = got
+                    if len(got) < n:  # a raw stretch that fails as the raw demo does
+                        joints[k + len(got):k + n] = got[-1]
+                k += n
+                state = np.array(joints[k - 1])
             dist = None
-            if self.clearance is not None:
-                dist, pairs = self.clearance.along(report.joints)
+            if failure is None and self.clearance is not None and repair:
+                dist, pairs = self.clearance.along(joints)
                 merged_rows = np.array([len(segments[j].parts) > 0 for j in seg_of])
                 close = np.flatnonzero((dist < self.delta) & merged_rows)
-                if len(close) and (row is None or close[0] < row):
-                    k = int(close[0])
-                    row = k
-                    reason = (f"clearance {dist[k]:.3f} m < δ {self.delta:g} m between "
-                              f"{pairs[k][0]} and {pairs[k][1]!r} at row {k}")
-            if row is None:
+                if len(close):
+                    r = int(close[0])
+                    failure = (int(seg_of[r]), f"clearance {dist[r]:.3f} m < δ {self.delta:g} "
+                               f"m between {pairs[r][0]} and {pairs[r][1]!r} at row {r}", r)
+            if failure is None:
                 break
-            j = int(seg_of[row])
-            if not segments[j].parts and raw_fail is not None and segments[j].rows[-1] >= raw_fail:
-                break  # a raw segment where the raw demonstration fails too
+            j, reason, row = failure
             target = j if segments[j].parts else next(
                 (i for i in range(j - 1, -1, -1) if segments[i].parts), None)
             if target is None:
-                break  # only raw segments up to the failure
+                break
             seg = segments[target]
             parts = list(seg.parts)
             for a, b in itertools.pairwise(parts):
@@ -128,6 +172,37 @@ class RobotStage:
                                    tuple(p.describe() for p in parts),
                                    {"row": row, "segment": target}))
             segments[target:target + 1] = parts
-        final = lifted.with_(joints=report.joints, robot=self.robot.name,
+        final = lifted.with_(joints=joints, robot=self.robot.name,
                              clearance=dist if dist is not None else lifted.clearance)
+        report = check_feasibility(final, self.robot, frame=self.frame, solver=self.solver,
+                                   tolerances=self.tol, settings=self.settings)
         return segments, final, report, log, vetoed
+
+
+def unchecked_lift_feasibility(demo: Demonstration, robot: str | Robot,
+                               frame: str | None = None) -> FeasibilityReport:
+    """How the arm fares with the paper's lift of ``demo``: every merge accepted unchecked.
+
+    The joints come from the same walk as the kinematics-aware output (raw segments keep the
+    raw joints, composed ones are tracked from the state they start in), so the two differ
+    only in whether merges were checked on the arm.
+    """
+    from ifrecon.constraints import ShortConstraint
+    from ifrecon.merge import PaperMerger, apply_constraints
+    from ifrecon.params import ReconstructionParams
+    from ifrecon.reconstruction import _assemble, default_constraints
+    from ifrecon.segment import segment_by_mode
+
+    params = ReconstructionParams()
+    stage = RobotStage(robot, demo, frame=frame, delta=params.delta,
+                       rotation_frame=demo.interface.frame)
+    prepared = stage.prepared
+    seg = segment_by_mode(prepared, params)
+    checks = (ShortConstraint(), *default_constraints(params))
+    result = apply_constraints(seg.segments, checks, PaperMerger(prepared.interface.frame))
+
+    def assemble(segs: list[Segment]) -> tuple[Demonstration, Any]:
+        d, of, _ = _assemble(prepared, segs)
+        return d, of
+
+    return stage.finalize(result.segments, assemble, repair=False)[2]

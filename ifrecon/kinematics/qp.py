@@ -85,3 +85,35 @@ class QpsolversBoxQP:
 def make_qp(solver: str, n: int) -> BoxQP:
     """The backend named ``solver`` for problems of ``n`` variables."""
     return OsqpBoxQP(n) if solver == "osqp" else QpsolversBoxQP(solver)
+
+
+def box_qp_active_set(H: F64, g: F64, lo: F64, hi: F64, max_iter: int = 50) -> F64:
+    """Exact minimiser of ½xᵀHx + gᵀx on lo ≤ x ≤ hi for small positive-definite H.
+
+    A primal active-set method: solve with the active bounds fixed, add the most violated
+    bound, release a bound whose multiplier has the wrong sign, repeat. Used where an
+    iterative solver gives up (OSQP can stall when a bound is active and H is ill
+    conditioned).
+    """
+    n = len(g)
+    at = np.zeros(n, dtype=np.int8)  # -1 at lower, +1 at upper, 0 free
+    x = np.clip(np.linalg.solve(H, -g), lo, hi)
+    for _ in range(max_iter):
+        free = at == 0
+        x = np.where(at < 0, lo, np.where(at > 0, hi, 0.0))
+        if free.any():
+            rhs = -(g[free] + H[np.ix_(free, ~free)] @ x[~free])
+            x[free] = np.linalg.solve(H[np.ix_(free, free)], rhs)
+        over = free & ((x < lo - 1e-12) | (x > hi + 1e-12))
+        if over.any():
+            viol = np.where(x < lo, lo - x, x - hi) * over
+            k = int(np.argmax(viol))
+            at[k] = -1 if x[k] < lo[k] else 1
+            continue
+        grad = H @ x + g  # multipliers of the active bounds
+        wrong = ((at < 0) & (grad < -1e-12)) | ((at > 0) & (grad > 1e-12))
+        if not wrong.any():
+            break
+        at[int(np.argmax(np.abs(grad) * wrong))] = 0
+    out: F64 = np.clip(x, lo, hi)
+    return out

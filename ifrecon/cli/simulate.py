@@ -1,0 +1,60 @@
+"""``ifrecon simulate``: write simulated interface-limited demonstrations."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from ifrecon.table import format_table
+
+
+def add_parser(sub: Any) -> None:
+    """Register the command."""
+    p = sub.add_parser(
+        "simulate", help="simulate demonstrations of an ADL task through an interface",
+        description="Teleoperate the arm through an interface model until N demonstrations "
+        "succeed (at most 4N attempts, as the paper's 5 in 20) and write them as CSV files.",
+    )
+    p.add_argument("--task", required=True,
+                   help="pick-and-place, pour, peg-in-hole, stir, cut-food or brush-hair")
+    p.add_argument("--interface", default="sip-puff", metavar="sip-puff|joystick|FILE.toml")
+    p.add_argument("--robot", default="xarm7", metavar="xarm7|jaco2|NAME|FILE.toml")
+    p.add_argument("-n", type=int, default=5, help="successful demonstrations (default 5)")
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--keep-failures", action="store_true",
+                   help="also write the failed attempts (failed_K.csv)")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Execute the command."""
+    from ifrecon.exceptions import BadParameter
+    from ifrecon.io import save
+    from ifrecon.sim.simulate import run_protocol
+
+    if args.n < 1:
+        raise BadParameter("n", args.n, "at least 1")
+    result = run_protocol(args.task, args.interface, args.robot, args.seed,
+                          successes=args.n, max_attempts=4 * args.n)
+    out = Path(args.out)
+    rows = []
+    ok = 0
+    for k, a in enumerate(result.attempts):
+        if a.success:
+            name = f"demo_{ok}.csv"
+            ok += 1
+        elif args.keep_failures:
+            name = f"failed_{k}.csv"
+        else:
+            name = "-"
+        if name != "-":
+            save(a.demo, out / name)
+        rows.append([str(k), "yes" if a.success else "no", f"{a.demo.duration:.1f}",
+                     ", ".join(f"{q} {'✓' if v else '✗'}" for q, v in a.subgoals.items()),
+                     a.fumble or "-", name])
+    print(format_table(["attempt", "success", "time [s]", "sub-goals", "mistake", "file"], rows,
+                       title=f"{result.task} / {result.interface} / {result.robot}: "
+                             f"{ok} of {len(result.attempts)} attempts succeeded"))
+    return 0

@@ -1,0 +1,368 @@
+"""Record simulated demonstrations: the operator commands, the arm executes, the log records.
+
+The arm executes each commanded tool twist through the IK stage at 100 Hz from its home
+configuration, so the recorded joints are what a real arm under that controller would do,
+limits and all, and the recorded poses are exactly the forward kinematics of the recorded
+joints. The recorder writes the demonstration schema: pose, gripper, mode (mask from it),
+clearance (distance from the tool centre point to the nearest obstacle of the scene) and
+joints. The success check reads only the recording.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ifrecon.demonstration import Demonstration
+from ifrecon.interface import Interface, load_interface
+from ifrecon.kinematics.ik import DifferentialIK, IKSettings
+from ifrecon.kinematics.robot import Robot, load_robot, pin
+from ifrecon.kinematics.scene import Obstacle, Scene
+from ifrecon.sim.geometry import TaskFrame, point_clearance
+from ifrecon.sim.operator import Operator, OperatorModel
+from ifrecon.sim.tasks import Task, Waypoint, rotation_matrix, task
+
+F64 = NDArray[np.float64]
+RATE_HZ = 100.0
+WAYPOINT_TIMEOUT_S = 30.0
+FUMBLES = ("offset", "drop", "abort")
+
+
+@dataclass(frozen=True)
+class Targets:
+    """The operator's cumulative goal at each waypoint (base frame)."""
+
+    position: F64
+    rotation: F64
+    gripper: float
+
+
+def waypoint_targets(t: Task, tf: TaskFrame) -> list[Targets]:
+    """Where each waypoint asks the tool to be; unspecified parts carry over."""
+    p, R, g = tf.home_position.copy(), tf.home_rotation.copy(), t.gripper
+    out = []
+    for w in t.waypoints:
+        if w.position is not None:
+            p = tf.point(np.array(w.position))
+        if w.rotation is not None:
+            R = tf.R @ rotation_matrix(w.rotation) @ tf.R.T @ tf.home_rotation
+        if w.gripper is not None:
+            g = w.gripper
+        out.append(Targets(p, R, g))
+    return out
+
+
+SIM_IK = IKSettings(gamma=1e-3, posture_weight=1e-6, damping=1e-8)
+"""The simulated arm's controller: as the IK stage, with the JParse treatment only at the
+edge of singularity, since the commanded twists are pre-scaled (:func:`scale_twist`) so that
+the arm follows them along their direction; a recorded one-axis command then moves one axis."""
+
+
+def simulator_ik(robot: Robot) -> DifferentialIK:
+    """The IK stage that executes the operator's commands."""
+    return DifferentialIK(robot, settings=SIM_IK)
+
+
+def scale_twist(ik: DifferentialIK, twist: F64, dt: float, R_world: F64) -> F64:
+    """Scale a commanded twist so the arm can follow it along its direction.
+
+    As a teleoperation controller does: where the joint rates the twist needs (J⁺ v) exceed
+    a joint's speed limit the whole twist is slowed, and a joint at its position margin that
+    the twist would push further stops it. So the tool never moves along dimensions the user
+    did not command.
+    """
+    robot = ik.robot
+    L = ik.settings.length_scale
+    v = np.r_[R_world @ twist[:3] / L, R_world @ twist[3:]]
+    J = ik._J
+    margin = ik.settings.limit_margin + 1e-6
+    free = np.ones(robot.nv, dtype=bool)
+    qdot = np.zeros(robot.nv)
+    for _ in range(robot.nv):  # joints that would pass their margin are locked; the rest
+        qdot[:] = 0.0          # use the arm's redundancy to keep the commanded direction
+        qdot[free] = np.linalg.lstsq(J[:, free], v, rcond=1e-6)[0]
+        room = np.where(qdot < 0, ik.angles - (robot.lower + margin),
+                        (robot.upper - margin) - ik.angles)
+        hitting = free & (np.abs(qdot) * dt > np.maximum(room, 0.0)) & (np.abs(qdot) > 1e-12)
+        if not hitting.any():
+            break
+        free &= ~hitting
+        if not free.any():
+            break
+    scale = max(float(np.linalg.norm(v)), 1e-12)
+    if not free.any() or float(np.linalg.norm(J @ qdot - v)) > 1e-3 * scale:
+        return np.zeros(6)  # the arm cannot move this way: the command has no effect
+    with np.errstate(divide="ignore"):
+        ratio = np.abs(qdot) / robot.velocity
+    s = min(1.0, 0.95 / ratio.max()) if ratio.max() > 0 else 1.0
+    out: F64 = twist * s
+    return out
+
+
+def pose_error(target: Targets, position: F64, rotation: F64) -> F64:
+    """Base-frame error (dx, dy, dz [m], rotation vector [rad]) from a pose to a target."""
+    return np.r_[target.position - position, pin.log3(target.rotation @ rotation.T)]
+
+
+@dataclass
+class Attempt:
+    """One simulated attempt.
+
+    Attributes:
+        demo: The recording.
+        success: The task's success check passed.
+        subgoals: The paper's sub-goal questions and whether each was met, in order.
+        fumble: The mistake injected in this attempt, if any (``offset``, ``drop``,
+            ``abort``), with the waypoint it hit.
+        timed_out: The operator gave up on a waypoint after 30 s.
+    """
+
+    demo: Demonstration
+    success: bool
+    subgoals: dict[str, bool]
+    fumble: str = ""
+    timed_out: bool = False
+
+
+def check_success(t: Task, robot: Robot, demo: Demonstration) -> tuple[bool, dict[str, bool]]:
+    """The task's success check: every waypoint met, in order, within its check tolerance.
+
+    Returns:
+        Overall success and, per reported sub-goal, whether it was met (after all before it).
+    """
+    tf = TaskFrame(robot)
+    targets = waypoint_targets(t, tf)
+    R = np.array([pin.Quaternion(q[3], q[0], q[1], q[2]).toRotationMatrix()
+                  for q in demo.orientation])
+    start = 0
+    met: list[bool] = []
+    grip_before = t.gripper
+    for w, tg in zip(t.waypoints, targets):
+        changes = abs(tg.gripper - grip_before) > 0.5
+        grip_before = tg.gripper
+        if start >= len(demo) or (met and not met[-1]):
+            met.append(False)
+            continue
+        dp = np.linalg.norm(demo.position[start:] - tg.position, axis=1)
+        rel = np.einsum("ij,njk->nik", tg.rotation, np.transpose(R[start:], (0, 2, 1)))
+        ang = np.arccos(np.clip((np.trace(rel, axis1=1, axis2=2) - 1.0) / 2.0, -1.0, 1.0))
+        grip_ok = np.abs(demo.gripper[start:] - tg.gripper) <= 0.1
+        ok = (dp <= w.check[0]) & (ang <= w.check[1]) & grip_ok
+        if changes:  # a grasp or release counts where the gripper actually acts
+            first = np.flatnonzero(grip_ok)
+            ok = np.zeros_like(ok)
+            if len(first):
+                ok[first[0]] = bool(dp[first[0]] <= w.check[0] and ang[first[0]] <= w.check[1])
+        hit = np.flatnonzero(ok)
+        met.append(bool(len(hit)))
+        if len(hit):
+            start += int(hit[0])
+    labels = {w.label: m for w, m in zip(t.waypoints, met) if w.label}
+    return all(met), labels
+
+
+def simulate(t: Task | str, interface: str | Interface, robot: str | Robot,
+             rng: np.random.Generator, *, fumble: str = "", model: OperatorModel | None = None,
+             ik: DifferentialIK | None = None) -> tuple[Demonstration, str, bool]:
+    """Record one attempt of a task.
+
+    Args:
+        t: The task (or its name).
+        interface: Interface name, TOML path or object.
+        robot: The arm.
+        rng: Random generator (the operator's variability).
+        fumble: Mistake to make: ``""`` none, ``"offset"`` (miss one waypoint by three check
+            tolerances), ``"drop"`` (open the gripper too early), ``"abort"`` (stop early).
+        model: Operator speeds and habits.
+        ik: An IK stage to reuse (its state is reset).
+
+    Returns:
+        The demonstration, a description of the fumble made ("" if none), and whether a
+        waypoint timed out.
+    """
+    t = task(t) if isinstance(t, str) else t
+    iface = load_interface(interface)
+    robot = load_robot(robot)
+    tf = TaskFrame(robot)
+    ik = ik or simulator_ik(robot)
+    ik.reset(robot.home)
+    op = Operator(iface, rng, model, 1.0 / RATE_HZ)
+    dt = 1.0 / RATE_HZ
+    targets = waypoint_targets(t, tf)
+    base_inv = robot.to_world(pin.SE3.Identity()).inverse()
+    world = base_inv.inverse()
+    R_world = world.rotation
+
+    joints: list[F64] = []
+    poses: list[F64] = []
+    grip: list[float] = []
+    modes: list[int] = []
+    wp_index: list[int] = []
+    g = t.gripper
+    current = base_inv * ik.pose
+
+    def record(k: int) -> None:
+        joints.append(ik.angles.copy())
+        poses.append(pin.SE3ToXYZQUAT(current))
+        grip.append(g)
+        modes.append(op.mode)
+        wp_index.append(k)
+
+    record(0)
+    which = -1
+    if fumble:
+        candidates = {
+            "offset": [i for i, w in enumerate(t.waypoints) if w.position is not None and i],
+            "drop": [i for i, w in enumerate(t.waypoints) if w.gripper == 0.0 and i > 1],
+            "abort": list(range(1, len(t.waypoints))),
+        }[fumble]
+        if not candidates:
+            fumble, candidates = "abort", list(range(1, len(t.waypoints)))
+        which = int(rng.choice(candidates))
+    made = ""
+    timed_out = False
+    habit_p = op.m.habit
+    for k, (w, tg) in enumerate(zip(t.waypoints, targets)):
+        if fumble == "abort" and k == which:
+            made = f"abort before '{w.name}'"
+            break
+        goal = tg
+        if fumble == "offset" and k == which:
+            direction = rng.normal(size=2)
+            direction /= np.linalg.norm(direction)
+            shift = 3.0 * w.check[0] * np.r_[direction, 0.0]
+            goal = Targets(tg.position + shift, tg.rotation, tg.gripper)
+            made = f"offset at '{w.name}'"
+        if fumble == "drop" and k == which - 1:
+            goal = Targets(tg.position, tg.rotation, 0.0)
+            made = f"dropped before '{w.name}'"
+        if abs(goal.gripper - g) > 1e-9:
+            chunk = op.gripper(g, goal.gripper)
+            for _mode, _twist, rate in chunk:
+                g = float(np.clip(g + rate * dt, 0.0, 1.0))
+                ik.step(world * current, dt)
+                current = base_inv * ik.pose
+                record(k)
+            g = goal.gripper
+        tol = np.array([w.tolerance[0]] * 3 + [w.tolerance[1]] * 3)
+        habit = bool(rng.random() < habit_p)
+        deadline = len(modes) + int(WAYPOINT_TIMEOUT_S * RATE_HZ)
+        op.stuck.clear()
+        while len(modes) < deadline:
+            err = pose_error(goal, current.translation, current.rotation)
+            chunk = op.drive(err, tol, habit)
+            if not chunk:
+                break
+            command = current.copy()  # integrated commands: the IK's feedback removes drift
+            for _mode, twist, _ in chunk:
+                if np.any(twist):
+                    twist = scale_twist(ik, twist, dt, R_world)
+                    command = pin.SE3(pin.exp3(twist[3:] * dt) @ command.rotation,
+                                      command.translation + twist[:3] * dt)
+                ik.step(world * command, dt)
+                current = base_inv * ik.pose
+                if np.linalg.norm(current.translation - command.translation) > 1e-3:
+                    command = current.copy()  # the arm could not follow: no wind-up
+                record(k)
+            op.progress(err, pose_error(goal, current.translation, current.rotation))
+        else:
+            timed_out = True
+    if fumble == "offset" and not made:
+        made = "offset (not reached)"
+    xyzq = np.array(poses)
+    wp = np.array(wp_index)
+    clearance = np.full(len(xyzq), np.inf)
+    for k in np.unique(wp):
+        active = [o.obstacle for o in t.objects if o.since <= k < o.until]
+        rows = wp == k
+        if active:
+            clearance[rows] = point_clearance([tf.obstacle(o) for o in active], xyzq[rows, :3])
+    demo = Demonstration(
+        time=np.arange(len(xyzq)) * dt, position=xyzq[:, :3], orientation=xyzq[:, 3:],
+        gripper=np.array(grip), mode=np.array(modes), interface=iface, clearance=clearance,
+        joints=np.array(joints), robot=robot.name,
+        source=f"{t.name}/{iface.name}/{robot.name}",
+    )
+    return demo, made, timed_out
+
+
+def scene_of(t: Task | str, robot: str | Robot) -> Scene:
+    """The task's obstacles in the robot's base frame (for ``reconstruct(scene=)``)."""
+    t = task(t) if isinstance(t, str) else t
+    tf = TaskFrame(load_robot(robot))
+    obstacles: list[Obstacle] = [tf.obstacle(o.obstacle) for o in t.objects]
+    return Scene(tuple(obstacles), f"task {t.name}")
+
+
+@dataclass
+class ProtocolResult:
+    """All attempts of one task and interface under the paper's protocol.
+
+    Attributes:
+        task: Task name.
+        interface: Interface name.
+        robot: Robot name.
+        attempts: Every attempt, in order.
+    """
+
+    task: str
+    interface: str
+    robot: str
+    attempts: list[Attempt] = field(default_factory=list)
+
+    @property
+    def successes(self) -> list[Attempt]:
+        """The successful attempts."""
+        return [a for a in self.attempts if a.success]
+
+
+def run_protocol(t: Task | str, interface: str | Interface, robot: str | Robot, seed: int,
+                 *, successes: int = 5, max_attempts: int = 20,
+                 model: OperatorModel | None = None,
+                 waypoint_labels: Sequence[str] = ()) -> ProtocolResult:
+    """The paper's protocol: attempt until ``successes`` succeed, at most ``max_attempts``.
+
+    Each attempt fumbles with the task's per-interface difficulty as probability. Seeded:
+    the same arguments give the same attempts.
+    """
+    t = task(t) if isinstance(t, str) else t
+    iface = load_interface(interface)
+    robot = load_robot(robot)
+    ik = simulator_ik(robot)
+    result = ProtocolResult(t.name, iface.name, robot.name)
+    seq = np.random.SeedSequence([seed, sum(map(ord, t.name)), sum(map(ord, iface.name))])
+    for child in seq.spawn(max_attempts):
+        rng = np.random.default_rng(child)
+        fumble = ""
+        if rng.random() < t.difficulty.get(iface.name, 0.1):
+            fumble = str(rng.choice(FUMBLES))
+        demo, made, timed_out = simulate(t, iface, robot, rng, fumble=fumble, model=model, ik=ik)
+        ok, subgoals = check_success(t, robot, demo)
+        result.attempts.append(Attempt(demo, ok, subgoals, made, timed_out))
+        if len(result.successes) >= successes:
+            break
+    return result
+
+
+def waypoint_speed_note() -> str:  # pragma: no cover - documentation helper
+    """Operator speeds, for reports."""
+    m = OperatorModel()
+    return (f"sip/puff {m.linear_speed} m/s, {m.angular_speed} rad/s; joystick full "
+            f"deflection the same; reaction {m.reaction} s")
+
+
+__all__ = [
+    "Attempt",
+    "ProtocolResult",
+    "Waypoint",
+    "check_success",
+    "math",
+    "run_protocol",
+    "scene_of",
+    "simulate",
+    "waypoint_targets",
+]
