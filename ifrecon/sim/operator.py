@@ -126,6 +126,10 @@ class Operator:
             return None
         # a person who sees the arm refuse one direction tries another first
         order = [int(i) for i in np.argsort(-ratio) if ratio[i] > 1.0]
+        if self.joystick:  # and finishes what the current mode can still do before switching
+            here = {DIMENSIONS.index(d) for d in self.interface.modes[self.mode - 1]
+                    if d != "g"}
+            order = [i for i in order if i in here] + [i for i in order if i not in here]
         for i in order:
             if i not in self.stuck:
                 return i
