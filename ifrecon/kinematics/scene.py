@@ -167,6 +167,30 @@ def load_scene(path: str | Path | Scene) -> Scene:
     return parse_scene(data, str(p))
 
 
+def robot_geometry(robot: Robot, prefer: tuple[str, ...] = ("collision", "visual")
+                   ) -> list[Any]:
+    """The robot's geometry objects (Pinocchio ``GeometryObject`` s) on its reduced model.
+
+    Takes the first kind in ``prefer`` that the URDF has (``"collision"`` or ``"visual"``).
+    Placements are relative to the parent joints of :attr:`Robot.model`.
+    """
+    if not robot.urdf_path.is_file():
+        return []
+    full = pin.buildModelFromUrdf(str(robot.urdf_path))
+    lock = [i for i in range(1, full.njoints) if full.names[i] not in robot.joint_names]
+    kinds = {"collision": pin.GeometryType.COLLISION, "visual": pin.GeometryType.VISUAL}
+    for name in prefer:
+        with warnings.catch_warnings():  # Pinocchio warns about its own defaults here
+            warnings.simplefilter("ignore", UserWarning)
+            geom = pin.buildGeomFromUrdf(full, str(robot.urdf_path), kinds[name],
+                                         robot.package_dirs)
+        if geom.ngeoms:
+            if lock:
+                _, geom = pin.buildReducedModel(full, geom, lock, pin.neutral(full))
+            return list(geom.geometryObjects)
+    return []
+
+
 class ClearanceModel:
     """Distances between a scene and a robot's tool and moving links.
 
@@ -208,22 +232,7 @@ class ClearanceModel:
         self._data = model.createData()
 
     def _robot_geometry(self) -> list[Any]:
-        r = self.robot
-        if not r.urdf_path.is_file():
-            return []
-        full = pin.buildModelFromUrdf(str(r.urdf_path))
-        lock = [i for i in range(1, full.njoints) if full.names[i] not in r.joint_names]
-        out = []
-        for kind in (pin.GeometryType.COLLISION, pin.GeometryType.VISUAL):
-            with warnings.catch_warnings():  # Pinocchio warns about its own defaults here
-                warnings.simplefilter("ignore", UserWarning)
-                geom = pin.buildGeomFromUrdf(full, str(r.urdf_path), kind, r.package_dirs)
-            if geom.ngeoms:
-                if lock:
-                    _, geom = pin.buildReducedModel(full, geom, lock, pin.neutral(full))
-                out = list(geom.geometryObjects)
-                break
-        return out
+        return robot_geometry(self.robot, ("collision", "visual"))
 
     def _tf(self, T: Any) -> Any:
         return self._coal.Transform3s(T.rotation, T.translation)

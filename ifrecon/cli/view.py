@@ -1,0 +1,83 @@
+"""``ifrecon view IN``: look at a demonstration on the robot, live or as a static page."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from typing import Any
+
+import numpy as np
+
+
+def add_parser(sub: Any) -> None:
+    """Register the command."""
+    p = sub.add_parser(
+        "view", help="show a demonstration on the robot in meshcat (live or as HTML)",
+        description="Animate the arm through a demonstration (its recorded or tracked joints), "
+        "with a translucent ghost of the raw demonstration given by --compare, tool paths "
+        "(raw black, smoothed green, reconstructed magenta), segment boundaries coloured by "
+        "reason, infeasible samples in red and the scene's obstacles. --html writes a "
+        "self-contained page; otherwise a meshcat server is started and its URL printed.",
+    )
+    p.add_argument("input", metavar="IN", help="demonstration file (e.g. a lifted one)")
+    p.add_argument("--compare", metavar="RAW", help="the raw demonstration, shown as a ghost")
+    p.add_argument("--robot", required=True, metavar="xarm7|jaco2|NAME|FILE.toml")
+    p.add_argument("--frame", metavar="NAME", help="frame the poses are of (default: tool)")
+    p.add_argument("--scene", metavar="FILE", help="obstacles to draw (TOML or JSON)")
+    p.add_argument("--interface", metavar="NAME|FILE.toml",
+                   help="interface of files that do not record one")
+    p.add_argument("--html", metavar="OUT.html", help="write a static page instead of serving")
+    p.add_argument("--seconds", type=float, default=None,
+                   help="serve for this long, then exit (default: until Ctrl-C)")
+    p.add_argument("--delta", type=float, default=None,
+                   help="clearance [m] below which a boundary counts as environmental")
+    p.set_defaults(run=run)
+
+
+def boundaries_of(demo: Any, delta: float) -> list[tuple[int, tuple[str, ...]]]:
+    """Segment boundaries of a (lifted) demonstration, read back from its mask.
+
+    Reasons are inferred from the data: task where the gripper changes next to it,
+    environment where the clearance is below ``delta``, else interface-preserved.
+    """
+    change = np.flatnonzero((demo.mask[1:] != demo.mask[:-1]).any(axis=1)) + 1
+    edges = [0, *change.tolist(), len(demo)]
+    out = []
+    for a, b, c in zip(edges, edges[1:], edges[2:]):
+        reasons: list[str] = []
+        g = demo.gripper[max(a - 1, 0):c]
+        if (np.abs(np.diff(g)) > 1e-3).any():
+            reasons.append("task")
+        if demo.clearance is not None and (demo.clearance[a:c] < delta).any():
+            reasons.append("environment")
+        out.append((b, tuple(reasons) or ("interface-preserved",)))
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    """Execute the command."""
+    from ifrecon.io import load
+    from ifrecon.params import ReconstructionParams
+    from ifrecon.viz.show import show
+
+    demo = load(args.input, args.interface)
+    raw = load(args.compare, args.interface) if args.compare else None
+    view = show(demo, args.robot, compare=raw, scene=args.scene, frame=args.frame,
+                serve=not args.html,
+                boundaries=boundaries_of(demo, args.delta or ReconstructionParams().delta)
+                if raw is not None else None)
+    if args.html:
+        path = view.save_html(args.html, title=f"ifrecon: {args.input}")
+        print(f"wrote {path}")
+        return 0
+    print(f"meshcat: {view.url}  (Ctrl-C to stop)", flush=True)
+    try:
+        deadline = None if args.seconds is None else time.monotonic() + args.seconds
+        while deadline is None or time.monotonic() < deadline:
+            time.sleep(0.2)
+    except KeyboardInterrupt:
+        print("stopped", file=sys.stderr)
+    finally:
+        view.close()
+    return 0

@@ -1,0 +1,62 @@
+"""A meshcat window that records every command, so a scene can be saved as a static page.
+
+meshcat's own static export asks its server for the scene; recording the commands as they are
+sent makes the export work with no server at all, and lets a live view forward them too.
+"""
+
+from __future__ import annotations
+
+import base64
+import os
+from typing import Any
+
+import umsgpack
+
+HTML = """<!DOCTYPE html>
+<html>
+<head><meta charset="utf-8"><title>{title}</title>
+<style>body {{ margin: 0; }} #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
+</style></head>
+<body>
+<div id="meshcat-pane"></div>
+<script>{mainjs}</script>
+<script>
+var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+var commands = [{commands}];
+(async () => {{
+  for (const c of commands) {{
+    const buffer = await (await fetch("data:application/octet-binary;base64," + c)).arrayBuffer();
+    viewer.handle_command_bytearray(new Uint8Array(buffer));
+  }}
+  document.title = "{title} (ready)";
+}})();
+</script>
+</body>
+</html>
+"""
+
+
+class RecordingWindow:
+    """Stands in for meshcat's ``ViewerWindow``: keeps the packed commands, forwards them to
+    a live window when one is given.
+    """
+
+    def __init__(self, live: Any = None) -> None:
+        self.commands: list[bytes] = []
+        self.live = live
+
+    def send(self, command: Any) -> None:
+        """Record (and forward) one meshcat command."""
+        self.commands.append(umsgpack.packb(command.lower()))
+        if self.live is not None:
+            self.live.send(command)
+
+    def html(self, title: str = "ifrecon") -> str:
+        """A self-contained page that replays the commands (no network needed)."""
+        import meshcat
+
+        viewer = os.path.join(os.path.dirname(meshcat.__file__), "viewer", "dist", "main.min.js")
+        with open(viewer, encoding="utf-8") as f:
+            mainjs = f.read()
+        cmds = ",".join(f'"{base64.b64encode(c).decode()}"' for c in self.commands)
+        return HTML.format(title=title, mainjs=mainjs, commands=cmds)
