@@ -266,7 +266,7 @@ def show(obj: Demonstration | Reconstruction | Any, robot: Any, *,
     # first frame as the still pose, then the animation over a common clock
     anim = Animation(default_framerate=FPS)
     duration = max(float(t[-1] - t[0]) for _, _, t in clips)
-    n_frames = max(2, int(math.ceil(duration * FPS)) + 1)
+    n_frames = max(2, math.ceil(duration * FPS) + 1)
     for parts_k, mats, times in clips:
         rel = times - times[0]
         idx = np.minimum(np.searchsorted(rel, np.arange(n_frames) / FPS), len(rel) - 1)

@@ -37,8 +37,9 @@ var commands = [{commands}];
 
 
 class RecordingWindow:
-    """Stands in for meshcat's ``ViewerWindow``: keeps the packed commands, forwards them to
-    a live window when one is given.
+    """Stands in for meshcat's ``ViewerWindow``.
+
+    It keeps the packed commands and forwards them to a live window when one is given.
     """
 
     def __init__(self, live: Any = None) -> None:
