@@ -1,0 +1,47 @@
+"""``ifrecon export IN_DIR --format lerobot|robomimic -o OUT``: a training dataset."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from ifrecon.cli.common import add_reconstruction_args, input_files, params_from, progress
+
+
+def add_parser(sub: Any) -> None:
+    """Register the command."""
+    p = sub.add_parser(
+        "export", help="lift demonstrations and export them for policy training",
+        description="Lift every demonstration in IN_DIR (raw, the paper's algorithm, or "
+        "kinematics-aware with --robot) and write a LeRobot v3-layout folder or a robomimic "
+        "HDF5 file of (state, action) pairs with per-demo feasibility.",
+    )
+    p.add_argument("inputs", nargs="+", metavar="IN", help="demonstration files or directories")
+    p.add_argument("--format", required=True, choices=("lerobot", "robomimic"))
+    p.add_argument("-o", "--output", required=True, metavar="OUT")
+    p.add_argument("--lift", choices=("raw", "paper", "kinematic"), default=None,
+                   help="default: kinematic with --robot, else paper")
+    p.add_argument("--robot", metavar="xarm7|jaco2|NAME|FILE.toml")
+    p.add_argument("--task", default="", help="task label stored with the episodes")
+    add_reconstruction_args(p)
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Execute the command."""
+    from ifrecon.io import load
+    from ifrecon.learn.dataset import prepare_dataset
+    from ifrecon.learn.export import to_lerobot, to_robomimic
+
+    params = params_from(args)
+    demos = [load(f, args.interface) for f in progress(input_files(args.inputs), "load")]
+    lift = args.lift or ("kinematic" if args.robot else "paper")
+    ds = prepare_dataset(demos, robot=args.robot, lift=lift, task=args.task,  # type: ignore[arg-type]
+                         epsilon=params.epsilon, epsilon_s=params.epsilon_s, delta=params.delta)
+    out = (to_lerobot(ds, args.output, robot_type=args.robot or "") if args.format == "lerobot"
+           else to_robomimic(ds, args.output))
+    feasible = sum(1 for e in ds.episodes if e.feasible)
+    verdict = f", {feasible}/{len(ds.episodes)} feasible on {args.robot}" if args.robot else ""
+    print(f"wrote {out}: {len(ds.episodes)} episodes, {len(ds.states)} frames "
+          f"({lift} lift{verdict})")
+    return 0

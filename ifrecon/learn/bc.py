@@ -1,0 +1,168 @@
+"""Behaviour cloning as the paper's Appendix A.2: an MLP from state to action.
+
+Two hidden layers [128, 64] with ReLU, a linear output, mean-squared-error loss, Adam at
+1e-3, batches of 64, 20–100 epochs (50 by default). States and actions are standardised with
+the training set's mean and deviation. Training is deterministic under a seed (one thread,
+deterministic algorithms). CPU is enough; ``device="cuda"`` uses a GPU when one is there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ifrecon import quaternion as quat
+from ifrecon.exceptions import BadParameter, MissingDependency
+from ifrecon.learn.dataset import Dataset
+
+F64 = NDArray[np.float64]
+
+
+def _torch() -> Any:
+    try:
+        import torch
+    except ImportError as err:
+        raise MissingDependency("behaviour cloning", "learn") from err
+    return torch
+
+
+@dataclass
+class Policy:
+    """A trained state → action MLP with its standardisation.
+
+    Attributes:
+        model: The torch module.
+        mean_s, std_s: State standardisation (8,).
+        mean_a, std_a: Action standardisation (7,).
+        losses: Training loss per epoch (standardised units).
+        episode_length: Mean training episode length [samples] (the phase clock of rollouts).
+    """
+
+    model: Any
+    mean_s: F64
+    std_s: F64
+    mean_a: F64
+    std_a: F64
+    losses: list[float]
+    episode_length: float
+
+    def __call__(self, state: F64) -> F64:
+        """Actions (…, 7) for states (…, 8)."""
+        torch = _torch()
+        with torch.no_grad():
+            x = torch.as_tensor((state - self.mean_s) / self.std_s, dtype=torch.float32)
+            y = self.model(x).numpy().astype(np.float64)
+        out: F64 = y * self.std_a + self.mean_a
+        return out
+
+
+def mlp(n_in: int, n_out: int, hidden: tuple[int, ...] = (128, 64)) -> Any:
+    """The paper's network: Linear-ReLU layers, then a linear output."""
+    torch = _torch()
+    layers: list[Any] = []
+    width = n_in
+    for h in hidden:
+        layers += [torch.nn.Linear(width, h), torch.nn.ReLU()]
+        width = h
+    layers.append(torch.nn.Linear(width, n_out))
+    return torch.nn.Sequential(*layers)
+
+
+def train(states: F64, actions: F64, *, epochs: int = 50, batch_size: int = 64,
+          lr: float = 1e-3, seed: int = 0, device: str = "cpu",
+          episode_length: float = 0.0) -> Policy:
+    """Fit the MLP to (state, action) pairs."""
+    if not 1 <= epochs <= 10_000:
+        raise BadParameter("epochs", epochs, "1 … 10000 (the paper uses 20–100)")
+    torch = _torch()
+    torch.manual_seed(seed)
+    torch.use_deterministic_algorithms(True)
+    torch.set_num_threads(1)
+    rng = np.random.default_rng(seed)
+    mean_s, std_s = states.mean(0), states.std(0) + 1e-8
+    mean_a, std_a = actions.mean(0), actions.std(0) + 1e-8
+    X = torch.as_tensor((states - mean_s) / std_s, dtype=torch.float32, device=device)
+    Y = torch.as_tensor((actions - mean_a) / std_a, dtype=torch.float32, device=device)
+    model = mlp(states.shape[1], actions.shape[1]).to(device)
+    opt = torch.optim.Adam(model.parameters(), lr=lr)
+    loss_fn = torch.nn.MSELoss()
+    losses = []
+    n = len(X)
+    for _ in range(epochs):
+        order = rng.permutation(n)
+        total = 0.0
+        for b in range(0, n, batch_size):
+            idx = torch.as_tensor(order[b:b + batch_size], device=device)
+            opt.zero_grad()
+            loss = loss_fn(model(X[idx]), Y[idx])
+            loss.backward()
+            opt.step()
+            total += loss.item() * len(idx)
+        losses.append(total / n)
+    model = model.to("cpu").eval()
+    return Policy(model, mean_s, std_s, mean_a, std_a, losses, episode_length)
+
+
+def train_dataset(ds: Dataset, exclude: int | None = None, **kwargs: Any) -> Policy:
+    """Train on every episode of ``ds`` but ``exclude``."""
+    keep = ds.episode_index != exclude if exclude is not None else np.ones(len(ds.states), bool)
+    lengths = [len(e.demo) for k, e in enumerate(ds.episodes) if k != exclude]
+    return train(ds.states[keep], ds.actions[keep], episode_length=float(np.mean(lengths)),
+                 **kwargs)
+
+
+def step_state(state: F64, action: F64, phase_step: float) -> F64:
+    """The state after applying an action (open-loop integration in state space)."""
+    out = state.copy()
+    out[:3] += action[:3]
+    q = quat.exp(state[3:6])
+    q2 = quat.multiply(quat.exp(action[3:6]), q)
+    rv = quat.log(q2)
+    # keep the rotation vector continuous with the previous one
+    ang = np.linalg.norm(rv)
+    if ang > 1e-9 and np.dot(rv, state[3:6]) < 0 and np.linalg.norm(state[3:6]) > np.pi / 2:
+        rv = rv - 2 * np.pi * rv / ang
+    out[3:6] = rv
+    out[6] = np.clip(state[6] + action[6], 0.0, 1.0)
+    out[7] = min(1.0, state[7] + phase_step)
+    return out
+
+
+def predicted_trajectory(policy: Policy, start: F64, n: int) -> F64:
+    """Open-loop rollout of ``n`` states from ``start`` in state space."""
+    out = np.empty((n, len(start)))
+    out[0] = start
+    for k in range(1, n):
+        out[k] = step_state(out[k - 1], policy(out[k - 1]), 1.0 / max(n - 1, 1))
+    return out
+
+
+def heldout_mse(policy: Policy, states: F64) -> float:
+    """The paper's Table 4 measure: MSE between a held-out demo and the predicted trajectory.
+
+    Positions in mm and rotations in rad, each dimension scaled to [0, 1] by the held-out
+    trajectory's range (the paper's "unit-scaled from 0 to 1"); the policy predicts open loop
+    from the held-out start for as many samples as the demo has.
+    """
+    pred = predicted_trajectory(policy, states[0], len(states))
+    truth = np.column_stack((states[:, :3] * 1e3, states[:, 3:6]))
+    guess = np.column_stack((pred[:, :3] * 1e3, pred[:, 3:6]))
+    span = truth.max(0) - truth.min(0)
+    span[span < 1e-9] = 1.0
+    lo = truth.min(0)
+    return float(np.mean(((guess - lo) / span - (truth - lo) / span) ** 2))
+
+
+def leave_one_out(ds: Dataset, **kwargs: Any) -> list[float]:
+    """Train on all episodes but one, score on the one left out, for every episode."""
+    if len(ds.episodes) < 2:
+        raise BadParameter("dataset", len(ds.episodes), "at least 2 episodes to hold one out")
+    out = []
+    for k in range(len(ds.episodes)):
+        policy = train_dataset(ds, exclude=k, **kwargs)
+        states, _ = ds.episode(k)
+        out.append(heldout_mse(policy, states))
+    return out

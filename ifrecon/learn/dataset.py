@@ -1,0 +1,154 @@
+"""``prepare_dataset``: lift a set of demonstrations and turn them into training pairs.
+
+State (8 numbers per sample): tool position [m] (3, base frame), tool orientation as a
+rotation vector [rad] (3, base frame, continuous along each episode), gripper command (1, in
+[0, 1]) and task phase (1: time since the start over the episode's duration, in [0, 1]).
+
+Action (7 numbers): the motion to the next sample — position change [m] (3, base frame),
+rotation change as a base-frame rotation vector [rad] (3, R_{k+1} R_kᵀ) and gripper change
+(1). The last sample of an episode has no action and is not a training pair.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ifrecon import quaternion as quat
+from ifrecon.demonstration import Demonstration
+from ifrecon.exceptions import BadParameter
+from ifrecon.interface import Interface
+from ifrecon.reconstruction import reconstruct
+
+F64 = NDArray[np.float64]
+Lift = Literal["raw", "paper", "kinematic"]
+STATE_NAMES = ("x", "y", "z", "rx", "ry", "rz", "gripper", "phase")
+ACTION_NAMES = ("dx", "dy", "dz", "drx", "dry", "drz", "dgripper")
+
+
+def states_of(demo: Demonstration) -> F64:
+    """The state of every sample (N, 8), as the module docstring defines it."""
+    q = quat.continuous(demo.orientation)
+    rv = quat.log_unwrapped(q)
+    phase = (demo.time - demo.time[0]) / max(demo.duration, 1e-9)
+    return np.column_stack((demo.position, rv, demo.gripper, phase))
+
+
+def actions_of(demo: Demonstration) -> F64:
+    """The action at every sample but the last (N-1, 7)."""
+    dq = quat.multiply(demo.orientation[1:], quat.conjugate(demo.orientation[:-1]))
+    return np.column_stack((np.diff(demo.position, axis=0), quat.log(dq),
+                            np.diff(demo.gripper)))
+
+
+@dataclass
+class Episode:
+    """One demonstration in a dataset.
+
+    Attributes:
+        demo: The (lifted) demonstration.
+        source: Where the raw demonstration came from.
+        feasible: Feasibility on the robot (None without a robot).
+        reason: Why it is infeasible ("" otherwise).
+        task: Task label (free text).
+    """
+
+    demo: Demonstration
+    source: str | None
+    feasible: bool | None
+    reason: str = ""
+    task: str = ""
+
+
+@dataclass
+class Dataset:
+    """Training pairs of a set of episodes.
+
+    Attributes:
+        episodes: The episodes, in order.
+        states: (M, 8) states of every training pair.
+        actions: (M, 7) actions.
+        episode_index: (M,) which episode each pair comes from.
+        fps: Nominal sampling rate [Hz] (the median over episodes).
+        lift: How the demonstrations were lifted.
+    """
+
+    episodes: list[Episode]
+    states: F64
+    actions: F64
+    episode_index: NDArray[np.int64]
+    fps: float
+    lift: str
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def feasible_only(self) -> Dataset:
+        """The dataset restricted to the episodes verdicted feasible."""
+        keep = [e for e in self.episodes if e.feasible is not False]
+        return build([e for e in keep], self.lift)
+
+    def episode(self, k: int) -> tuple[F64, F64]:
+        """States and actions of episode ``k``."""
+        rows = self.episode_index == k
+        return self.states[rows], self.actions[rows]
+
+
+def build(episodes: list[Episode], lift: str) -> Dataset:
+    """Assemble a :class:`Dataset` from episodes."""
+    states, actions, index = [], [], []
+    rates = []
+    for k, e in enumerate(episodes):
+        s = states_of(e.demo)
+        states.append(s[:-1])
+        actions.append(actions_of(e.demo))
+        index.append(np.full(len(s) - 1, k))
+        rates.append(1.0 / float(np.median(np.diff(e.demo.time))))
+    if not episodes:
+        raise BadParameter("demos", [], "at least one demonstration")
+    return Dataset(episodes, np.concatenate(states), np.concatenate(actions),
+                   np.concatenate(index).astype(np.int64), float(np.median(rates)), lift)
+
+
+def prepare_dataset(demos: Sequence[Demonstration], interface: str | Interface | None = None,
+                    robot: Any = None, scene: Any = None, lift: Lift = "kinematic",
+                    task: str = "", **params: Any) -> Dataset:
+    """Lift demonstrations and return training pairs with per-demo feasibility verdicts.
+
+    Args:
+        demos: Raw demonstrations.
+        interface: Interface override (default: each demo's own).
+        robot: Robot for the kinematics-aware lift and the feasibility verdicts.
+        scene: Obstacles for scene-aware lifting (with ``robot``).
+        lift: ``"raw"`` (no lifting), ``"paper"`` (the paper's algorithm) or ``"kinematic"``
+            (merges checked on ``robot``; needs a robot).
+        task: Task label stored with every episode.
+        **params: :class:`~ifrecon.ReconstructionParams` fields.
+    """
+    if lift not in ("raw", "paper", "kinematic"):
+        raise BadParameter("lift", lift, "raw, paper or kinematic")
+    if lift == "kinematic" and robot is None:
+        raise BadParameter("robot", None, "a robot for lift='kinematic'")
+    episodes = []
+    for d in demos:
+        if lift == "raw":
+            out = d
+        else:
+            rec = reconstruct(d, interface, robot=robot if lift == "kinematic" else None,
+                              scene=scene if lift == "kinematic" else None, **params)
+            out = rec.demo
+        feasible, reason = None, ""
+        if robot is not None:
+            if lift == "paper":
+                from ifrecon.kinematics.lifting import unchecked_lift_feasibility
+
+                report = unchecked_lift_feasibility(d, robot)
+            else:
+                from ifrecon.kinematics.feasibility import check_feasibility
+
+                report = check_feasibility(out, robot)
+            feasible, reason = report.feasible, report.reason
+        episodes.append(Episode(out, d.source, feasible, reason, task))
+    return build(episodes, lift)

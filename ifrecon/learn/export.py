@@ -1,0 +1,149 @@
+"""Export a :class:`~ifrecon.learn.dataset.Dataset` to the formats policies train from.
+
+* **LeRobot** (v3 layout): ``data/chunk-000/file-000.parquet`` (one row per frame:
+  ``observation.state``, ``action``, ``timestamp``, ``frame_index``, ``episode_index``,
+  ``index``, ``task_index``), ``meta/info.json`` (codebase version, fps, features with dtype,
+  shape and names, totals, splits, path templates), ``meta/episodes/chunk-000/file-000.parquet``
+  (per episode: index, length, tasks, first and last frame index) and ``meta/tasks.parquet``.
+* **robomimic** HDF5: ``data/demo_<i>/obs/{eef_pos, eef_rotvec, gripper, phase}``,
+  ``data/demo_<i>/actions``, attribute ``num_samples`` per demo, ``total`` and ``env_args``
+  (JSON) on ``data``, and a ``mask/all`` list of demo names.
+
+Both are written to a temporary path and renamed into place.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ifrecon.exceptions import MissingDependency
+from ifrecon.learn.dataset import ACTION_NAMES, STATE_NAMES, Dataset
+
+CODEBASE_VERSION = "v3.0"
+
+
+def _replace_dir(tmp: Path, out: Path) -> None:
+    if out.exists():
+        old = out.with_name(out.name + ".old")
+        out.rename(old)
+        tmp.rename(out)
+        shutil.rmtree(old)
+    else:
+        tmp.rename(out)
+
+
+def to_lerobot(ds: Dataset, out: str | Path, robot_type: str = "") -> Path:
+    """Write a LeRobot v3-layout dataset folder (see the module docstring)."""
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError as err:
+        raise MissingDependency("LeRobot export", "learn") from err
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    n = len(ds.states)
+    frame_index = np.zeros(n, dtype=np.int64)
+    timestamps = np.zeros(n)
+    tasks = sorted({e.task for e in ds.episodes})
+    task_index = np.zeros(n, dtype=np.int64)
+    for k, e in enumerate(ds.episodes):
+        rows = np.flatnonzero(ds.episode_index == k)
+        frame_index[rows] = np.arange(len(rows))
+        timestamps[rows] = e.demo.time[:-1] - e.demo.time[0]
+        task_index[rows] = tasks.index(e.task)
+    table = pa.table({
+        "observation.state": pa.array(ds.states.astype(np.float32).tolist(),
+                                      pa.list_(pa.float32(), len(STATE_NAMES))),
+        "action": pa.array(ds.actions.astype(np.float32).tolist(),
+                           pa.list_(pa.float32(), len(ACTION_NAMES))),
+        "timestamp": pa.array(timestamps.astype(np.float32)),
+        "frame_index": pa.array(frame_index),
+        "episode_index": pa.array(ds.episode_index),
+        "index": pa.array(np.arange(n, dtype=np.int64)),
+        "task_index": pa.array(task_index),
+    })
+    (tmp / "data" / "chunk-000").mkdir(parents=True)
+    pq.write_table(table, tmp / "data" / "chunk-000" / "file-000.parquet")
+    (tmp / "meta" / "episodes" / "chunk-000").mkdir(parents=True)
+    lengths = np.bincount(ds.episode_index, minlength=len(ds.episodes))
+    starts = np.concatenate(([0], np.cumsum(lengths)[:-1]))
+    pq.write_table(pa.table({
+        "episode_index": pa.array(np.arange(len(ds.episodes), dtype=np.int64)),
+        "length": pa.array(lengths.astype(np.int64)),
+        "tasks": pa.array([[e.task] for e in ds.episodes], pa.list_(pa.string())),
+        "dataset_from_index": pa.array(starts.astype(np.int64)),
+        "dataset_to_index": pa.array((starts + lengths).astype(np.int64)),
+        "feasible": pa.array([e.feasible for e in ds.episodes], pa.bool_()),
+        "source": pa.array([str(e.source) for e in ds.episodes]),
+    }), tmp / "meta" / "episodes" / "chunk-000" / "file-000.parquet")
+    pq.write_table(pa.table({"task_index": pa.array(np.arange(len(tasks), dtype=np.int64)),
+                             "task": pa.array(tasks)}), tmp / "meta" / "tasks.parquet")
+
+    def feature(dtype: str, names: tuple[str, ...] | None) -> dict[str, object]:
+        return {"dtype": dtype, "shape": [len(names) if names else 1], "names": list(names)
+                if names else None}
+
+    info = {
+        "codebase_version": CODEBASE_VERSION,
+        "robot_type": robot_type,
+        "fps": ds.fps,
+        "total_episodes": len(ds.episodes),
+        "total_frames": n,
+        "total_tasks": len(tasks),
+        "chunks_size": 1000,
+        "data_path": "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet",
+        "splits": {"train": f"0:{len(ds.episodes)}"},
+        "features": {
+            "observation.state": feature("float32", STATE_NAMES),
+            "action": feature("float32", ACTION_NAMES),
+            "timestamp": feature("float32", None),
+            "frame_index": feature("int64", None),
+            "episode_index": feature("int64", None),
+            "index": feature("int64", None),
+            "task_index": feature("int64", None),
+        },
+        "ifrecon": {"lift": ds.lift, "state": "tool position [m], rotation vector [rad], "
+                    "gripper, phase", "action": "change to the next sample"},
+    }
+    (tmp / "meta" / "info.json").write_text(json.dumps(info, indent=2), encoding="utf-8")
+    _replace_dir(tmp, out)
+    return out
+
+
+def to_robomimic(ds: Dataset, out: str | Path, env_name: str = "ifrecon") -> Path:
+    """Write a robomimic-style HDF5 file (see the module docstring)."""
+    try:
+        import h5py
+    except ImportError as err:
+        raise MissingDependency("robomimic export", "learn") from err
+    from ifrecon.io.atomic import atomic_write
+
+    out = Path(out)
+    with atomic_write(out, "wb") as handle, h5py.File(handle, "w") as f:
+        data = f.create_group("data")
+        names = []
+        for k in range(len(ds.episodes)):
+            s, a = ds.episode(k)
+            g = data.create_group(f"demo_{k}")
+            obs = g.create_group("obs")
+            obs["eef_pos"] = s[:, 0:3]
+            obs["eef_rotvec"] = s[:, 3:6]
+            obs["gripper"] = s[:, 6:7]
+            obs["phase"] = s[:, 7:8]
+            g["actions"] = a
+            g.attrs["num_samples"] = len(a)
+            g.attrs["source"] = str(ds.episodes[k].source)
+            feas = ds.episodes[k].feasible
+            g.attrs["feasible"] = -1 if feas is None else int(feas)
+            names.append(f"demo_{k}")
+        data.attrs["total"] = len(ds.states)
+        data.attrs["env_args"] = json.dumps({"env_name": env_name, "type": 0,
+                                             "env_kwargs": {"lift": ds.lift, "fps": ds.fps}})
+        f.create_group("mask")["all"] = np.array(names, dtype="S")
+    return out

@@ -1,0 +1,138 @@
+"""Roll a policy out on the simulated arm and check the task's sub-goals.
+
+The policy drives the arm through the IK stage from the task's start (the robot's home pose):
+at each 100 Hz step it sees the state of the arm's actual tool pose (as in training) and its
+action — a pose change — becomes the next target. Checks, as the paper's Appendix tables:
+
+* *Within joint limits?* — the arm never needed a joint beyond its limit: fails from the first
+  step where tracking falls behind the policy (1 mm / 1°) with a joint held at its limit;
+* *Collision free?* — the tool centre point never goes deeper into the scene's obstacles than
+  the training demonstrations did (1 cm of slack);
+* the task's sub-goals (:func:`~ifrecon.sim.simulate.check_success`);
+* *Overall success?* — all of them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ifrecon import quaternion as quat
+from ifrecon.demonstration import Demonstration
+from ifrecon.interface import SIP_PUFF
+from ifrecon.kinematics.feasibility import Tolerances
+from ifrecon.kinematics.ik import DifferentialIK
+from ifrecon.kinematics.robot import Robot, load_robot, pin
+from ifrecon.sim.geometry import TaskFrame, point_clearance
+from ifrecon.sim.simulate import check_success
+from ifrecon.sim.tasks import Task, task
+
+F64 = NDArray[np.float64]
+
+
+@dataclass
+class RolloutResult:
+    """Outcome of one rollout.
+
+    Attributes:
+        demo: The executed trajectory.
+        checks: Sub-goal question → passed, in the paper's order (overall first).
+        limit_row: First step held back by a joint limit, or None.
+    """
+
+    demo: Demonstration
+    checks: dict[str, bool] = field(default_factory=dict)
+    limit_row: int | None = None
+
+    @property
+    def success(self) -> bool:
+        """Overall success."""
+        return self.checks.get("Overall success?", False)
+
+
+class Replay:
+    """A "policy" that replays a demonstration's actions in order (for checking checks)."""
+
+    def __init__(self, demo: Demonstration) -> None:
+        from ifrecon.learn.dataset import actions_of
+
+        self.actions = actions_of(demo)
+        self.episode_length = float(len(demo))
+        self._k = 0
+
+    def __call__(self, state: F64) -> F64:
+        """The next recorded action (zeros after the end)."""
+        k = self._k
+        self._k += 1
+        return self.actions[k] if k < len(self.actions) else np.zeros(7)
+
+
+def rollout(policy: Callable[[F64], F64], t: Task | str, robot: str | Robot, *,
+            min_clearance: float = -np.inf, horizon: float = 1.3, dt: float = 0.01
+            ) -> RolloutResult:
+    """Drive the arm with ``policy`` and check the task.
+
+    Args:
+        policy: State (8,) → action (7,); its ``episode_length`` attribute [samples] sets the
+            phase clock (default 1000).
+        t: The task.
+        robot: The arm.
+        min_clearance: Deepest penetration [m] the training demos had (for "Collision free?").
+        horizon: Steps to run, as a multiple of the episode length.
+        dt: Step [s].
+    """
+    t = task(t) if isinstance(t, str) else t
+    robot = load_robot(robot)
+    tf = TaskFrame(robot)
+    ik = DifferentialIK(robot)
+    ik.reset(robot.home)
+    tol = Tolerances()
+    base_inv = robot.to_world(pin.SE3.Identity()).inverse()
+    world = base_inv.inverse()
+    length = float(getattr(policy, "episode_length", 1000.0)) or 1000.0
+    n = int(horizon * length)
+    current = base_inv * ik.pose
+    g = t.gripper
+    poses, joints, grip = [], [], []
+    limit_row = None
+    rv_prev = quat.log_unwrapped(quat.continuous(
+        np.array([pin.SE3ToXYZQUAT(current)[3:]])))[0]
+    margin = ik.settings.limit_margin + tol.at_limit
+    for k in range(n):
+        xyzq = pin.SE3ToXYZQUAT(current)
+        poses.append(xyzq)
+        joints.append(ik.angles.copy())
+        grip.append(g)
+        rv = quat.log(xyzq[3:])
+        ang = np.linalg.norm(rv)
+        if ang > 1e-9 and np.dot(rv, rv_prev) < 0 and np.linalg.norm(rv_prev) > np.pi / 2:
+            rv = rv - 2 * np.pi * rv / ang
+        rv_prev = rv
+        state = np.r_[xyzq[:3], rv, g, min(1.0, k / max(length - 1, 1))]
+        a = np.asarray(policy(state), dtype=float)
+        target = pin.SE3(pin.exp3(a[3:6]) @ current.rotation, current.translation + a[:3])
+        ik.step(world * target, dt)
+        current = base_inv * ik.pose
+        g = float(np.clip(g + a[6], 0.0, 1.0))
+        off = np.linalg.norm(current.translation - target.translation) > tol.position or \
+            np.linalg.norm(pin.log3(target.rotation @ current.rotation.T)) > tol.orientation
+        if limit_row is None and off and (robot.margins(ik.angles) <= margin).any():
+            limit_row = k
+    xyzq = np.array(poses)
+    obstacles = [tf.obstacle(o.obstacle) for o in t.objects if o.until >= len(t.waypoints)]
+    clearance = point_clearance(obstacles, xyzq[:, :3]) if obstacles else None
+    demo = Demonstration(
+        time=np.arange(len(xyzq)) * dt, position=xyzq[:, :3], orientation=xyzq[:, 3:],
+        gripper=np.array(grip), mode=np.zeros(len(xyzq), dtype=int), interface=SIP_PUFF,
+        mask=np.ones((len(xyzq), 7), dtype=bool), clearance=clearance,
+        joints=np.array(joints), robot=robot.name, source=f"rollout/{t.name}",
+    )
+    ok, subgoals = check_success(t, robot, demo)
+    collision_free = clearance is None or bool(clearance.min() >= min_clearance - 0.01)
+    within = limit_row is None
+    checks = {"Overall success?": ok and collision_free and within,
+              "Collision free?": collision_free, "Within joint limits?": within, **subgoals}
+    return RolloutResult(demo, checks, limit_row)

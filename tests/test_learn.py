@@ -1,0 +1,133 @@
+"""Before policy training (issue 7): datasets, exports, behaviour cloning, rollouts."""
+
+import json
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
+
+from ifrecon import save
+from ifrecon.cli import main
+from ifrecon.learn.dataset import (
+    ACTION_NAMES,
+    STATE_NAMES,
+    actions_of,
+    prepare_dataset,
+    states_of,
+)
+from ifrecon.sim.simulate import run_protocol
+
+
+@pytest.fixture(scope="module")
+def demos():
+    return [a.demo for a in run_protocol("cut-food", "sip-puff", "xarm7", seed=2,
+                                         successes=3).successes]
+
+
+@pytest.fixture(scope="module")
+def dataset(demos):
+    return prepare_dataset(demos, robot="xarm7", lift="kinematic", task="cut food")
+
+
+def test_pairs_are_state_and_next_step_action(demos):
+    d = demos[0]
+    s, a = states_of(d), actions_of(d)
+    assert s.shape == (len(d), len(STATE_NAMES)) and a.shape == (len(d) - 1, len(ACTION_NAMES))
+    np.testing.assert_allclose(s[:-1, :3] + a[:, :3], s[1:, :3], atol=1e-12)
+    assert s[0, 7] == 0.0 and s[-1, 7] == 1.0
+
+
+def test_prepare_dataset_lifts_and_gives_verdicts(dataset, demos):
+    assert len(dataset.episodes) == 3 and all(e.feasible for e in dataset.episodes)
+    assert sum(len(e.demo) for e in dataset.episodes) < sum(len(d) for d in demos)
+    assert len(dataset.states) == sum(len(e.demo) - 1 for e in dataset.episodes)
+    raw = prepare_dataset(demos, lift="raw")
+    assert raw.episodes[0].feasible is None and len(raw.states) > len(dataset.states)
+
+
+def test_lerobot_export_round_trips(dataset, tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet")
+    from ifrecon.learn.export import to_lerobot
+
+    out = to_lerobot(dataset, tmp_path / "lerobot", robot_type="xarm7")
+    info = json.loads((out / "meta" / "info.json").read_text())
+    assert info["codebase_version"] == "v3.0" and info["total_episodes"] == 3
+    assert info["features"]["observation.state"]["names"] == list(STATE_NAMES)
+    table = pq.read_table(out / "data" / "chunk-000" / "file-000.parquet").to_pydict()
+    np.testing.assert_allclose(np.array(table["observation.state"]), dataset.states, atol=1e-6)
+    np.testing.assert_allclose(np.array(table["action"]), dataset.actions, atol=1e-6)
+    assert table["episode_index"] == dataset.episode_index.tolist()
+    eps = pq.read_table(out / "meta" / "episodes" / "chunk-000" / "file-000.parquet").to_pydict()
+    assert sum(eps["length"]) == info["total_frames"] == len(dataset.states)
+    assert eps["tasks"][0] == ["cut food"]
+
+
+def test_robomimic_export_round_trips(dataset, tmp_path):
+    h5py = pytest.importorskip("h5py")
+    from ifrecon.learn.export import to_robomimic
+
+    out = to_robomimic(dataset, tmp_path / "rm.hdf5")
+    with h5py.File(out, "r") as f:
+        assert f["data"].attrs["total"] == len(dataset.states)
+        assert json.loads(f["data"].attrs["env_args"])["env_kwargs"]["lift"] == "kinematic"
+        for k in range(3):
+            s, a = dataset.episode(k)
+            g = f[f"data/demo_{k}"]
+            np.testing.assert_array_equal(g["obs/eef_pos"][()], s[:, :3])
+            np.testing.assert_array_equal(g["actions"][()], a)
+            assert g.attrs["num_samples"] == len(a) and g.attrs["feasible"] == 1
+        assert [n.decode() for n in f["mask/all"][()]] == ["demo_0", "demo_1", "demo_2"]
+
+
+def test_export_cli(tmp_path, demos, capsys):
+    pytest.importorskip("h5py")
+    folder = tmp_path / "in"
+    for k, d in enumerate(demos):
+        save(d, folder / f"d{k}.csv")
+    out = tmp_path / "x.hdf5"
+    assert main(["export", str(folder), "--format", "robomimic", "-o", str(out)]) == 0
+    assert "3 episodes" in capsys.readouterr().out and out.is_file()
+
+
+def test_trainer_fits_a_small_set_and_is_reproducible():
+    pytest.importorskip("torch")
+    from ifrecon.learn.bc import train
+
+    rng = np.random.default_rng(0)
+    s = rng.uniform(-1, 1, (512, 8))
+    a = np.column_stack([np.sin(s[:, 0]), s[:, 1] * s[:, 2], *(0.5 * s[:, 3:8].T)])
+    p1 = train(s, a, epochs=60, seed=3)
+    p2 = train(s, a, epochs=60, seed=3)
+    assert p1.losses[-1] < 0.02 * p1.losses[0]  # standardised MSE falls fifty-fold
+    assert p1.losses == p2.losses
+    np.testing.assert_array_equal(p1(s[:5]), p2(s[:5]))
+
+
+def test_leave_one_out_scores_each_demo(dataset):
+    pytest.importorskip("torch")
+    from ifrecon.learn.bc import leave_one_out
+
+    scores = leave_one_out(dataset, epochs=3, seed=0)
+    assert len(scores) == 3 and all(np.isfinite(scores)) and min(scores) >= 0
+
+
+def test_rollout_checks_pass_on_replay_and_fail_on_a_bad_policy(demos):
+    from ifrecon.learn.rollout import Replay, rollout
+
+    good = rollout(Replay(demos[0]), "cut-food", "xarm7")
+    assert good.success and all(good.checks.values()), good.checks
+
+    def drift(state):
+        return np.array([0.002, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+
+    drift.episode_length = 600
+    bad = rollout(drift, "cut-food", "xarm7")
+    assert not bad.success and not bad.checks["Food cut?"]
+
+    def fold(state):  # pull the tool toward the base and down: joint4 runs into its limit
+        return np.array([-0.002, 0.0, -0.0015, 0.0, 0.0, 0.0, 0.0])
+
+    fold.episode_length = 600
+    folded = rollout(fold, "cut-food", "xarm7")
+    assert not folded.checks["Within joint limits?"] and folded.limit_row is not None
