@@ -131,3 +131,16 @@ def test_rollout_checks_pass_on_replay_and_fail_on_a_bad_policy(demos):
     fold.episode_length = 600
     folded = rollout(fold, "cut-food", "xarm7")
     assert not folded.checks["Within joint limits?"] and folded.limit_row is not None
+
+
+def test_evaluation_report_lays_out_table4_and_subgoals_beside_the_paper():
+    from ifrecon.learn.evaluate import LIFTS, LearnResult, report
+
+    results = [LearnResult("stir", i, lift, 5, mse=[0.5, 0.25],
+                           checks={"Overall success?": lift == "kinematic",
+                                   "Robot whisked?": True})
+               for i in ("joystick", "sip-puff") for lift in LIFTS]
+    text = report(results, "xarm7")
+    assert "Table 4 on xarm7" in text and "0.375*" in text and "0.375 " in text
+    assert "0.004 / 9e-05 / 0.002 / 0.0002" in text  # the paper's Table 4 row
+    assert "stir on xarm7 - policy rollouts" in text and "Robot whisked?" in text

@@ -11,12 +11,21 @@ import sys
 from collections.abc import Sequence
 
 from ifrecon import __version__
-from ifrecon.cli import check, demo, export, metrics, reconstruct, simulate, view
+from ifrecon.cli import (
+    check,
+    demo,
+    evaluate,
+    export,
+    metrics,
+    reconstruct,
+    simulate,
+    view,
+)
 from ifrecon.exceptions import BadInput
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT = 0, 1, 2
 
-COMMANDS = (reconstruct, metrics, check, simulate, view, export, demo)
+COMMANDS = (reconstruct, metrics, check, simulate, view, export, demo, evaluate)
 
 
 def build_parser() -> argparse.ArgumentParser:

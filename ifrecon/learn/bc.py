@@ -39,6 +39,8 @@ class Policy:
         mean_a, std_a: Action standardisation (7,).
         losses: Training loss per epoch (standardised units).
         episode_length: Mean training episode length [samples] (the phase clock of rollouts).
+        low, high: Per-dimension range of the training actions; predictions are clipped to
+            it, so a policy never asks for more than the demonstrations did.
     """
 
     model: Any
@@ -48,6 +50,8 @@ class Policy:
     std_a: F64
     losses: list[float]
     episode_length: float
+    low: F64 | None = None
+    high: F64 | None = None
 
     def __call__(self, state: F64) -> F64:
         """Actions (…, 7) for states (…, 8)."""
@@ -56,6 +60,8 @@ class Policy:
             x = torch.as_tensor((state - self.mean_s) / self.std_s, dtype=torch.float32)
             y = self.model(x).numpy().astype(np.float64)
         out: F64 = y * self.std_a + self.mean_a
+        if self.low is not None and self.high is not None:
+            out = np.clip(out, self.low, self.high)
         return out
 
 
@@ -81,7 +87,7 @@ def train(states: F64, actions: F64, *, epochs: int = 50, batch_size: int = 64,
     torch.manual_seed(seed)
     torch.use_deterministic_algorithms(True)
     torch.set_num_threads(1)
-    rng = np.random.default_rng(seed)
+    gen = torch.Generator().manual_seed(seed)
     mean_s, std_s = states.mean(0), states.std(0) + 1e-8
     mean_a, std_a = actions.mean(0), actions.std(0) + 1e-8
     X = torch.as_tensor((states - mean_s) / std_s, dtype=torch.float32, device=device)
@@ -92,18 +98,19 @@ def train(states: F64, actions: F64, *, epochs: int = 50, batch_size: int = 64,
     losses = []
     n = len(X)
     for _ in range(epochs):
-        order = rng.permutation(n)
-        total = 0.0
+        order = torch.randperm(n, generator=gen).to(device)
+        total = torch.zeros((), device=device)
         for b in range(0, n, batch_size):
-            idx = torch.as_tensor(order[b:b + batch_size], device=device)
+            idx = order[b:b + batch_size]
             opt.zero_grad()
             loss = loss_fn(model(X[idx]), Y[idx])
             loss.backward()
             opt.step()
-            total += loss.item() * len(idx)
-        losses.append(total / n)
+            total += loss.detach() * len(idx)
+        losses.append(float(total) / n)
     model = model.to("cpu").eval()
-    return Policy(model, mean_s, std_s, mean_a, std_a, losses, episode_length)
+    return Policy(model, mean_s, std_s, mean_a, std_a, losses, episode_length,
+                  actions.min(0), actions.max(0))
 
 
 def train_dataset(ds: Dataset, exclude: int | None = None, **kwargs: Any) -> Policy:
@@ -144,14 +151,14 @@ def heldout_mse(policy: Policy, states: F64) -> float:
     """The paper's Table 4 measure: MSE between a held-out demo and the predicted trajectory.
 
     Positions in mm and rotations in rad, each dimension scaled to [0, 1] by the held-out
-    trajectory's range (the paper's "unit-scaled from 0 to 1"); the policy predicts open loop
-    from the held-out start for as many samples as the demo has.
+    trajectory's range (the paper's "unit-scaled from 0 to 1"), with floors of 10 mm and
+    0.1 rad so that a dimension the demo barely moves does not magnify noise; the policy
+    predicts open loop from the held-out start for as many samples as the demo has.
     """
     pred = predicted_trajectory(policy, states[0], len(states))
     truth = np.column_stack((states[:, :3] * 1e3, states[:, 3:6]))
     guess = np.column_stack((pred[:, :3] * 1e3, pred[:, 3:6]))
-    span = truth.max(0) - truth.min(0)
-    span[span < 1e-9] = 1.0
+    span = np.maximum(truth.max(0) - truth.min(0), [10.0] * 3 + [0.1] * 3)
     lo = truth.min(0)
     return float(np.mean(((guess - lo) / span - (truth - lo) / span) ** 2))
 

@@ -1,0 +1,131 @@
+"""The paper's learning evaluation (Section 4.2, Table 4 and the Appendix sub-goal tables).
+
+For each task, interface and lift (raw, the paper's, kinematics-aware) on one arm: simulate the
+protocol's demonstrations, build the dataset, score leave-one-out (Table 4), train a policy on
+all demonstrations and roll it out on the simulated arm with the sub-goal checks.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ifrecon.learn.bc import leave_one_out, train_dataset
+from ifrecon.learn.dataset import prepare_dataset
+from ifrecon.learn.rollout import rollout
+from ifrecon.sim.simulate import run_protocol
+from ifrecon.table import format_table
+
+LIFTS = ("raw", "paper", "kinematic")
+INTERFACES = ("joystick", "sip-puff")
+
+# The paper's Table 4 (xArm7): MSE raw joystick, raw sip/puff, reconstructed joystick, sip/puff
+PAPER_MSE: dict[str, tuple[float | None, ...]] = {
+    "pick-and-place": (0.002, 0.001, 0.007, 0.004), "pour": (0.002, None, 0.026, None),
+    "peg-in-hole": (0.052, 3.776, 0.043, 0.661), "stir": (0.004, 9e-5, 0.002, 2e-4),
+    "brush-hair": (0.006, 0.002, 0.002, 0.010), "cut-food": (0.001, 0.038, 0.005, 0.069),
+}
+# The paper's overall rollout success (xArm7): raw joystick, raw sip/puff, recon. joy, sip/puff
+PAPER_SUCCESS: dict[str, tuple[bool, ...]] = {
+    "pick-and-place": (True, True, False, False), "pour": (True, True, False, False),
+    "peg-in-hole": (True, True, False, False), "stir": (True, True, True, True),
+    "brush-hair": (True, True, True, True), "cut-food": (True, True, True, True),
+}
+
+
+@dataclass
+class LearnResult:
+    """One task, interface and lift."""
+
+    task: str
+    interface: str
+    lift: str
+    demos: int
+    mse: list[float] = field(default_factory=list)
+    checks: dict[str, bool] = field(default_factory=dict)
+    limit_row: int | None = None
+    feasible: int = 0
+
+
+def evaluate_pair(task: str, interface: str, robot: str, seed: int, epochs: int
+                  ) -> list[LearnResult]:
+    """All three lifts of one task and interface."""
+    demos = [a.demo for a in run_protocol(task, interface, robot, seed).successes]
+    clearance = min(float(np.min(d.clearance)) for d in demos if d.clearance is not None)
+    out = []
+    for lift in LIFTS:
+        ds = prepare_dataset(demos, robot=robot, lift=lift, task=task)  # type: ignore[arg-type]
+        res = LearnResult(task, interface, lift, len(demos),
+                          feasible=sum(1 for e in ds.episodes if e.feasible))
+        if len(ds.episodes) >= 2:
+            res.mse = leave_one_out(ds, epochs=epochs, seed=seed)
+        policy = train_dataset(ds, epochs=epochs, seed=seed)
+        r = rollout(policy, task, robot, min_clearance=clearance)
+        res.checks, res.limit_row = r.checks, r.limit_row
+        out.append(res)
+    return out
+
+
+def run_all(robot: str, tasks: list[str], seed: int = 0, epochs: int = 20,
+            workers: int | None = None, progress: Any = None) -> list[LearnResult]:
+    """Evaluate every (task, interface) pair in ``workers`` processes."""
+    jobs = [(t, i) for t in tasks for i in INTERFACES]
+    workers = workers or min(len(jobs), os.cpu_count() or 1)
+    results: list[LearnResult] = []
+    with ProcessPoolExecutor(workers) as pool:
+        futures = [pool.submit(evaluate_pair, t, i, robot, seed, epochs) for t, i in jobs]
+        for f in as_completed(futures):
+            results += f.result()
+            if progress:
+                progress(1)
+    order = {(t, i, lift): k for k, (t, i, lift) in enumerate(
+        (t, i, lift) for t in tasks for i in INTERFACES for lift in LIFTS)}
+    return sorted(results, key=lambda r: order[(r.task, r.interface, r.lift)])
+
+
+def _fmt(v: float | None) -> str:
+    if v is None:
+        return "x"
+    return f"{v:.3g}"
+
+
+def report(results: list[LearnResult], robot: str) -> str:
+    """Table 4 and the sub-goal tables, ours beside the paper's."""
+    by = {(r.task, r.interface, r.lift): r for r in results}
+    tasks = list(dict.fromkeys(r.task for r in results))
+    rows = []
+    for t in tasks:
+        cells = [t]
+        for lift in LIFTS:
+            for i in INTERFACES:
+                r = by[(t, i, lift)]
+                mark = "*" if r.checks.get("Overall success?") else ""
+                cells.append((_fmt(float(np.mean(r.mse))) if r.mse else "x") + mark)
+        p = PAPER_MSE.get(t, (None,) * 4)
+        cells.append(" / ".join(_fmt(v) for v in p))
+        rows.append(cells)
+    head = ["task"] + [f"{lift} {i[:3]}" for lift in LIFTS for i in INTERFACES] + \
+        ["paper raw joy/sip, recon. joy/sip"]
+    text = [format_table(head, rows, title=f"Table 4 on {robot} - held-out MSE (unit-scaled; "
+                                           "* = the policy's rollout succeeded)")]
+    for t in tasks:
+        questions = list(by[(t, INTERFACES[0], LIFTS[0])].checks)
+        rows = []
+        for q in questions:
+            cells = [q]
+            for lift in LIFTS:
+                for i in INTERFACES:
+                    cells.append("yes" if by[(t, i, lift)].checks.get(q) else "no")
+            rows.append(cells)
+        ps = PAPER_SUCCESS.get(t)
+        if ps:
+            rows.append(["paper overall (raw joy/sip, recon joy/sip)",
+                         *["yes" if v else "no" for v in ps], "", ""])
+        text.append(format_table(["sub-goal"] + [f"{lift} {i[:3]}" for lift in LIFTS
+                                                 for i in INTERFACES], rows,
+                                 title=f"{t} on {robot} - policy rollouts"))
+    return "\n".join(text)
