@@ -118,6 +118,7 @@ class RobotStage:
         vetoed: dict[tuple[int, int], tuple[Segment, Segment, str]] = {}
         ik = self.merger.ik
         margin = ik.settings.limit_margin
+        raw_fail = self.raw_report.first_failure
         while True:
             lifted, seg_of = assemble(segments)
             joints = np.empty((len(lifted), self.robot.nv))
@@ -138,8 +139,12 @@ class RobotStage:
                     f = judge(tr, self.robot, self.tol, margin)
                     if f is None and not tr.complete:
                         f = Failure(len(tr.joints) - 1, "unreachable", "tracking stopped")
-                    if f is not None and repair and (seg.parts
-                                                     or any(x.parts for x in segments[:j])):
+                    # a raw stretch where the raw demonstration fails too is no reason to
+                    # take merges back: the output is then as feasible as the input
+                    raw_fails_here = (not seg.parts and raw_fail is not None
+                                      and len(seg.rows) > 0 and seg.rows[-1] >= raw_fail)
+                    if f is not None and repair and not raw_fails_here and (
+                            seg.parts or any(x.parts for x in segments[:j])):
                         failure = (j, f.reason, k - 1 + f.row)
                         break
                     got = tr.joints[1:]
