@@ -50,7 +50,7 @@ class OsqpBoxQP:
             u=np.ones(n), verbose=False, warm_starting=True, polishing=False,
             eps_abs=1e-7, eps_rel=1e-7, max_iter=4000, check_termination=10,
         )
-        self._ok = ("solved", "solved inaccurate")
+        self._ok = ("solved",)  # an inaccurate answer goes to the exact fallback instead
 
     def solve(self, H: F64, g: F64, lo: F64, hi: F64) -> F64 | None:
         """Update the problem's numbers and solve it."""
