@@ -26,3 +26,21 @@ def simple_demo(n: int = 5, **changes: object) -> Demonstration:
 @pytest.fixture(scope="session")
 def pick_place() -> Demonstration:
     return staircase(PICK_AND_PLACE, "sip-puff", obstacles=[PLACE_OBSTACLE])
+
+
+@pytest.fixture(scope="session")
+def xarm():
+    """The shipped xArm7 (needs the robots extra)."""
+    pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
+    from ifrecon.kinematics.robot import load_robot
+
+    return load_robot("xarm7")
+
+
+@pytest.fixture(scope="session")
+def jaco():
+    """The shipped Gen2 Jaco 7-DoF (needs the robots extra)."""
+    pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
+    from ifrecon.kinematics.robot import load_robot
+
+    return load_robot("jaco2")

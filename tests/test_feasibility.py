@@ -9,18 +9,7 @@ pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed
 from ifrecon import save
 from ifrecon.cli import main
 from ifrecon.kinematics.feasibility import Tolerances, check_feasibility
-from ifrecon.kinematics.robot import load_robot
 from tests.kinematics_helpers import demo_from_joints
-
-
-@pytest.fixture(scope="module")
-def xarm():
-    return load_robot("xarm7")
-
-
-@pytest.fixture(scope="module")
-def jaco():
-    return load_robot("jaco2")
 
 
 def _sweep(robot, joint, start_deg, stop_deg, n=400):

@@ -22,16 +22,6 @@ TILT_THEN_LOWER = [{"wy": -1.34}, {"vz": -0.22}]
 OFFSET = np.array([-0.11, 0.02, 0.13])
 
 
-@pytest.fixture(scope="module")
-def xarm():
-    return load_robot("xarm7")
-
-
-@pytest.fixture(scope="module")
-def jaco():
-    return load_robot("jaco2")
-
-
 def _from_home(robot, moves, offset=OFFSET, **kw):
     """The same script of moves, started from the robot's home tool pose plus an offset."""
     p, q = robot.fk(robot.home)

@@ -9,16 +9,6 @@ from ifrecon.exceptions import BadRobotConfig, FrameNotFound, RobotNotFound
 from ifrecon.kinematics.robot import load_robot, shipped_robots
 
 
-@pytest.fixture(scope="module")
-def xarm():
-    return load_robot("xarm7")
-
-
-@pytest.fixture(scope="module")
-def jaco():
-    return load_robot("jaco2")
-
-
 def _mdh_xarm7(th):
     """Forward kinematics of the flange from UFACTORY's official modified DH table."""
     d = np.array([267, 0, 293, 0, 342.5, 0, 97]) / 1000
