@@ -59,12 +59,12 @@ def test_a_joint_inside_its_margin_moves_no_further_toward_its_limit():
         assert ik.angles[3] >= start[3] - 1e-12
 
 
-@pytest.mark.parametrize("solver", ["daqp", "quadprog", "proxqp"])
+@pytest.mark.parametrize("solver", ["daqp", "quadprog", "proxqp", "active-set"])
 def test_qpsolvers_backends_agree_with_native_osqp(solver):
     pytest.importorskip("qpsolvers")
     import qpsolvers
 
-    if solver not in qpsolvers.available_solvers:
+    if solver != "active-set" and solver not in qpsolvers.available_solvers:
         pytest.skip(f"{solver} is not installed")
     robot = load_robot("xarm7")
     a, b = DifferentialIK(robot), DifferentialIK(robot, solver=solver)

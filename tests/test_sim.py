@@ -29,18 +29,14 @@ def test_every_task_succeeds_under_both_interfaces_on_both_arms(task, interface,
         p, q = arm.fk(demo.joints[k])
         np.testing.assert_allclose(p, demo.position[k], atol=1e-9)
         assert abs(abs(np.dot(q, demo.orientation[k])) - 1.0) < 1e-9
-    # the interface's limits: never more dimensions at once than one mode reaches. Under the
-    # joystick a fast rotation (0.3 rad/s) can show the controller's tracking error as a
-    # few mm/s of translation on an odd step; that share is bounded here (KNOWN: not zero).
+    # the interface's limits: never more dimensions at once than one mode reaches
     counts = active_dimensions(demo).sum(axis=1)
-    if interface == "sip-puff":
-        assert counts.max() <= 1
-    else:
-        assert (counts > 2).mean() <= 1e-3
-    # and the dimensions that move are the active mode's, but for the odd step where the
-    # controller's tracking error of a fast rotation shows as a few mm/s (at most 0.1 %)
+    assert counts.max() <= (1 if interface == "sip-puff" else 2)
+    # and the dimensions that move are the active mode's (a step across a mode switch may
+    # belong to either side's mode); a fast rotation's tracking error can show as a few mm/s
+    # of translation on an odd step (measured: 1 of 3533 in pour / joystick / xArm7)
     moving = active_dimensions(demo)
-    allowed = demo.mask[1:, :6]
+    allowed = demo.mask[1:, :6] | demo.mask[:-1, :6]
     assert (moving & ~allowed).any(axis=1).mean() <= 1e-3
     assert (arm.margins(demo.joints) >= 0).all()
     assert demo.clearance is not None and np.isfinite(demo.clearance).all()

@@ -169,10 +169,12 @@ class DifferentialIK:
         hi = np.minimum(vmax, np.maximum(self._hi - self.angles, 0.0))
         dq = self.qp.solve(H, g, lo, hi)
         solved = dq is not None
-        if dq is None:
+        if dq is None or float(np.max(np.maximum(lo - dq, dq - hi))) > 1e-9:
+            # no answer, or one outside the bounds by more than rounding: clipping it would
+            # bend the tool's motion, so solve the box QP exactly instead
             dq = box_qp_active_set(H, g, lo, hi)
-        else:
-            np.clip(dq, lo, hi, out=dq)  # solver tolerance must never leave the limits
+            solved = dq is not None and solved
+        np.clip(dq, lo, hi, out=dq)  # rounding must never leave the limits
         self.angles += dq
         self._update_kinematics()
         e = self.error(target)

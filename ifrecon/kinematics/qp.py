@@ -82,9 +82,27 @@ class QpsolversBoxQP:
         return None if x is None else np.asarray(x, dtype=float)
 
 
+class ActiveSetBoxQP:
+    """ifrecon's exact primal active-set solver (:func:`box_qp_active_set`)."""
+
+    name = "active-set"
+
+    def solve(self, H: F64, g: F64, lo: F64, hi: F64) -> F64 | None:
+        """Solve exactly."""
+        return box_qp_active_set(H, g, lo, hi)
+
+
 def make_qp(solver: str, n: int) -> BoxQP:
-    """The backend named ``solver`` for problems of ``n`` variables."""
-    return OsqpBoxQP(n) if solver == "osqp" else QpsolversBoxQP(solver)
+    """The backend named ``solver`` for problems of ``n`` variables.
+
+    ``"osqp"`` (native API, the default), ``"active-set"`` (exact, small problems) or any
+    qpsolvers backend name.
+    """
+    if solver == "osqp":
+        return OsqpBoxQP(n)
+    if solver == "active-set":
+        return ActiveSetBoxQP()
+    return QpsolversBoxQP(solver)
 
 
 def box_qp_active_set(H: F64, g: F64, lo: F64, hi: F64, max_iter: int = 50) -> F64:

@@ -64,7 +64,7 @@ the arm follows them along their direction; a recorded one-axis command then mov
 
 def simulator_ik(robot: Robot) -> DifferentialIK:
     """The IK stage that executes the operator's commands."""
-    return DifferentialIK(robot, settings=SIM_IK)
+    return DifferentialIK(robot, settings=SIM_IK, solver="active-set")
 
 
 def scale_twist(ik: DifferentialIK, twist: F64, dt: float, R_world: F64) -> F64:
