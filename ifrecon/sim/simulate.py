@@ -10,8 +10,6 @@ joints. The success check reads only the recording.
 
 from __future__ import annotations
 
-import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -24,7 +22,7 @@ from ifrecon.kinematics.robot import Robot, load_robot, pin
 from ifrecon.kinematics.scene import Obstacle, Scene
 from ifrecon.sim.geometry import TaskFrame, point_clearance
 from ifrecon.sim.operator import Operator, OperatorModel
-from ifrecon.sim.tasks import Task, Waypoint, rotation_matrix, task
+from ifrecon.sim.tasks import Task, rotation_matrix, task
 
 F64 = NDArray[np.float64]
 RATE_HZ = 100.0
@@ -322,8 +320,7 @@ class ProtocolResult:
 
 def run_protocol(t: Task | str, interface: str | Interface, robot: str | Robot, seed: int,
                  *, successes: int = 5, max_attempts: int = 20,
-                 model: OperatorModel | None = None,
-                 waypoint_labels: Sequence[str] = ()) -> ProtocolResult:
+                 model: OperatorModel | None = None) -> ProtocolResult:
     """The paper's protocol: attempt until ``successes`` succeed, at most ``max_attempts``.
 
     Each attempt fumbles with the task's per-interface difficulty as probability. Seeded:
@@ -346,23 +343,3 @@ def run_protocol(t: Task | str, interface: str | Interface, robot: str | Robot, 
         if len(result.successes) >= successes:
             break
     return result
-
-
-def waypoint_speed_note() -> str:  # pragma: no cover - documentation helper
-    """Operator speeds, for reports."""
-    m = OperatorModel()
-    return (f"sip/puff {m.linear_speed} m/s, {m.angular_speed} rad/s; joystick full "
-            f"deflection the same; reaction {m.reaction} s")
-
-
-__all__ = [
-    "Attempt",
-    "ProtocolResult",
-    "Waypoint",
-    "check_success",
-    "math",
-    "run_protocol",
-    "scene_of",
-    "simulate",
-    "waypoint_targets",
-]
