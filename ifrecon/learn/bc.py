@@ -88,8 +88,12 @@ def train(states: F64, actions: F64, *, epochs: int = 50, batch_size: int = 64,
     torch.use_deterministic_algorithms(True)
     torch.set_num_threads(1)
     gen = torch.Generator().manual_seed(seed)
-    mean_s, std_s = states.mean(0), states.std(0) + 1e-8
-    mean_a, std_a = actions.mean(0), actions.std(0) + 1e-8
+    # A state dimension the demonstrations barely vary (no rotation while stirring) must not
+    # get a tiny deviation: at rollout, noise in it would read as hundreds of sigmas. Floors:
+    # 1 mm, 0.01 rad, 0.01 of the gripper and phase ranges.
+    floor_s = np.array([1e-3] * 3 + [1e-2] * 3 + [1e-2, 1e-2])[: states.shape[1]]
+    mean_s, std_s = states.mean(0), np.maximum(states.std(0), floor_s)
+    mean_a, std_a = actions.mean(0), np.maximum(actions.std(0), 1e-6)
     X = torch.as_tensor((states - mean_s) / std_s, dtype=torch.float32, device=device)
     Y = torch.as_tensor((actions - mean_a) / std_a, dtype=torch.float32, device=device)
     model = mlp(states.shape[1], actions.shape[1]).to(device)
@@ -125,14 +129,8 @@ def step_state(state: F64, action: F64, phase_step: float) -> F64:
     """The state after applying an action (open-loop integration in state space)."""
     out = state.copy()
     out[:3] += action[:3]
-    q = quat.exp(state[3:6])
-    q2 = quat.multiply(quat.exp(action[3:6]), q)
-    rv = quat.log(q2)
-    # keep the rotation vector continuous with the previous one
-    ang = np.linalg.norm(rv)
-    if ang > 1e-9 and np.dot(rv, state[3:6]) < 0 and np.linalg.norm(state[3:6]) > np.pi / 2:
-        rv = rv - 2 * np.pi * rv / ang
-    out[3:6] = rv
+    # the rotation from the start composes with the base-frame step: exp(a) ⊗ q_rel
+    out[3:6] = quat.log_unwrapped(quat.multiply(quat.exp(action[3:6]), quat.exp(state[3:6])))
     out[6] = np.clip(state[6] + action[6], 0.0, 1.0)
     out[7] = min(1.0, state[7] + phase_step)
     return out

@@ -1,8 +1,10 @@
 """``prepare_dataset``: lift a set of demonstrations and turn them into training pairs.
 
-State (8 numbers per sample): tool position [m] (3, base frame), tool orientation as a
-rotation vector [rad] (3, base frame, continuous along each episode), gripper command (1, in
-[0, 1]) and task phase (1: time since the start over the episode's duration, in [0, 1]).
+State (8 numbers per sample): tool position [m] (3, base frame), tool orientation as the
+rotation vector [rad] (3, base frame) of its rotation from the episode's first orientation
+(R_k R_0ᵀ; continuous along the episode, and free of the ±π ambiguity a pointing-down tool's
+absolute rotation vector sits on), gripper command (1, in [0, 1]) and task phase (1: time
+since the start over the episode's duration, in [0, 1]).
 
 Action (7 numbers): the motion to the next sample — position change [m] (3, base frame),
 rotation change as a base-frame rotation vector [rad] (3, R_{k+1} R_kᵀ) and gripper change
@@ -32,8 +34,8 @@ ACTION_NAMES = ("dx", "dy", "dz", "drx", "dry", "drz", "dgripper")
 
 def states_of(demo: Demonstration) -> F64:
     """The state of every sample (N, 8), as the module docstring defines it."""
-    q = quat.continuous(demo.orientation)
-    rv = quat.log_unwrapped(q)
+    rel = quat.multiply(demo.orientation, quat.conjugate(demo.orientation[0])[None, :])
+    rv = quat.log_unwrapped(quat.continuous(rel))
     phase = (demo.time - demo.time[0]) / max(demo.duration, 1e-9)
     return np.column_stack((demo.position, rv, demo.gripper, phase))
 

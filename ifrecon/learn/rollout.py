@@ -98,20 +98,19 @@ def rollout(policy: Callable[[F64], F64], t: Task | str, robot: str | Robot, *,
     g = t.gripper
     poses, joints, grip = [], [], []
     limit_row = None
-    rv_prev = quat.log_unwrapped(quat.continuous(
-        np.array([pin.SE3ToXYZQUAT(current)[3:]])))[0]
+    q0_inv = quat.conjugate(pin.SE3ToXYZQUAT(current)[3:])
+    q_prev = np.array([0.0, 0.0, 0.0, 1.0])
     margin = ik.settings.limit_margin + tol.at_limit
     for k in range(n):
         xyzq = pin.SE3ToXYZQUAT(current)
         poses.append(xyzq)
         joints.append(ik.angles.copy())
         grip.append(g)
-        rv = quat.log(xyzq[3:])
-        ang = np.linalg.norm(rv)
-        if ang > 1e-9 and np.dot(rv, rv_prev) < 0 and np.linalg.norm(rv_prev) > np.pi / 2:
-            rv = rv - 2 * np.pi * rv / ang
-        rv_prev = rv
-        state = np.r_[xyzq[:3], rv, g, min(1.0, k / max(length - 1, 1))]
+        rel = quat.multiply(xyzq[3:], q0_inv)  # rotation from the start, as in training
+        if np.dot(rel, q_prev) < 0:
+            rel = -rel
+        q_prev = rel
+        state = np.r_[xyzq[:3], quat.log_unwrapped(rel), g, min(1.0, k / max(length - 1, 1))]
         a = np.asarray(policy(state), dtype=float)
         target = pin.SE3(pin.exp3(a[3:6]) @ current.rotation, current.translation + a[:3])
         ik.step(world * target, dt)
