@@ -201,6 +201,11 @@ class Failure:
     joint: str | None = None
     measure: float = math.nan
 
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready facts (the measure is None where there is none)."""
+        return {"kind": self.kind, "joint": self.joint, "row": self.row,
+                "measure": None if math.isnan(self.measure) else self.measure}
+
 
 @dataclass
 class Tracking:

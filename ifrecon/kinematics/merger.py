@@ -17,9 +17,7 @@ with a scene — clearance to the obstacles. Then:
 
 from __future__ import annotations
 
-import math
 from dataclasses import replace
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -111,9 +109,7 @@ class KinematicMerger:
         merged, failure = self.execute(merge_segments(left, right, self.rotation_frame), start)
         if failure is None:
             return MergeOutcome("accepted", (merged,))
-        detail = {"kind": failure.kind, "joint": failure.joint,
-                  "row": failure.row, "of": merged.steps,
-                  "measure": None if math.isnan(failure.measure) else failure.measure}
+        detail = failure.to_dict() | {"of": merged.steps}
         reason = f"{failure.reason} of the merged segment ({failure.row}/{merged.steps})"
         if self.split:
             pieces = self._split(left, right, start, failure.row / max(merged.steps, 1))
@@ -149,10 +145,3 @@ def _end(seg: Segment) -> F64:
     if seg.joints is None:
         raise ValueError(f"segment {seg.describe()} has not been tracked")
     return np.array(seg.joints[-1])
-
-
-def describe_failure(failure: Failure) -> dict[str, Any]:
-    """JSON-ready facts of a failure."""
-    return {"row": failure.row, "kind": failure.kind, "reason": failure.reason,
-            "joint": failure.joint,
-            "measure": None if math.isnan(failure.measure) else failure.measure}

@@ -90,7 +90,7 @@ class Dataset:
     def feasible_only(self) -> Dataset:
         """The dataset restricted to the episodes verdicted feasible."""
         keep = [e for e in self.episodes if e.feasible is not False]
-        return build([e for e in keep], self.lift)
+        return build(keep, self.lift)
 
     def episode(self, k: int) -> tuple[F64, F64]:
         """States and actions of episode ``k``."""
