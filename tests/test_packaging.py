@@ -29,6 +29,14 @@ def test_wheel_holds_the_example_data(wheel):
     assert "ifrecon/urdf_data/j2s7s300.urdf" in names
 
 
+def test_wheel_holds_every_subpackage(wheel):
+    names = set(zipfile.ZipFile(wheel).namelist())
+    source = ROOT / "ifrecon"
+    missing = [str(f.relative_to(ROOT)) for f in source.rglob("*.py")
+               if str(f.relative_to(ROOT)) not in names]
+    assert not missing, f"modules absent from the wheel: {missing}"
+
+
 def test_robots_load_from_the_installed_wheel(wheel, tmp_path):
     pytest.importorskip("pinocchio")
     target = tmp_path / "site"
