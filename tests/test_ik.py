@@ -110,3 +110,52 @@ def test_active_set_fallback_solves_box_qps_exactly():
         x = box_qp_active_set(H, g, lo, hi)
         ref = qpsolvers.solve_qp(H, g, lb=lo, ub=hi, solver="quadprog")
         np.testing.assert_allclose(x, ref, atol=1e-8)
+
+
+def _steady_stream(robot, n=300, dt=0.01):
+    """Targets moving steadily: 5 cm/s along a line while turning 0.2 rad/s."""
+    start = robot.to_world(robot.placement(robot.home))
+    v, w = np.array([0.03, 0.04, -0.01]), np.array([0.0, 0.1, 0.17])
+    return [pin.SE3(start.rotation @ pin.exp3(w * k * dt), start.translation + v * k * dt)
+            for k in range(n)]
+
+
+def test_steady_motion_is_tracked_without_lag(robot):
+    # the midpoint Jacobian makes a step exact to second order: no curvature lag
+    ik = DifferentialIK(robot, solver="active-set")
+    errors = []
+    for target in _steady_stream(robot)[1:]:
+        ik.step(target, 0.01)
+        errors.append(ik.state.position_error)
+    assert np.median(errors) < 1e-8  # [m]; the plain first-order step leaves ~1e-6
+    assert max(errors[5:]) < 1e-7
+
+
+def test_posture_moves_the_joints_in_the_null_space_only():
+    robot = load_robot("xarm7")
+    ik = DifferentialIK(robot, solver="active-set")
+    start = robot.home.copy()
+    start[2] += 1.0  # joint3 far from mid-range: the posture term pulls it back at ~1 rad/s
+    ik.reset(start)
+    target = ik.pose.copy()
+    errors = []
+    for _ in range(200):
+        ik.step(target, 0.01)
+        errors.append(ik.state.position_error + 0.3 * ik.state.orientation_error)
+    assert abs(ik.angles[2] - start[2]) > 0.4
+    # the tool stays put to second order: the first step (with no previous step to predict
+    # its midpoint from) by 21 µm, the later ones by under a micrometre
+    assert errors[0] < 3e-5
+    assert max(errors[1:]) < 1e-6
+
+
+def test_a_backend_through_qpsolvers_solves_like_its_native_api():
+    pytest.importorskip("quadprog")
+    from ifrecon.kinematics.qp import QpsolversBoxQP, QuadprogBoxQP
+
+    rng = np.random.default_rng(4)
+    A = rng.normal(size=(7, 7))
+    H, g = A @ A.T + 1e-3 * np.eye(7), rng.normal(size=7)
+    lo, hi = -rng.uniform(0, 0.5, 7), rng.uniform(0, 0.5, 7)
+    np.testing.assert_allclose(QpsolversBoxQP("quadprog").solve(H, g, lo, hi),
+                               QuadprogBoxQP(7).solve(H, g, lo, hi), atol=1e-10)

@@ -3,9 +3,10 @@
 Both track the same target stream (a lifted pick-and-place demonstration placed at the
 robot's home pose, 100 Hz) on the same robot model with the same joint position and velocity
 limits, one QP per step, starting from the same configuration. For each QP solver that both
-support, it prints the median per-step time (kinematics + QP + integration) and the tracking
-error after each step, and the ratio ours / pink. The goal of issue 3: ratio ≤ 0.25 with equal
-or better tracking.
+support, it prints the median per-step time (kinematics + QP + integration; the fastest of
+``--repeat`` interleaved runs) and the tracking error after each step, and the ratio ours /
+pink; then ifrecon's own exact solver, which pink does not have. The goal of issue 3:
+ratio ≤ 0.25 with equal or better tracking.
 
 Run: ``python tools/bench_ik.py [--robot xarm7] [--solvers osqp,daqp,quadprog,proxqp]``
 (needs the ``bench`` extra: ``pip install pin-pink``).
@@ -82,19 +83,31 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--robot", default="xarm7")
     parser.add_argument("--solvers", default="osqp,daqp,quadprog,proxqp")
+    parser.add_argument("--repeat", type=int, default=3,
+                        help="runs per solver; the fastest run's median is printed")
     args = parser.parse_args()
     robot = load_robot(args.robot)
     targets, dts = target_stream(robot)
     print(f"robot {robot.name}, {len(targets)} targets at 100 Hz, tool frame {robot.tool_frame}")
     print(f"{'solver':10s} {'ours µs':>9s} {'pink µs':>9s} {'ratio':>7s} "
-          f"{'ours err mm (med/max)':>22s} {'pink err mm (med/max)':>22s}")
+          f"{'ours err µm (med/max)':>22s} {'pink err µm (med/max)':>22s}")
     for solver in args.solvers.split(","):
-        ours_t, ours_e = run_ours(robot, targets, dts, solver)
-        pink_t, pink_e = run_pink(robot, targets, dts, solver)
-        a, b = statistics.median(ours_t) * 1e6, statistics.median(pink_t) * 1e6
+        a = b = float("inf")
+        for _ in range(args.repeat):  # interleaved, so both see the same machine load
+            ours_t, ours_e = run_ours(robot, targets, dts, solver)
+            pink_t, pink_e = run_pink(robot, targets, dts, solver)
+            a = min(a, statistics.median(ours_t) * 1e6)
+            b = min(b, statistics.median(pink_t) * 1e6)
         print(f"{solver:10s} {a:9.1f} {b:9.1f} {a / b:7.3f} "
-              f"{1e3 * statistics.median(ours_e):10.4f} / {1e3 * max(ours_e):8.4f} "
-              f"{1e3 * statistics.median(pink_e):10.4f} / {1e3 * max(pink_e):8.4f}")
+              f"{1e6 * statistics.median(ours_e):11.4f} / {1e6 * max(ours_e):7.4f} "
+              f"{1e6 * statistics.median(pink_e):11.4f} / {1e6 * max(pink_e):7.4f}")
+    a = float("inf")
+    for _ in range(args.repeat):
+        ours_t, ours_e = run_ours(robot, targets, dts, "active-set")
+        a = min(a, statistics.median(ours_t) * 1e6)
+    print(f"{'active-set':10s} {a:9.1f} {'-':>9s} {'-':>7s} "
+          f"{1e6 * statistics.median(ours_e):11.4f} / {1e6 * max(ours_e):7.4f}"
+          "   (ifrecon's exact solver; pink has none)")
 
 
 if __name__ == "__main__":

@@ -1,9 +1,10 @@
 """Box-constrained QP backends for the differential-IK step: min ½xᵀHx + gᵀx, lo ≤ x ≤ hi.
 
 ``osqp`` (default) uses OSQP's own API: the solver is set up once, then each step only
-updates H's values, g and the bounds, and starts warm from the previous solution. Any other
-name is a qpsolvers backend (``daqp``, ``proxqp``, ``quadprog``…), called through
-``qpsolvers.solve_qp`` for comparison.
+updates H's values, g and the bounds, and starts warm from the previous solution.
+``daqp``, ``quadprog`` and ``proxqp`` are called through their own APIs too (proxqp set up
+once and warm-started), ``active-set`` is ifrecon's exact compiled solver, and any other name
+is a qpsolvers backend called through ``qpsolvers.solve_qp``.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ifrecon.exceptions import BadParameter, MissingDependency
+from ifrecon.kinematics.step_kernels import SOLVED, box_qp, goldfarb_idnani_form
 
 F64 = NDArray[np.float64]
 
@@ -62,6 +64,80 @@ class OsqpBoxQP:
         return out
 
 
+class DaqpBoxQP:
+    """DAQP through its own API (simple bounds only, no constraint rows)."""
+
+    name = "daqp"
+
+    def __init__(self, n: int) -> None:
+        try:
+            import daqp
+        except ImportError as err:
+            raise MissingDependency("the daqp IK solver", "solvers") from err
+        self._solve = daqp.solve
+        self._A = np.zeros((0, n))
+        self._sense = np.zeros(n, dtype=np.int32)
+
+    def solve(self, H: F64, g: F64, lo: F64, hi: F64) -> F64 | None:
+        """Solve; None unless DAQP reports an optimum."""
+        x, _, flag, _ = self._solve(H, g, self._A, hi, lo, self._sense)
+        return np.asarray(x, dtype=float) if flag in (1, 2) else None
+
+
+class QuadprogBoxQP:
+    """quadprog (Goldfarb–Idnani) through its own API: bounds as 2n inequality rows."""
+
+    name = "quadprog"
+
+    def __init__(self, n: int) -> None:
+        try:
+            import quadprog
+        except ImportError as err:
+            raise MissingDependency("the quadprog IK solver", "solvers") from err
+        self._solve = quadprog.solve_qp
+        self._C = np.hstack([np.eye(n), -np.eye(n)])  # Cᵀx ≥ b: x ≥ lo, −x ≥ −hi
+        self._b = np.zeros(2 * n)
+        self._a = np.zeros(n)
+
+    def solve(self, H: F64, g: F64, lo: F64, hi: F64) -> F64 | None:
+        """Solve; None when quadprog finds the problem infeasible or H not definite."""
+        goldfarb_idnani_form(g, lo, hi, self._a, self._b)
+        try:
+            x: F64 = self._solve(H, self._a, self._C, self._b, 0)[0]
+        except ValueError:
+            return None
+        return x
+
+
+class ProxqpBoxQP:
+    """ProxQP (proxsuite, dense) set up once with box constraints, warm-started each step."""
+
+    name = "proxqp"
+
+    def __init__(self, n: int) -> None:
+        try:
+            from proxsuite import proxqp
+        except ImportError as err:
+            raise MissingDependency("the proxqp IK solver", "solvers") from err
+        self._qp = proxqp.dense.QP(n, 0, 0, True)
+        st = self._qp.settings
+        st.eps_abs, st.eps_rel, st.verbose = 1e-7, 0.0, False
+        st.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        self._qp.init(np.eye(n), np.zeros(n), None, None, None, None, None,
+                      -np.ones(n), np.ones(n))
+        self._ok = proxqp.QPSolverOutput.PROXQP_SOLVED
+
+    def solve(self, H: F64, g: F64, lo: F64, hi: F64) -> F64 | None:
+        """Update the problem's numbers and solve it."""
+        qp = self._qp
+        qp.update(H=H, g=g, l_box=lo, u_box=hi, update_preconditioner=False)
+        qp.solve()
+        if qp.results.info.status != self._ok:
+            return None
+        out: F64 = qp.results.x
+        return out
+
+
 class QpsolversBoxQP:
     """Any backend of qpsolvers (a new problem every call)."""
 
@@ -83,7 +159,7 @@ class QpsolversBoxQP:
 
 
 class ActiveSetBoxQP:
-    """ifrecon's exact primal active-set solver (:func:`box_qp_active_set`)."""
+    """ifrecon's exact compiled active-set solver (:func:`box_qp_active_set`)."""
 
     name = "active-set"
 
@@ -95,43 +171,34 @@ class ActiveSetBoxQP:
 def make_qp(solver: str, n: int) -> BoxQP:
     """The backend named ``solver`` for problems of ``n`` variables.
 
-    ``"osqp"`` (native API, the default), ``"active-set"`` (exact, small problems) or any
-    qpsolvers backend name.
+    ``"osqp"`` (native API, the default), ``"active-set"`` (exact, small problems),
+    ``"daqp"``, ``"quadprog"``, ``"proxqp"`` (native APIs) or any qpsolvers backend name.
     """
     if solver == "osqp":
         return OsqpBoxQP(n)
+    native: dict[str, type[DaqpBoxQP | QuadprogBoxQP | ProxqpBoxQP]] = {
+        "daqp": DaqpBoxQP, "quadprog": QuadprogBoxQP, "proxqp": ProxqpBoxQP}
     if solver == "active-set":
         return ActiveSetBoxQP()
+    if solver in native:
+        return native[solver](n)
     return QpsolversBoxQP(solver)
 
 
-def box_qp_active_set(H: F64, g: F64, lo: F64, hi: F64, max_iter: int = 50) -> F64:
+def box_qp_active_set(H: F64, g: F64, lo: F64, hi: F64, max_iter: int = 50) -> F64 | None:
     """Exact minimiser of ½xᵀHx + gᵀx on lo ≤ x ≤ hi for small positive-definite H.
 
-    A primal active-set method: solve with the active bounds fixed, add the most violated
-    bound, release a bound whose multiplier has the wrong sign, repeat. Used where an
-    iterative solver gives up (OSQP can stall when a bound is active and H is ill
-    conditioned).
+    A primal active-set method (:func:`ifrecon.kinematics.step_kernels.box_qp`, compiled):
+    solve with the active bounds fixed, add the most violated bound, release a bound whose
+    multiplier has the wrong sign, repeat. Exact where an iterative solver gives up (OSQP
+    can stall when a bound is active and H is ill conditioned).
+
+    Returns:
+        The minimiser, or None when H is not positive definite.
     """
     n = len(g)
-    at = np.zeros(n, dtype=np.int8)  # -1 at lower, +1 at upper, 0 free
-    x = np.clip(np.linalg.solve(H, -g), lo, hi)
-    for _ in range(max_iter):
-        free = at == 0
-        x = np.where(at < 0, lo, np.where(at > 0, hi, 0.0))
-        if free.any():
-            rhs = -(g[free] + H[np.ix_(free, ~free)] @ x[~free])
-            x[free] = np.linalg.solve(H[np.ix_(free, free)], rhs)
-        over = free & ((x < lo - 1e-12) | (x > hi + 1e-12))
-        if over.any():
-            viol = np.where(x < lo, lo - x, x - hi) * over
-            k = int(np.argmax(viol))
-            at[k] = -1 if x[k] < lo[k] else 1
-            continue
-        grad = H @ x + g  # multipliers of the active bounds
-        wrong = ((at < 0) & (grad < -1e-12)) | ((at > 0) & (grad > 1e-12))
-        if not wrong.any():
-            break
-        at[int(np.argmax(np.abs(grad) * wrong))] = 0
-    out: F64 = np.clip(x, lo, hi)
-    return out
+    H, g, lo, hi = (np.ascontiguousarray(v, dtype=float) for v in (H, g, lo, hi))
+    x = np.zeros(n)
+    status = box_qp(H, g, lo, hi, x, np.zeros(n, dtype=np.int64), np.zeros((n, n)),
+                    np.zeros(n), np.zeros(n, dtype=np.int64), max_iter)
+    return x if status == SOLVED else None

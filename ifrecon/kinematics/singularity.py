@@ -21,6 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ifrecon.kinematics.step_kernels import jparse, singular_values
+
 F64 = NDArray[np.float64]
 
 
@@ -44,22 +46,20 @@ class SingularTask:
 
 
 def singular_task(J: F64, e: F64, gamma: float, s: F64 | None = None) -> SingularTask:
-    """Apply the JParse treatment to a scaled Jacobian ``J`` and scaled task motion ``e``.
+    """Apply the JParse treatment to a scaled Jacobian ``J`` (6, nv) and task motion ``e``.
 
-    ``s`` may pass J's singular values when the caller has them; the singular vectors are
-    computed only when the treatment applies.
+    ``s`` may pass J's singular values (largest first) when the caller has them. The IK step
+    runs the same compiled kernel (:func:`ifrecon.kinematics.step_kernels.jparse`) on its
+    own buffers.
     """
+    J = np.ascontiguousarray(J, dtype=float)
+    e = np.ascontiguousarray(e, dtype=float)
     if s is None:
-        s = np.asarray(np.linalg.svd(J, compute_uv=False), dtype=np.float64)
+        m = J.shape[0]
+        s = np.zeros(m)
+        singular_values(J, s, np.eye(m), np.zeros((m, m)), np.zeros((m, m)))
+    Js, es = np.zeros_like(J), np.zeros_like(e)
+    singular = bool(jparse(J, e, gamma, s, Js, es))
     smax = s[0]
     ratio = float(s[-1] / smax) if smax > 0 else 0.0
-    manip = float(np.prod(s))
-    floor = gamma * smax
-    if s[-1] >= floor:
-        return SingularTask(J, e, ratio, manip, False)
-    U, s, Vt = np.linalg.svd(J, full_matrices=False)
-    raised = np.maximum(s, floor)
-    phi = np.minimum(1.0, s / floor)
-    Js = (U * raised) @ Vt
-    e2 = U @ (phi * (U.T @ e))
-    return SingularTask(Js, e2, ratio, manip, True)
+    return SingularTask(Js, es, ratio, float(np.prod(s)), singular)
