@@ -125,6 +125,15 @@ class BadRobotConfig(BadInput):
         super().__init__(f"{path}: {problem}")
 
 
+class BadPolicyFile(BadInput):
+    """A file that is not a policy ``ifrecon train`` wrote (or not one this version reads)."""
+
+    def __init__(self, path: object, found: str) -> None:
+        self.path = path
+        super().__init__(f"{path}: {found}; expected a policy file written by `ifrecon train` "
+                         "(ifrecon.learn.policy_file.save_policy)")
+
+
 class MissingDependency(IfreconError):
     """An optional dependency a feature needs is not installed."""
 

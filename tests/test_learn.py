@@ -11,8 +11,12 @@ from ifrecon import save
 from ifrecon.cli import main
 from ifrecon.learn.dataset import (
     ACTION_NAMES,
+    GRIPPER_HORIZON,
+    HORIZON,
     STATE_NAMES,
     actions_of,
+    gripper_command,
+    lookahead,
     prepare_dataset,
     states_of,
 )
@@ -30,18 +34,52 @@ def dataset(demos):
     return prepare_dataset(demos, robot="xarm7", lift="kinematic", task="cut food")
 
 
-def test_pairs_are_state_and_next_step_action(demos):
+def test_pairs_are_state_and_the_pose_a_horizon_ahead(demos):
     d = demos[0]
     s, a = states_of(d), actions_of(d)
-    assert s.shape == (len(d), len(STATE_NAMES)) and a.shape == (len(d) - 1, len(ACTION_NAMES))
-    np.testing.assert_allclose(s[:-1, :3] + a[:, :3], s[1:, :3], atol=1e-12)
+    assert s.shape == (len(d), len(STATE_NAMES)) and a.shape == (len(d), len(ACTION_NAMES))
+    j = lookahead(len(d), HORIZON)
+    np.testing.assert_allclose(s[:, :3] + a[:, :3], s[j, :3], atol=1e-12)
+    np.testing.assert_allclose(a[-1, :6], 0.0, atol=1e-12)  # the last sample: stay
+    np.testing.assert_array_equal(a[:, 6], gripper_command(d.gripper)[
+        lookahead(len(d), GRIPPER_HORIZON)])
     assert s[0, 7] == 0.0 and s[-1, 7] == 1.0
+
+
+def test_gripper_command_behind_a_ramped_gripper():
+    g = np.array([0.0, 0.0, 0.3, 0.6, 1.0, 1.0, 0.5, 0.0, 0.0])
+    np.testing.assert_array_equal(gripper_command(g), [0, 1, 1, 1, 1, 0, 0, 0, 0])
+
+
+def test_lookahead_stops_at_the_last_sample_and_rejects_a_bad_horizon():
+    np.testing.assert_array_equal(lookahead(5, 2), [2, 3, 4, 4, 4])
+    from ifrecon.exceptions import BadParameter
+    with pytest.raises(BadParameter, match="horizon"):
+        lookahead(5, 0)
+
+
+def test_perturbed_pairs_point_back_to_the_demonstrated_path(dataset):
+    from ifrecon.learn.augment import perturbed_pairs
+
+    s, a = perturbed_pairs(dataset, 2, position_sigma=0.01, phase_sigma=0.05, seed=1,
+                           exclude=0)
+    kept = [k for k in range(3) if k != 0]
+    n = sum(len(dataset.episodes[k].demo) for k in kept)
+    assert len(s) == len(a) == 3 * n
+    clean, noisy = s[:n], s[n:]
+    np.testing.assert_array_equal(clean, dataset.states[dataset.episode_index != 0])
+    assert 0.005 < np.std(noisy[:, :3] - np.tile(clean[:, :3], (2, 1))) < 0.015
+    d = dataset.episodes[kept[0]].demo
+    j = lookahead(len(d), dataset.horizon)
+    m = len(d)
+    np.testing.assert_allclose(noisy[:m, :3] + a[n:n + m, :3], d.position[j], atol=1e-12)
+    assert ((noisy[:, 7] >= 0) & (noisy[:, 7] <= 1)).all()
 
 
 def test_prepare_dataset_lifts_and_gives_verdicts(dataset, demos):
     assert len(dataset.episodes) == 3 and all(e.feasible for e in dataset.episodes)
     assert sum(len(e.demo) for e in dataset.episodes) < sum(len(d) for d in demos)
-    assert len(dataset.states) == sum(len(e.demo) - 1 for e in dataset.episodes)
+    assert len(dataset.states) == sum(len(e.demo) for e in dataset.episodes)
     raw = prepare_dataset(demos, lift="raw")
     assert raw.episodes[0].feasible is None and len(raw.states) > len(dataset.states)
 
@@ -104,11 +142,59 @@ def test_trainer_fits_a_small_set_and_is_reproducible():
     np.testing.assert_array_equal(p1(s[:5]), p2(s[:5]))
 
 
+def test_a_saved_policy_loads_back_and_acts_the_same(dataset, tmp_path):
+    pytest.importorskip("torch")
+    from ifrecon.learn.bc import train_dataset
+    from ifrecon.learn.policy_file import load_policy, save_policy
+
+    policy = train_dataset(dataset, epochs=1, augment=1, seed=0)
+    path = save_policy(policy, tmp_path / "p.pt")
+    back = load_policy(path)
+    np.testing.assert_array_equal(back(dataset.states[:20]), policy(dataset.states[:20]))
+    assert back.horizon == dataset.horizon and back.inputs == policy.inputs
+    assert back.meta["lift"] == "kinematic" and back.episode_length == policy.episode_length
+
+
+def test_a_file_that_is_not_a_policy_is_named_in_the_error(tmp_path):
+    pytest.importorskip("torch")
+    from ifrecon.exceptions import BadPolicyFile
+    from ifrecon.learn.policy_file import load_policy
+
+    bad = tmp_path / "notes.pt"
+    bad.write_text("hello")
+    with pytest.raises(BadPolicyFile, match="notes.pt: not a torch file"):
+        load_policy(bad)
+    with pytest.raises(BadPolicyFile, match="no such file"):
+        load_policy(tmp_path / "missing.pt")
+
+
+def test_train_cli_scores_trains_saves_and_rolls_out(tmp_path, demos, capsys):
+    pytest.importorskip("torch")
+    folder = tmp_path / "in"
+    for k, d in enumerate(demos):
+        save(d, folder / f"d{k}.csv")
+    out = tmp_path / "policies"
+    assert main(["train", str(folder), "--robot", "xarm7", "--task", "cut-food",
+                 "--epochs", "2", "--augment", "1", "--lift", "raw", "kinematic",
+                 "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "Table 4 on xarm7" in text and "cut-food on xarm7 - policy rollouts" in text
+    assert "Food cut?" in text and "Within joint limits?" in text
+    assert sorted(p.name for p in out.iterdir()) == ["sip-puff_kinematic.pt", "sip-puff_raw.pt"]
+
+
+def test_train_cli_refuses_the_kinematic_lift_without_a_robot(tmp_path, demos, capsys):
+    folder = tmp_path / "in"
+    save(demos[0], folder / "d0.csv")
+    assert main(["train", str(folder), "--lift", "kinematic"]) == 2
+    assert "--robot" in capsys.readouterr().err
+
+
 def test_leave_one_out_scores_each_demo(dataset):
     pytest.importorskip("torch")
     from ifrecon.learn.bc import leave_one_out
 
-    scores = leave_one_out(dataset, epochs=3, seed=0)
+    scores = leave_one_out(dataset, epochs=3, seed=0, augment=1)
     assert len(scores) == 3 and all(np.isfinite(scores)) and min(scores) >= 0
 
 

@@ -19,13 +19,14 @@ from ifrecon.cli import (
     metrics,
     reconstruct,
     simulate,
+    train,
     view,
 )
 from ifrecon.exceptions import BadInput
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT = 0, 1, 2
 
-COMMANDS = (reconstruct, metrics, check, simulate, view, export, demo, evaluate)
+COMMANDS = (reconstruct, metrics, check, simulate, view, export, demo, train, evaluate)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -94,38 +94,48 @@ def _fmt(v: float | None) -> str:
 
 
 def report(results: list[LearnResult], robot: str) -> str:
-    """Table 4 and the sub-goal tables, ours beside the paper's."""
+    """Table 4 and the sub-goal tables, ours beside the paper's.
+
+    Columns are the lifts × the interfaces present in ``results``; a rollout's sub-goal
+    table appears where the results carry rollout checks.
+    """
     by = {(r.task, r.interface, r.lift): r for r in results}
     tasks = list(dict.fromkeys(r.task for r in results))
+    lifts = [lift for lift in LIFTS if any(r.lift == lift for r in results)]
+    interfaces = list(dict.fromkeys(r.interface for r in results))
+    columns = [(lift, i) for lift in lifts for i in interfaces]
+    names = [f"{lift} {i[:3]}" for lift, i in columns]
     rows = []
     for t in tasks:
         cells = [t]
-        for lift in LIFTS:
-            for i in INTERFACES:
-                r = by[(t, i, lift)]
-                mark = "*" if r.checks.get("Overall success?") else ""
-                cells.append((_fmt(float(np.mean(r.mse))) if r.mse else "x") + mark)
+        for lift, i in columns:
+            r = by.get((t, i, lift))
+            if r is None:
+                cells.append("")
+                continue
+            mark = "*" if r.checks.get("Overall success?") else ""
+            cells.append((_fmt(float(np.mean(r.mse))) if r.mse else "x") + mark)
         p = PAPER_MSE.get(t, (None,) * 4)
         cells.append(" / ".join(_fmt(v) for v in p))
         rows.append(cells)
-    head = ["task"] + [f"{lift} {i[:3]}" for lift in LIFTS for i in INTERFACES] + \
-        ["paper raw joy/sip, recon. joy/sip"]
+    head = ["task", *names, "paper raw joy/sip, recon. joy/sip"]
     text = [format_table(head, rows, title=f"Table 4 on {robot} - held-out MSE (unit-scaled; "
                                            "* = the policy's rollout succeeded)")]
     for t in tasks:
-        questions = list(by[(t, INTERFACES[0], LIFTS[0])].checks)
+        questions = list(dict.fromkeys(q for r in results if r.task == t for q in r.checks))
+        if not questions:
+            continue
         rows = []
         for q in questions:
             cells = [q]
-            for lift in LIFTS:
-                for i in INTERFACES:
-                    cells.append("yes" if by[(t, i, lift)].checks.get(q) else "no")
+            for lift, i in columns:
+                r = by.get((t, i, lift))
+                cells.append("" if r is None else "yes" if r.checks.get(q) else "no")
             rows.append(cells)
         ps = PAPER_SUCCESS.get(t)
         if ps:
             rows.append(["paper overall (raw joy/sip, recon joy/sip)",
-                         *["yes" if v else "no" for v in ps], "", ""])
-        text.append(format_table(["sub-goal"] + [f"{lift} {i[:3]}" for lift in LIFTS
-                                                 for i in INTERFACES], rows,
+                         *["yes" if v else "no" for v in ps]])
+        text.append(format_table(["sub-goal", *names], rows,
                                  title=f"{t} on {robot} - policy rollouts"))
     return "\n".join(text)

@@ -55,7 +55,7 @@ def to_lerobot(ds: Dataset, out: str | Path, robot_type: str = "") -> Path:
     for k, e in enumerate(ds.episodes):
         rows = np.flatnonzero(ds.episode_index == k)
         frame_index[rows] = np.arange(len(rows))
-        timestamps[rows] = e.demo.time[:-1] - e.demo.time[0]
+        timestamps[rows] = e.demo.time - e.demo.time[0]
         task_index[rows] = tasks.index(e.task)
     table = pa.table({
         "observation.state": pa.array(ds.states.astype(np.float32).tolist(),
@@ -108,8 +108,11 @@ def to_lerobot(ds: Dataset, out: str | Path, robot_type: str = "") -> Path:
             "index": feature("int64", None),
             "task_index": feature("int64", None),
         },
-        "ifrecon": {"lift": ds.lift, "state": "tool position [m], rotation vector [rad], "
-                    "gripper, phase", "action": "change to the next sample"},
+        "ifrecon": {"lift": ds.lift, "horizon": ds.horizon,
+                    "state": "tool position [m] (base frame), rotation vector [rad] from the "
+                    "episode's first orientation, gripper command, phase",
+                    "action": f"pose change [m, rad] to the sample {ds.horizon} ahead and "
+                    "the gripper command there"},
     }
     (tmp / "meta" / "info.json").write_text(json.dumps(info, indent=2), encoding="utf-8")
     _replace_dir(tmp, out)
@@ -144,6 +147,7 @@ def to_robomimic(ds: Dataset, out: str | Path, env_name: str = "ifrecon") -> Pat
             names.append(f"demo_{k}")
         data.attrs["total"] = len(ds.states)
         data.attrs["env_args"] = json.dumps({"env_name": env_name, "type": 0,
-                                             "env_kwargs": {"lift": ds.lift, "fps": ds.fps}})
+                                             "env_kwargs": {"lift": ds.lift, "fps": ds.fps,
+                                                            "horizon": ds.horizon}})
         f.create_group("mask")["all"] = np.array(names, dtype="S")
     return out

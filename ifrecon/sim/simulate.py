@@ -126,8 +126,18 @@ class Attempt:
     timed_out: bool = False
 
 
-def check_success(t: Task, robot: Robot, demo: Demonstration) -> tuple[bool, dict[str, bool]]:
+def check_success(t: Task, robot: Robot, demo: Demonstration, route: bool = True
+                  ) -> tuple[bool, dict[str, bool]]:
     """The task's success check: every waypoint met, in order, within its check tolerance.
+
+    Args:
+        t: The task.
+        robot: The arm the demonstration ran on.
+        demo: The demonstration (base frame).
+        route: Also require the operator's route via-points (the protocol's check of a
+            recorded attempt). ``False`` checks outcomes only, as for lifted demonstrations
+            and learned policies: route waypoints are skipped, and a waypoint that keeps the
+            position of a route waypoint is checked for orientation and gripper only.
 
     Returns:
         Overall success and, per reported sub-goal, whether it was met (after all before it).
@@ -139,13 +149,22 @@ def check_success(t: Task, robot: Robot, demo: Demonstration) -> tuple[bool, dic
     start = 0
     met: list[bool] = []
     grip_before = t.gripper
+    position_from_route = False
+    labels: dict[str, bool] = {}
     for w, tg in zip(t.waypoints, targets):
         changes = abs(tg.gripper - grip_before) > 0.5
         grip_before = tg.gripper
+        if w.position is not None:
+            position_from_route = w.route
+        if w.route and not route:
+            continue
         if start >= len(demo) or (met and not met[-1]):
             met.append(False)
+            labels.setdefault(w.label, False)
             continue
         dp = np.linalg.norm(demo.position[start:] - tg.position, axis=1)
+        if position_from_route and not route:
+            dp = np.zeros(len(dp))
         rel = np.einsum("ij,njk->nik", tg.rotation, np.transpose(R[start:], (0, 2, 1)))
         ang = np.arccos(np.clip((np.trace(rel, axis1=1, axis2=2) - 1.0) / 2.0, -1.0, 1.0))
         grip_ok = np.abs(demo.gripper[start:] - tg.gripper) <= 0.1
@@ -157,9 +176,10 @@ def check_success(t: Task, robot: Robot, demo: Demonstration) -> tuple[bool, dic
                 ok[first[0]] = bool(dp[first[0]] <= w.check[0] and ang[first[0]] <= w.check[1])
         hit = np.flatnonzero(ok)
         met.append(bool(len(hit)))
+        labels.setdefault(w.label, met[-1])
         if len(hit):
             start += int(hit[0])
-    labels = {w.label: m for w, m in zip(t.waypoints, met) if w.label}
+    labels.pop("", None)
     return all(met), labels
 
 

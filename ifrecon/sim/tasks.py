@@ -44,6 +44,10 @@ class Waypoint:
         tolerance: Position [m] and angle [rad] within which the operator stops.
         check: Position [m] and angle [rad] within which the success check counts it met.
         label: The sub-goal question it answers in the paper's tables, if reported.
+        route: A via-point of the operator's route (turning the gripper, clearing an object,
+            lifting before carrying) rather than a pose the task itself needs. Lifting composes
+            such moves, so a lifted demonstration or a policy learned from one need not pass
+            through it; outcome checks (``check_success(..., route=False)``) skip it.
     """
 
     name: str
@@ -53,6 +57,7 @@ class Waypoint:
     tolerance: tuple[float, float] = (0.008, math.radians(4))
     check: tuple[float, float] = (0.015, math.radians(8))
     label: str = ""
+    route: bool = False
 
 
 @dataclass(frozen=True)
@@ -128,6 +133,22 @@ def _meridian(centre: tuple[float, float, float], radius: float, degrees: list[f
     return out
 
 
+def _bowl(name: str, centre: tuple[float, float], inner_radius: float, height: float,
+          walls: int = 12, thickness: float = 0.005) -> tuple[SceneObject, ...]:
+    """A bowl: a base disc and a ring of wall boxes (a concave shape, so no single hull)."""
+    cx, cy = centre
+    r = inner_radius + thickness / 2
+    width = 2 * r * math.tan(math.pi / walls) + thickness
+    out = [SceneObject(Obstacle(f"{name} base", "cylinder", (inner_radius, 0.01),
+                                (cx, cy, 0.005)))]
+    for k in range(walls):
+        a = 2 * math.pi * k / walls
+        out.append(SceneObject(Obstacle(f"{name} wall {k}", "box", (thickness, width, height),
+                                        (cx + r * math.cos(a), cy + r * math.sin(a),
+                                         height / 2), (0.0, 0.0, a))))
+    return tuple(out)
+
+
 TASKS: dict[str, Task] = {}
 
 
@@ -142,16 +163,17 @@ _task(Task(
     (TABLE, SceneObject(Obstacle("cup", "cylinder", (0.035, 0.10), (0.120, 0.10, 0.05)),
                         until=4)),
     (
-        Waypoint("turn the gripper", (0.020, 0.10, 0.16), _rot(SIDE), OPEN, ROUGH, ROUGH_CHECK),
-        Waypoint("behind the cup", (0.020, 0.10, 0.08)),
+        Waypoint("turn the gripper", (0.020, 0.10, 0.16), _rot(SIDE), OPEN, ROUGH, ROUGH_CHECK,
+                 route=True),
+        Waypoint("behind the cup", (0.020, 0.10, 0.08), route=True),
         Waypoint("at the cup", (0.085, 0.10, 0.08)),
         Waypoint("grasp", gripper=CLOSED, label="Cup picked up?"),
-        Waypoint("lift", (0.085, 0.10, 0.17)),
-        Waypoint("carry", (0.085, -0.10, 0.17)),
+        Waypoint("lift", (0.085, 0.10, 0.17), route=True),
+        Waypoint("carry", (0.085, -0.10, 0.17), route=True),
         Waypoint("flip", rotation=FLIP, label="Cup flipped?"),
         Waypoint("lower", (0.085, -0.10, 0.09)),
         Waypoint("release", gripper=OPEN, label="Cup placed down?"),
-        Waypoint("retreat", (0.020, -0.10, 0.10)),
+        Waypoint("retreat", (0.020, -0.10, 0.10), route=True),
     ),
     difficulty={"sip-puff": 0.15, "joystick": 0.1},
 ))
@@ -164,14 +186,15 @@ _task(Task(
                  until=3),
      SceneObject(Obstacle("bowl", "cylinder", (0.07, 0.05), (0.170, -0.12, 0.025)))),
     (
-        Waypoint("turn the gripper", (0.040, 0.12, 0.22), _rot(SIDE), OPEN, ROUGH, ROUGH_CHECK),
-        Waypoint("behind the box", (0.040, 0.12, 0.17)),
+        Waypoint("turn the gripper", (0.040, 0.12, 0.22), _rot(SIDE), OPEN, ROUGH, ROUGH_CHECK,
+                 route=True),
+        Waypoint("behind the box", (0.040, 0.12, 0.17), route=True),
         Waypoint("at the box", (0.150, 0.12, 0.17)),
         Waypoint("grasp", gripper=CLOSED, label="Cereal picked up?"),
-        Waypoint("lift off the shelf", (0.150, 0.12, 0.23)),
+        Waypoint("lift off the shelf", (0.150, 0.12, 0.23), route=True),
         Waypoint("over the bowl", (0.150, -0.10, 0.20)),
         Waypoint("pour", rotation=POUR, label="Cereal in bowl?"),
-        Waypoint("upright", rotation=_rot(SIDE)),
+        Waypoint("upright", rotation=_rot(SIDE), route=True),
     ),
     difficulty={"sip-puff": 0.2, "joystick": 0.1},
 ))
@@ -194,13 +217,14 @@ _task(Task(
 _task(Task(
     "stir",
     "Move the whisk held in the gripper into a bowl and stir one full turn.",
-    (TABLE, SceneObject(Obstacle("bowl", "cylinder", (0.08, 0.02), (0.05, 0.0, 0.01)))),
+    # the whisk stirs 1.5 cm inside the bowl's wall: closer than δ, so lifting keeps the stir
+    (TABLE, *_bowl("bowl", (0.05, 0.0), 0.055, 0.08)),
     (
-        Waypoint("above the bowl", (0.05, 0.0, 0.16)),
+        Waypoint("above the bowl", (0.05, 0.0, 0.16), route=True),
         Waypoint("in the bowl", (0.09, 0.0, 0.06)),
         *[Waypoint(f"stir {k}", p) for k, p in enumerate(_circle((0.05, 0.0, 0.06), 0.04, 6)[1:])],
         Waypoint("stirred", (0.09, 0.0, 0.06), label="Robot whisked?"),
-        Waypoint("out of the bowl", (0.05, 0.0, 0.16)),
+        Waypoint("out of the bowl", (0.05, 0.0, 0.16), route=True),
     ),
     gripper=CLOSED,
     difficulty={"sip-puff": 0.15, "joystick": 0.1},
@@ -212,12 +236,12 @@ _task(Task(
     (TABLE, SceneObject(Obstacle("board", "box", (0.25, 0.20, 0.02), (0.05, 0.0, 0.01))),
      SceneObject(Obstacle("tofu", "box", (0.08, 0.12, 0.04), (0.05, 0.0, 0.04)))),
     (
-        Waypoint("above cut 1", (0.03, 0.0, 0.12)),
+        Waypoint("above cut 1", (0.03, 0.0, 0.12), route=True),
         Waypoint("cut 1", (0.03, 0.0, 0.025)),
-        Waypoint("up from cut 1", (0.03, 0.0, 0.12)),
-        Waypoint("above cut 2", (0.07, 0.0, 0.12)),
+        Waypoint("up from cut 1", (0.03, 0.0, 0.12), route=True),
+        Waypoint("above cut 2", (0.07, 0.0, 0.12), route=True),
         Waypoint("cut 2", (0.07, 0.0, 0.025), label="Food cut?"),
-        Waypoint("up from cut 2", (0.07, 0.0, 0.12)),
+        Waypoint("up from cut 2", (0.07, 0.0, 0.12), route=True),
     ),
     gripper=CLOSED,
     difficulty={"sip-puff": 0.15, "joystick": 0.1},
@@ -229,8 +253,8 @@ _task(Task(
     "of the hair.",
     (TABLE, SceneObject(Obstacle("head", "sphere", (0.09,), (0.12, 0.0, 0.16)))),
     (
-        Waypoint("up, clear of the head", (0.0, 0.0, 0.29)),
-        Waypoint("above the head", (0.12, 0.0, 0.29)),
+        Waypoint("up, clear of the head", (0.0, 0.0, 0.29), route=True),
+        Waypoint("above the head", (0.12, 0.0, 0.29), route=True),
         Waypoint("on the head", (0.12, 0.0, 0.255), label="Brush contacted head?"),
         *_meridian((0.12, 0.0, 0.16), 0.10, [30.0, 60.0]),
         Waypoint("hair ends", (0.12 - 0.105, 0.0, 0.09), _rot((0.0, -math.radians(70), 0.0)),

@@ -1,0 +1,96 @@
+"""``ifrecon train IN… [--robot R] [--task TASK] [--out DIR]``: behaviour cloning on demos."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+from ifrecon.cli.common import add_reconstruction_args, input_files, params_from, progress
+
+LIFT_CHOICES = ("raw", "paper", "kinematic")
+
+
+def add_parser(sub: Any) -> None:
+    """Register the command."""
+    p = sub.add_parser(
+        "train", help="train behaviour-cloning policies on raw and lifted demonstrations",
+        description="For each lift (raw, the paper's, kinematics-aware with --robot) and each "
+        "interface the demonstrations were recorded with: the leave-one-out MSE of the "
+        "paper's Table 4, then a policy trained on all demonstrations, saved under --out. "
+        "With --task naming a simulator task (and --robot), each policy is rolled out on the "
+        "simulated arm and its sub-goal checks are printed beside the paper's.",
+    )
+    p.add_argument("inputs", nargs="+", metavar="IN", help="demonstration files or directories")
+    p.add_argument("--robot", metavar="xarm7|jaco2|NAME|FILE.toml",
+                   help="arm for the kinematics-aware lift, verdicts and rollouts")
+    p.add_argument("--lift", nargs="+", choices=LIFT_CHOICES, default=None,
+                   help="lifts to train on (default: all three with --robot, else raw paper)")
+    p.add_argument("--task", default="", help="task label; a simulator task name "
+                   "(pick-and-place, pour, peg-in-hole, stir, brush-hair, cut-food) also "
+                   "rolls the policies out")
+    p.add_argument("--epochs", type=int, default=20, help="training epochs (paper: 20-100)")
+    p.add_argument("--augment", type=int, default=4,
+                   help="noise-perturbed copies per sample (0: plain cloning as the paper)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--no-holdout", action="store_true",
+                   help="skip the leave-one-out scores (train the final policies only)")
+    p.add_argument("--out", metavar="DIR", help="write the policies to DIR/<interface>_<lift>.pt")
+    add_reconstruction_args(p)
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Execute the command."""
+    from pathlib import Path
+
+    from ifrecon.exceptions import BadParameter
+    from ifrecon.io import load
+    from ifrecon.learn.bc import leave_one_out, train_dataset
+    from ifrecon.learn.dataset import prepare_dataset
+    from ifrecon.learn.evaluate import LearnResult, report
+    from ifrecon.learn.policy_file import save_policy
+    from ifrecon.sim.tasks import TASKS
+
+    params = params_from(args)
+    lifts = args.lift or (list(LIFT_CHOICES) if args.robot else ["raw", "paper"])
+    if "kinematic" in lifts and not args.robot:
+        raise BadParameter("--lift", "kinematic", "--robot as well (the lift checks the arm)")
+    rollout_task = args.task if args.task in TASKS else None
+    if rollout_task and not args.robot:
+        print(f"ifrecon: note: --task {args.task} without --robot: no rollouts",
+              file=sys.stderr)
+        rollout_task = None
+    demos = [load(f, args.interface) for f in progress(input_files(args.inputs), "load")]
+    groups: dict[str, list[Any]] = {}
+    for d in demos:
+        groups.setdefault(d.interface.name, []).append(d)
+    options = {"epochs": args.epochs, "seed": args.seed, "augment": args.augment}
+    results = []
+    written = []
+    for interface, group in groups.items():
+        for lift in lifts:
+            ds = prepare_dataset(group, robot=args.robot, lift=lift, task=args.task,
+                                 epsilon=params.epsilon, epsilon_s=params.epsilon_s,
+                                 delta=params.delta)
+            res = LearnResult(args.task or "demos", interface, lift, len(group),
+                              feasible=sum(1 for e in ds.episodes if e.feasible))
+            if not args.no_holdout and len(ds.episodes) >= 2:
+                res.mse = leave_one_out(ds, **options)
+            policy = train_dataset(ds, **options)
+            policy.meta.update(interface=interface, task=args.task, robot=args.robot or "")
+            if args.out:
+                written.append(save_policy(policy, Path(args.out) / f"{interface}_{lift}.pt"))
+            if rollout_task:
+                from ifrecon.learn.rollout import rollout
+
+                r = rollout(policy, rollout_task, args.robot)
+                res.checks, res.limit_row = r.checks, r.limit_row
+            results.append(res)
+            print(f"{interface} / {lift}: {len(ds.episodes)} demos, {len(ds.states)} pairs"
+                  + (f", {res.feasible} feasible on {args.robot}" if args.robot else ""),
+                  file=sys.stderr)
+    print(report(results, args.robot or "no robot"))
+    for path in written:
+        print(f"wrote {path}")
+    return 0
