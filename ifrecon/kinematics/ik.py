@@ -157,8 +157,8 @@ class DifferentialIK:
         v[W.POSTURE][:] = np.where(limited, s.posture_gain, 0.0)
         v[W.VMAX][:] = robot.velocity
         self._J: F64 = v[W.JAC]
-        self.singular_values: F64 = v[W.SV]
-        self.angles: F64 = v[W.ANGLES]
+        self._sv: F64 = v[W.SV]
+        self._angles: F64 = v[W.ANGLES]
         self._H, self._g, self._qlo, self._qhi = v[W.H], v[W.G], v[W.LO], v[W.HI]
         self._dq, self._measured = v[W.DQ], v[W.OUT]
         self._previous = v[W.PREVIOUS]
@@ -190,6 +190,16 @@ class DifferentialIK:
         self._measure_step = partial(W.measure_step, self._w, n)
         self._qp_args = (self._H, self._g, self._qlo, self._qhi)
         self.reset(robot.home)
+
+    @property
+    def angles(self) -> F64:
+        """The joint angles (nv,) [rad]: a live view, updated by every step (use reset)."""
+        return self._angles
+
+    @property
+    def singular_values(self) -> F64:
+        """Singular values of the scaled frame Jacobian at the current angles, largest first."""
+        return self._sv
 
     def reset(self, angles: F64) -> None:
         """Start from joint angles ``angles`` (nv,) [rad]."""

@@ -216,13 +216,14 @@ def jparse(J: F64, e: F64, gamma: float, sv: F64, Js: F64, es: F64) -> bool:
 def null_space_projector(Js: F64, N: F64, C: F64, Y: F64) -> bool:
     """N = I − Jsᵀ(Js Jsᵀ)⁻¹Js, the projector onto the null space of ``Js`` (m, n).
 
-    ``C`` (m, m) and ``Y`` (m, n) are scratch space.
+    With Js Jsᵀ = L Lᵀ and Z = L⁻¹ Js, N = I − ZᵀZ. ``C`` (m, m) and ``Y`` (m, n, for Z) are
+    scratch space.
 
     Returns:
         False (and N = 0) when Js does not have full row rank.
     """
     m, n = Js.shape
-    for i in range(m):  # Cholesky factor of Js Jsᵀ, lower triangle of C
+    for i in range(m):  # Cholesky factor L of Js Jsᵀ, lower triangle of C
         for j in range(i + 1):
             t = 0.0
             for k in range(n):
@@ -236,23 +237,19 @@ def null_space_projector(Js: F64, N: F64, C: F64, Y: F64) -> bool:
                 C[i, i] = math.sqrt(t)
             else:
                 C[i, j] = t / C[j, j]
-    for c in range(n):  # Y = (C Cᵀ)⁻¹ Js, column by column
+    for c in range(n):  # Z = L⁻¹ Js by forward substitution, column by column
         for i in range(m):
             t = Js[i, c]
             for k in range(i):
                 t -= C[i, k] * Y[k, c]
             Y[i, c] = t / C[i, i]
-        for i in range(m - 1, -1, -1):
-            t = Y[i, c]
-            for k in range(i + 1, m):
-                t -= C[k, i] * Y[k, c]
-            Y[i, c] = t / C[i, i]
     for i in range(n):
-        for j in range(n):
+        for j in range(i + 1):
             t = 1.0 if i == j else 0.0
             for k in range(m):
-                t -= Js[k, i] * Y[k, j]
+                t -= Y[k, i] * Y[k, j]
             N[i, j] = t
+            N[j, i] = t
     return True
 
 
