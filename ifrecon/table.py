@@ -4,7 +4,11 @@ from __future__ import annotations
 
 
 def format_table(header: list[str], rows: list[list[str]], title: str = "") -> str:
-    """Left-aligned columns separated by two spaces, with a rule under the header."""
+    """Left-aligned columns separated by two spaces, with a rule under the header.
+
+    A row shorter than the header is padded with empty cells.
+    """
+    rows = [r + [""] * (len(header) - len(r)) for r in rows]
     widths = [len(h) for h in header]
     for row in rows:
         widths = [max(w, len(c)) for w, c in zip(widths, row)]

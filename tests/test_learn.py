@@ -230,3 +230,13 @@ def test_evaluation_report_lays_out_table4_and_subgoals_beside_the_paper():
     assert "Table 4 on xarm7" in text and "0.375*" in text and "0.375 " in text
     assert "0.004 / 9e-05 / 0.002 / 0.0002" in text  # the paper's Table 4 row
     assert "stir on xarm7 - policy rollouts" in text and "Robot whisked?" in text
+
+
+def test_subgoal_tables_keep_every_column_beside_the_shorter_paper_row():
+    from ifrecon.learn.evaluate import LIFTS, LearnResult, report
+
+    results = [LearnResult("pour", i, lift, 5, checks={"Overall success?": True})
+               for i in ("joystick", "sip-puff") for lift in LIFTS]
+    table = report(results, "xarm7").split("pour on xarm7 - policy rollouts")[1]
+    assert "kinematic joy  kinematic sip" in table
+    assert table.splitlines()[3].split()[-6:] == ["yes"] * 6

@@ -21,6 +21,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--epochs", type=int, default=20, help="training epochs (paper: 20-100)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--json", metavar="FILE", help="also write the results to FILE (JSON)")
     p.set_defaults(run=run)
 
 
@@ -34,4 +35,14 @@ def run(args: argparse.Namespace) -> int:
     print(f"evaluating {len(tasks) * len(INTERFACES)} task/interface pairs ...", file=sys.stderr)
     results = run_all(args.robot, tasks, args.seed, args.epochs, args.workers)
     print(report(results, args.robot))
+    if args.json:
+        import dataclasses
+        import json
+
+        from ifrecon.io.atomic import atomic_write
+
+        with atomic_write(args.json) as f:
+            json.dump({"robot": args.robot, "epochs": args.epochs, "seed": args.seed,
+                       "results": [dataclasses.asdict(r) for r in results]}, f, indent=1)
+        print(f"wrote {args.json}")
     return 0
