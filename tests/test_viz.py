@@ -113,13 +113,19 @@ def test_view_cli_html_and_bad_input(tmp_path, reconstruction, capsys):
 def _screenshot(page: Path, budget_ms: int, out: Path) -> np.ndarray:
     from PIL import Image  # matplotlib brings pillow
 
-    with tempfile.TemporaryDirectory() as profile:
-        subprocess.run(
-            [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
-             "--disable-background-networking", "--disable-component-update", "--disable-sync",
-             f"--user-data-dir={profile}", "--window-size=800,600",
-             f"--virtual-time-budget={budget_ms}", f"--screenshot={out}", page.as_uri()],
-            capture_output=True, timeout=120, check=False)
+    for _ in range(2):  # headless Chromium's virtual-time budget now and then never expires
+        with tempfile.TemporaryDirectory() as profile:
+            try:
+                subprocess.run(
+                    [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+                     "--disable-background-networking", "--disable-component-update",
+                     "--disable-sync", f"--user-data-dir={profile}", "--window-size=800,600",
+                     f"--virtual-time-budget={budget_ms}", f"--screenshot={out}",
+                     page.as_uri()], capture_output=True, timeout=90, check=False)
+            except subprocess.TimeoutExpired:
+                continue
+        if out.is_file():
+            break
     assert out.is_file(), "Chromium wrote no screenshot"
     return np.asarray(Image.open(out).convert("RGB"), dtype=float)
 
