@@ -148,8 +148,9 @@ def train(states: F64, actions: F64, *, epochs: int = 50, batch_size: int = 64,
 
 
 # What a policy reads: the tool pose and the phase. The gripper command is an output only: read
-# back as an input, an open gripper at the grasp pose says "stay open" far more often than
-# the few samples before the grasp say "close", and the learned gripper never closes.
+# back as an input (measured with the recorded gripper as the target), an open gripper at the
+# grasp pose said "stay open" far more often than the few samples before the grasp said
+# "close", and the learned gripper never closed.
 POLICY_INPUTS = (0, 1, 2, 3, 4, 5, 7)
 
 
