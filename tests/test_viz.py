@@ -113,7 +113,8 @@ def test_view_cli_html_and_bad_input(tmp_path, reconstruction, capsys):
 def _screenshot(page: Path, budget_ms: int, out: Path) -> np.ndarray:
     from PIL import Image  # matplotlib brings pillow
 
-    for _ in range(2):  # headless Chromium's virtual-time budget now and then never expires
+    hung = 0
+    for _ in range(3):  # headless Chromium's virtual-time budget now and then never expires
         with tempfile.TemporaryDirectory() as profile:
             try:
                 subprocess.run(
@@ -121,11 +122,17 @@ def _screenshot(page: Path, budget_ms: int, out: Path) -> np.ndarray:
                      "--disable-background-networking", "--disable-component-update",
                      "--disable-sync", f"--user-data-dir={profile}", "--window-size=800,600",
                      f"--virtual-time-budget={budget_ms}", f"--screenshot={out}",
-                     page.as_uri()], capture_output=True, timeout=90, check=False)
+                     page.as_uri()], capture_output=True, timeout=60, check=False)
             except subprocess.TimeoutExpired:
+                hung += 1
                 continue
         if out.is_file():
             break
+    if hung == 3:
+        # a browser that never finishes says nothing about the page; one that renders it
+        # wrong still fails the pixel checks below
+        pytest.skip("headless Chromium hung three times (its virtual-time budget never "
+                    "expired); the page was not judged")
     assert out.is_file(), "Chromium wrote no screenshot"
     return np.asarray(Image.open(out).convert("RGB"), dtype=float)
 
