@@ -29,6 +29,14 @@ def demos():
                                          successes=3).successes]
 
 
+@pytest.fixture
+def demo_folder(tmp_path, demos):
+    folder = tmp_path / "in"
+    for k, d in enumerate(demos):
+        save(d, folder / f"d{k}.csv")
+    return folder
+
+
 @pytest.fixture(scope="module")
 def dataset(demos):
     return prepare_dataset(demos, robot="xarm7", lift="kinematic", task="cut food")
@@ -118,13 +126,10 @@ def test_robomimic_export_round_trips(dataset, tmp_path):
         assert [n.decode() for n in f["mask/all"][()]] == ["demo_0", "demo_1", "demo_2"]
 
 
-def test_export_cli(tmp_path, demos, capsys):
+def test_export_cli(tmp_path, demo_folder, capsys):
     pytest.importorskip("h5py")
-    folder = tmp_path / "in"
-    for k, d in enumerate(demos):
-        save(d, folder / f"d{k}.csv")
     out = tmp_path / "x.hdf5"
-    assert main(["export", str(folder), "--format", "robomimic", "-o", str(out)]) == 0
+    assert main(["export", str(demo_folder), "--format", "robomimic", "-o", str(out)]) == 0
     assert "3 episodes" in capsys.readouterr().out and out.is_file()
 
 
@@ -168,13 +173,10 @@ def test_a_file_that_is_not_a_policy_is_named_in_the_error(tmp_path):
         load_policy(tmp_path / "missing.pt")
 
 
-def test_train_cli_scores_trains_saves_and_rolls_out(tmp_path, demos, capsys):
+def test_train_cli_scores_trains_saves_and_rolls_out(tmp_path, demo_folder, capsys):
     pytest.importorskip("torch")
-    folder = tmp_path / "in"
-    for k, d in enumerate(demos):
-        save(d, folder / f"d{k}.csv")
     out = tmp_path / "policies"
-    assert main(["train", str(folder), "--robot", "xarm7", "--task", "cut-food",
+    assert main(["train", str(demo_folder), "--robot", "xarm7", "--task", "cut-food",
                  "--epochs", "2", "--augment", "1", "--lift", "raw", "kinematic",
                  "--out", str(out)]) == 0
     text = capsys.readouterr().out

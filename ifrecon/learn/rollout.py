@@ -67,8 +67,9 @@ class Replay:
     """
 
     def __init__(self, demo: Demonstration, horizon: int = 10) -> None:
-        from ifrecon.learn.dataset import gripper_command, lookahead
+        from ifrecon.learn.dataset import actions_toward, gripper_command, lookahead
 
+        self._toward = actions_toward
         self.demo = demo
         self.horizon = horizon
         self.episode_length = float(len(demo))
@@ -79,13 +80,11 @@ class Replay:
 
     def __call__(self, state: F64) -> F64:
         """The action toward the demonstration (to stay at its end after the end)."""
-        from ifrecon.learn.dataset import actions_toward
-
         k = min(self._k, len(self.demo) - 1)
         d, j = self.demo, self._ahead[k]
         self._k += 1
         here = quat.multiply(quat.exp(state[3:6]), self._start)  # state rotation is relative
-        out: F64 = actions_toward(state[None, :3], here[None], d.position[j:j + 1],
+        out: F64 = self._toward(state[None, :3], here[None], d.position[j:j + 1],
                                   d.orientation[j:j + 1], self._command[k:k + 1])[0]
         return out
 
