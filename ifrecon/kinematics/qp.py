@@ -2,9 +2,10 @@
 
 ``osqp`` (default) uses OSQP's own API: the solver is set up once, then each step only
 updates H's values, g and the bounds, and starts warm from the previous solution.
-``daqp``, ``quadprog`` and ``proxqp`` are called through their own APIs too (proxqp set up
-once and warm-started), ``active-set`` is ifrecon's exact compiled solver, and any other name
-is a qpsolvers backend called through ``qpsolvers.solve_qp``.
+``daqp`` and ``proxqp`` are called through their own APIs too (proxqp set up once and
+warm-started), quadprog's routine from compiled code (:mod:`~ifrecon.kinematics.quadprog_qp`);
+``active-set`` is ifrecon's exact compiled solver, and any other name is a qpsolvers backend
+called through ``qpsolvers.solve_qp``.
 """
 
 from __future__ import annotations
@@ -15,7 +16,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ifrecon.exceptions import BadParameter, MissingDependency
-from ifrecon.kinematics.step_kernels import SOLVED, box_qp, goldfarb_idnani_form
+from ifrecon.kinematics.quadprog_qp import QuadprogBoxQP
+from ifrecon.kinematics.step_kernels import SOLVED, box_qp
 
 F64 = NDArray[np.float64]
 
@@ -84,31 +86,6 @@ class DaqpBoxQP:
         return np.asarray(x, dtype=float) if flag in (1, 2) else None
 
 
-class QuadprogBoxQP:
-    """quadprog (Goldfarb–Idnani) through its own API: bounds as 2n inequality rows."""
-
-    name = "quadprog"
-
-    def __init__(self, n: int) -> None:
-        try:
-            import quadprog
-        except ImportError as err:
-            raise MissingDependency("the quadprog IK solver", "solvers") from err
-        self._solve = quadprog.solve_qp
-        self._C = np.hstack([np.eye(n), -np.eye(n)])  # Cᵀx ≥ b: x ≥ lo, −x ≥ −hi
-        self._b = np.zeros(2 * n)
-        self._a = np.zeros(n)
-
-    def solve(self, H: F64, g: F64, lo: F64, hi: F64) -> F64 | None:
-        """Solve; None when quadprog finds the problem infeasible or H not definite."""
-        goldfarb_idnani_form(g, lo, hi, self._a, self._b)
-        try:
-            x: F64 = self._solve(H, self._a, self._C, self._b, 0)[0]
-        except ValueError:
-            return None
-        return x
-
-
 class ProxqpBoxQP:
     """ProxQP (proxsuite, dense) set up once with box constraints, warm-started each step."""
 
@@ -126,16 +103,20 @@ class ProxqpBoxQP:
         self._qp.init(np.eye(n), np.zeros(n), None, None, None, None, None,
                       -np.ones(n), np.ones(n))
         self._ok = proxqp.QPSolverOutput.PROXQP_SOLVED
+        # live views of the solver's results, which every solve() updates in place
+        self._info, self._x = self._qp.results.info, self._qp.results.x
+        self._update, self._solve = self._qp.update, self._qp.solve
 
     def solve(self, H: F64, g: F64, lo: F64, hi: F64) -> F64 | None:
-        """Update the problem's numbers and solve it."""
-        qp = self._qp
-        qp.update(H=H, g=g, l_box=lo, u_box=hi, update_preconditioner=False)
-        qp.solve()
-        if qp.results.info.status != self._ok:
+        """Update the problem's numbers and solve it.
+
+        The answer is a view of the solver's result (its next warm start): read, don't write.
+        """
+        self._update(H=H, g=g, l_box=lo, u_box=hi, update_preconditioner=False)
+        self._solve()
+        if self._info.status != self._ok:
             return None
-        out: F64 = qp.results.x
-        return out
+        return self._x
 
 
 class QpsolversBoxQP:

@@ -518,16 +518,3 @@ def prepare(J_body: F64, sv: F64, p: F64, R: F64, tp: F64, tR: F64, inv_length: 
     qp_terms(Js, es, damping, posture_weight, posture, mid, angles, lo_limit, hi_limit, vmax,
              dt, H, g, lo, hi, N, A, Y)
     return singular
-
-
-@njit(cache=True, nogil=True)
-def goldfarb_idnani_form(g: F64, lo: F64, hi: F64, a: F64, b: F64) -> None:
-    """The box QP's vectors as quadprog takes them: max aᵀx − ½xᵀHx s.t. Cᵀx ≥ b.
-
-    a = −g, b = [lo; −hi] for C = [I, −I].
-    """
-    n = len(g)
-    for i in range(n):
-        a[i] = -g[i]
-        b[i] = lo[i]
-        b[n + i] = -hi[i]
