@@ -58,7 +58,9 @@ def _solve_direct(address: int, H: F64, g: F64, lo: F64, hi: F64, fw: F64, iw: I
         fw[o_b + i] = lo[i]
         fw[o_b + n + i] = -hi[i]
         for j in range(n):
-            fw[i * n + j] = H[i, j]  # the routine overwrites G with its factor
+            # row-major into a column-major slot: fine, H is symmetric; the routine overwrites
+            # G with its factor, so it is copied every call
+            fw[i * n + j] = H[i, j]
     return call_c(address, (fw[:o_a], fw[o_a:o_b], n, fw[o_x:o_lagr], fw[o_lagr:o_obj],
                             fw[o_obj:o_work], fw[o_c:], fw[o_b:o_x], q, 0, iw[:q],
                             iw[q:q + 1], iw[q + 1:], fw[o_work:o_c], 0))
