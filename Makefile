@@ -18,7 +18,7 @@ $(STAMP): pyproject.toml
 install: $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/ifrecon demo --out demo-results
+	$(BIN)/ifrecon demo --out demo-results --force
 
 lint: $(STAMP)
 	$(BIN)/ruff check ifrecon tests tools

@@ -16,8 +16,7 @@ from ifrecon.metrics import compare, demo_metrics
 from ifrecon.params import ReconstructionParams
 from ifrecon.reconstruction import Reconstruction, reconstruct
 from ifrecon.segment import Segment, segment_by_mode
-
-__version__ = "0.1.0"
+from ifrecon.version import __version__ as __version__
 
 # The robot-aware parts need the ``robots`` extra (Pinocchio, OSQP); they load on first use
 # so that ``import ifrecon`` works without it.

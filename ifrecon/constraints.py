@@ -11,12 +11,18 @@ neighbours. Write your own by giving a class a ``name`` and a ``violated(segment
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from ifrecon.exceptions import BadParameter
+from ifrecon.params import number_parameter
 from ifrecon.segment import Segment
+
+CONSTRAINT = ("a constraint: an object with a `name` (str) and a `violated(segment)` method "
+              "(see ifrecon.constraints)")
 
 
 @runtime_checkable
@@ -43,6 +49,9 @@ class EnvironmentConstraint:
     delta: float = 0.02
     name: str = "environment"
 
+    def __post_init__(self) -> None:
+        number_parameter("delta", self.delta, "a finite clearance threshold ≥ 0 [m]", lowest=0.0)
+
     def violated(self, segment: Segment) -> bool:
         """True when the segment's clearance falls below ``delta`` at any of its samples."""
         if segment.c is None:
@@ -61,6 +70,10 @@ class TaskConstraint:
 
     tolerance: float = 1e-3
     name: str = "task"
+
+    def __post_init__(self) -> None:
+        number_parameter("tolerance", self.tolerance, "a finite gripper change ≥ 0 "
+                         "(command units)", lowest=0.0)
 
     def violated(self, segment: Segment) -> bool:
         """True when the gripper command changes by more than ``tolerance`` along the path."""
@@ -81,3 +94,23 @@ class ShortConstraint:
 def violations(segment: Segment, constraints: tuple[Constraint, ...]) -> tuple[str, ...]:
     """Names of the constraints ``segment`` violates, in the order given."""
     return tuple(c.name for c in constraints if c.violated(segment))
+
+
+def checked_constraints(constraints: Any, name: str = "constraints") -> tuple[Constraint, ...]:
+    """``constraints`` as a tuple, each checked to follow the :class:`Constraint` protocol.
+
+    Raises:
+        BadParameter: ``constraints`` is not a sequence, or an item has no string ``name`` or
+            no callable ``violated``; the message names the item's index.
+    """
+    if isinstance(constraints, str | bytes) or not isinstance(constraints, Iterable):
+        raise BadParameter(name, constraints, f"a sequence of constraints, each {CONSTRAINT}")
+    out = tuple(constraints)
+    for k, c in enumerate(out):
+        # Checked by hand rather than with isinstance(c, Constraint): the runtime protocol
+        # check only asks that the attributes exist, not that name is a str or violated callable.
+        if not (isinstance(getattr(c, "name", None), str)
+                and callable(getattr(c, "violated", None))):
+            raise BadParameter(f"{name}[{k}]", c, CONSTRAINT)
+    return out
+

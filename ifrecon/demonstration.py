@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
@@ -9,7 +10,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ifrecon.exceptions import BadDemonstration
+from ifrecon.exceptions import BadDemonstration, BadParameter, plain
 from ifrecon.interface import DIMENSIONS, Interface, load_interface
 
 QUATERNION_ORDER = ("qx", "qy", "qz", "qw")
@@ -37,16 +38,92 @@ def _reject(bad: NDArray[np.bool_], name: str, found: Callable[[int], str], expe
         raise BadDemonstration(name, row, found(row), expected)
 
 
-def _float_array(name: str, value: ArrayLike, shape_tail: tuple[int, ...]) -> NDArray[np.float64]:
+def _numbers(name: str, value: ArrayLike) -> NDArray[np.float64]:
+    """A float copy of ``value``, or :class:`BadDemonstration` naming the field."""
     try:
-        arr = np.array(value, dtype=np.float64, copy=True)
+        return np.array(value, dtype=np.float64, copy=True)
     except (TypeError, ValueError) as err:
-        raise BadDemonstration(name, None, f"non-numeric data ({err})", "numbers") from err
+        raise BadDemonstration(name, None, f"non-numeric {type(value).__name__} ({err})",
+                               "numbers") from err
+
+
+def _described(value: Any) -> str:
+    """``value`` with its type, for a message about a value of the wrong type."""
+    return "None" if value is None else f"{type(value).__name__} {plain(value)}"
+
+
+def _float_array(name: str, value: ArrayLike, shape_tail: tuple[int, ...]) -> NDArray[np.float64]:
+    arr = _numbers(name, value)
     if arr.ndim != 1 + len(shape_tail) or arr.shape[1:] != shape_tail:
         want = "(N" + "".join(f", {n}" for n in shape_tail) + ")"
         raise BadDemonstration(name, None, f"shape {arr.shape}", f"shape {want}")
     _reject(~np.isfinite(arr), name, lambda r: f"{arr[r].tolist()}", "finite values")
     return arr
+
+
+def _rows(name: str, value: ArrayLike, tail: tuple[int, ...], n: int) -> NDArray[np.float64]:
+    arr = _float_array(name, value, tail)
+    if len(arr) != n:
+        raise BadDemonstration(name, None, f"{len(arr)} rows", f"{n} rows, as 'time'")
+    return arr
+
+
+def validate_pose_fields(time: ArrayLike, position: ArrayLike, orientation: ArrayLike,
+                         clearance: ArrayLike | None = None, joints: ArrayLike | None = None
+                         ) -> dict[str, NDArray[np.float64] | None]:
+    """Validated float copies of the timed-pose fields (those of :class:`Demonstration`).
+
+    Shared by :class:`Demonstration` and :class:`~ifrecon.trajectory.PoseTrajectory`, so that
+    both accept and refuse the same values. Shapes, units and rules are those of the
+    :class:`Demonstration` attributes of the same names; near-unit quaternions are
+    renormalised.
+
+    Returns:
+        ``time``, ``position``, ``orientation``, ``clearance`` and ``joints`` by name (None
+        where not given), as new writable arrays.
+
+    Raises:
+        BadDemonstration: the first bad field, without a source (the caller adds it).
+    """
+    t = _float_array("time", time, ())
+    n = len(t)
+    if n < 2:
+        raise BadDemonstration("time", None, f"{n} sample(s)", "at least 2 samples")
+    _reject(np.r_[False, np.diff(t) <= 0], "time",
+            lambda r: f"{plain(t[r])} after {plain(t[r - 1])}", "strictly increasing time [s]")
+    out: dict[str, NDArray[np.float64] | None] = {
+        "time": t, "position": _rows("position", position, (3,), n)}
+
+    quat = _rows("orientation", orientation, (4,), n)
+    norm = np.linalg.norm(quat, axis=1)
+    _reject(np.abs(norm - 1.0) > NORM_TOLERANCE, "orientation",
+            lambda r: f"quaternion {quat[r].tolist()} of norm {norm[r]:.6g}",
+            f"a unit quaternion (x, y, z, w), norm within {NORM_TOLERANCE} of 1")
+    # Leave unit-norm rows bit-for-bit alone so that save/load round trips are exact.
+    drift = np.abs(norm - 1.0) > 1e-12
+    if drift.any():
+        quat[drift] /= norm[drift, None]
+    out["orientation"] = quat
+
+    out["clearance"] = None
+    if clearance is not None:
+        clear = _numbers("clearance", clearance)
+        if clear.shape != (n,):
+            raise BadDemonstration("clearance", None, f"shape {clear.shape}", f"shape ({n},)")
+        _reject(np.isnan(clear), "clearance", lambda r: "NaN", "a distance [m] or +inf")
+        out["clearance"] = clear
+    out["joints"] = None
+    if joints is not None:
+        angles = _numbers("joints", joints)
+        want = "shape (N, n): one row of n ≥ 1 joint angles [rad] per sample"
+        if angles.ndim != 2 or angles.shape[1] < 1:
+            raise BadDemonstration("joints", None, f"shape {angles.shape}", want)
+        if len(angles) != n:
+            raise BadDemonstration("joints", None, f"{len(angles)} rows", f"{n} rows, as 'time'")
+        _reject(~np.isfinite(angles), "joints", lambda r: f"{angles[r].tolist()}",
+                "finite joint angles [rad]")
+        out["joints"] = angles
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,7 +170,8 @@ class Demonstration:
         try:
             self._validate()
         except BadDemonstration as err:
-            raise err.located(self.source) from None
+            source = self.source if isinstance(self.source, str) else None
+            raise err.located(source) from None
 
     def _set(self, name: str, value: Any) -> None:
         if isinstance(value, np.ndarray):
@@ -101,42 +179,35 @@ class Demonstration:
         object.__setattr__(self, name, value)
 
     def _validate(self) -> None:
+        # Anything else would reach load_interface as str(value) and be reported as an
+        # unknown interface named, say, '5', which hides that the type is wrong.
+        if not isinstance(self.interface, Interface | str | os.PathLike):
+            raise BadDemonstration(
+                "interface", None, _described(self.interface),
+                "an Interface, a built-in interface name ('sip-puff', 'joystick') or the "
+                "path of an interface TOML file")
+        for name in ("robot", "source"):
+            value = getattr(self, name)
+            if value is not None and not isinstance(value, str):
+                raise BadDemonstration(name, None, _described(value), "a str or None")
         interface = load_interface(self.interface)
         self._set("interface", interface)
-        time = _float_array("time", self.time, ())
-        n = len(time)
-        if n < 2:
-            raise BadDemonstration("time", None, f"{n} sample(s)", "at least 2 samples")
-        _reject(np.r_[False, np.diff(time) <= 0], "time",
-                lambda r: f"{time[r]!r} after {time[r - 1]!r}", "strictly increasing time [s]")
-        self._set("time", time)
+        pose = validate_pose_fields(self.time, self.position, self.orientation, self.clearance,
+                                    self.joints)
+        for name, value in pose.items():
+            self._set(name, value)
+        n = len(self.time)
 
         def rows(name: str, value: ArrayLike, tail: tuple[int, ...]) -> NDArray[np.float64]:
-            arr = _float_array(name, value, tail)
-            if len(arr) != n:
-                raise BadDemonstration(name, None, f"{len(arr)} rows", f"{n} rows, as 'time'")
-            return arr
-
-        self._set("position", rows("position", self.position, (3,)))
-
-        quat = rows("orientation", self.orientation, (4,))
-        norm = np.linalg.norm(quat, axis=1)
-        _reject(np.abs(norm - 1.0) > NORM_TOLERANCE, "orientation",
-                lambda r: f"quaternion {quat[r].tolist()} of norm {norm[r]:.6g}",
-                f"a unit quaternion (x, y, z, w), norm within {NORM_TOLERANCE} of 1")
-        # Leave unit-norm rows bit-for-bit alone so that save/load round trips are exact.
-        drift = np.abs(norm - 1.0) > 1e-12
-        if drift.any():
-            quat[drift] /= norm[drift, None]
-        self._set("orientation", quat)
+            return _rows(name, value, tail, n)
 
         grip = rows("gripper", self.gripper, ())
         _reject((grip < -GRIPPER_SLACK) | (grip > 1.0 + GRIPPER_SLACK), "gripper",
-                lambda r: f"{grip[r]!r}", "a value in [0, 1]")
+                lambda r: plain(grip[r]), "a value in [0, 1]")
         self._set("gripper", np.clip(grip, 0.0, 1.0))
 
         mode_f = rows("mode", self.mode, ())
-        _reject(mode_f != np.round(mode_f), "mode", lambda r: f"{mode_f[r]!r}",
+        _reject(mode_f != np.round(mode_f), "mode", lambda r: plain(mode_f[r]),
                 "an integer mode index")
         mode = mode_f.astype(np.int64)
         lo = LIFTED_MODE if self.mask is not None else 1
@@ -163,18 +234,6 @@ class Demonstration:
             _reject(bad, "mask", lambda r: f"{mask[r].astype(int).tolist()} for mode {mode[r]}",
                     f"mode {mode[row]}'s dimensions {list(interface.modes[mode[row] - 1])}")
         self._set("mask", mask)
-
-        if self.clearance is not None:
-            clear = np.array(self.clearance, dtype=np.float64, copy=True)
-            if clear.shape != (n,):
-                raise BadDemonstration("clearance", None, f"shape {clear.shape}", f"shape ({n},)")
-            _reject(np.isnan(clear), "clearance", lambda r: "NaN", "a distance [m] or +inf")
-            self._set("clearance", clear)
-        if self.joints is not None:
-            joints = _float_array("joints", self.joints, (np.shape(self.joints)[-1],))
-            if len(joints) != n:
-                raise BadDemonstration("joints", None, f"{len(joints)} rows", f"{n} rows")
-            self._set("joints", joints)
 
     def __len__(self) -> int:
         """Number of samples N."""
@@ -214,3 +273,17 @@ class Demonstration:
             and self.interface == other.interface
             and self.robot == other.robot
         )
+
+
+def require_demonstration(value: Any, name: str = "demo") -> Demonstration:
+    """``value`` if it is a :class:`Demonstration`, else :class:`BadParameter` naming ``name``.
+
+    A file path gets a hint to load it first, the commonest mistake.
+    """
+    if isinstance(value, Demonstration):
+        return value
+    if isinstance(value, str | os.PathLike):
+        raise BadParameter(name, str(value), "a Demonstration, not a path: load the file "
+                           "first with ifrecon.load(path)")
+    raise BadParameter(name, value, f"a Demonstration (found {type(value).__name__}; "
+                       "ifrecon.load(path) reads one from a file)")

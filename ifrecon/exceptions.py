@@ -7,6 +7,21 @@ status 2 and anything else to 1.
 
 from __future__ import annotations
 
+from typing import Any
+
+
+def plain(value: Any) -> str:
+    """``value`` as a user reads it: numpy scalars and arrays as plain numbers and lists.
+
+    ``repr(np.float64(1.5))`` is ``np.float64(1.5)`` under numpy 2; messages print ``1.5``.
+    """
+    item = getattr(value, "item", None)
+    if callable(item) and getattr(value, "shape", None) == ():
+        value = item()
+    elif callable(getattr(value, "tolist", None)):
+        value = value.tolist()
+    return repr(value)
+
 
 class IfreconError(Exception):
     """Root of every error raised by ifrecon."""
@@ -64,12 +79,13 @@ class BadDemonstration(BadInput):
 class UnknownInterface(BadInput):
     """An interface name that is neither built in nor a readable TOML file."""
 
-    def __init__(self, name: str, available: list[str]) -> None:
+    def __init__(self, name: str, available: list[str], where: str = "") -> None:
         self.name = name
         self.available = available
+        self.where = where
         super().__init__(
-            f"unknown interface {name!r}: give one of {', '.join(available)} "
-            "or the path of an interface TOML file"
+            f"unknown interface {name!r}{f' ({where})' if where else ''}: give one of "
+            f"{', '.join(available)} or the path of an interface TOML file"
         )
 
 
@@ -89,7 +105,7 @@ class BadParameter(BadInput):
         self.name = name
         self.value = value
         self.expected = expected
-        super().__init__(f"parameter {name}={value!r}: expected {expected}")
+        super().__init__(f"parameter {name}={plain(value)}: expected {expected}")
 
 
 class RobotNotFound(BadInput):
@@ -142,3 +158,34 @@ class MissingDependency(IfreconError):
             f"{feature} needs the optional dependencies of ifrecon[{extra}]: "
             f"install them with `pip install 'ifrecon[{extra}]'`"
         )
+
+
+class OutputRefused(BadInput):
+    """An output path ifrecon will not write: it would destroy or land on something.
+
+    Raised before any work starts when the output is an input (or lies inside an input folder
+    being read, or holds an input), exists without ``overwrite``/``--force``, or exists but was
+    not written by ifrecon.
+
+    Attributes:
+        path: The output path.
+        problem: What is wrong with it and how to proceed.
+    """
+
+    def __init__(self, path: object, problem: str) -> None:
+        self.path = path
+        self.problem = problem
+        super().__init__(f"{path}: {problem}")
+
+
+class OutputFailed(BadInput):
+    """Writing an output failed for a reason of the place it goes.
+
+    Permissions, a full disk, a read-only mount: the user's to fix, so exit 2 rather than an
+    internal error.
+    """
+
+    def __init__(self, path: object, reason: str) -> None:
+        self.path = path
+        self.reason = reason
+        super().__init__(f"{path}: cannot write here ({reason})")

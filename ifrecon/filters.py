@@ -11,6 +11,7 @@ sample interval as the sampling period.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 from typing import Any
 
@@ -20,8 +21,9 @@ from scipy import signal
 from scipy.interpolate import make_smoothing_spline
 
 from ifrecon import quaternion as quat
-from ifrecon.demonstration import Demonstration
+from ifrecon.demonstration import Demonstration, require_demonstration
 from ifrecon.exceptions import BadParameter
+from ifrecon.params import integer_parameter, number_parameter
 
 F64 = NDArray[np.float64]
 
@@ -40,22 +42,39 @@ def butterworth(demo: Demonstration, order: int = 4, cutoff_hz: float = 2.0) -> 
 
     Args:
         demo: The demonstration.
-        order: Filter order.
-        cutoff_hz: Cut-off frequency [Hz]; must be below half the sampling rate.
+        order: Filter order, an integer ≥ 1.
+        cutoff_hz: Cut-off frequency [Hz]; must be above 0 and below half the sampling rate.
+
+    Raises:
+        BadParameter: ``order`` or ``cutoff_hz`` out of range.
     """
+    demo = require_demonstration(demo)
+    order = integer_parameter("order", order, "an integer ≥ 1", 1)
     fs = 1.0 / float(np.median(np.diff(demo.time)))
-    if not 0 < cutoff_hz < fs / 2:
-        raise BadParameter("cutoff_hz", cutoff_hz, f"a frequency in (0, {fs / 2:g}) Hz "
-                           f"(half the sampling rate of {fs:g} Hz)")
-    if order < 1:
-        raise BadParameter("order", order, "an integer ≥ 1")
+    band = f"a frequency in (0, {fs / 2:g}) Hz (half the sampling rate of {fs:g} Hz)"
+    cutoff_hz = number_parameter("cutoff_hz", cutoff_hz, band, above=0.0)
+    if cutoff_hz >= fs / 2:
+        raise BadParameter("cutoff_hz", cutoff_hz, band)
     sos = signal.butter(order, cutoff_hz, fs=fs, output="sos")
     padlen = min(3 * (2 * len(sos) + 1), len(demo) - 1)
     return _apply(demo, lambda x: signal.sosfiltfilt(sos, x, axis=0, padlen=padlen))
 
 
 def savitzky_golay(demo: Demonstration, window: int = 11, polyorder: int = 3) -> Demonstration:
-    """Savitzky–Golay filter (the paper: window 11 samples, polynomial order 3)."""
+    """Savitzky–Golay filter (the paper: window 11 samples, polynomial order 3).
+
+    Args:
+        demo: The demonstration.
+        window: Window length [samples]: odd, above ``polyorder``, at most the samples.
+        polyorder: Order of the fitted polynomials, an integer ≥ 0.
+
+    Raises:
+        BadParameter: ``window`` or ``polyorder`` out of range.
+    """
+    demo = require_demonstration(demo)
+    polyorder = integer_parameter("polyorder", polyorder, "an integer ≥ 0", 0)
+    window = integer_parameter("window", window,
+                               f"an odd number of samples > polyorder={polyorder}", 1)
     if window % 2 == 0 or window <= polyorder:
         raise BadParameter("window", window, f"an odd number of samples > polyorder={polyorder}")
     if window > len(demo):
@@ -68,8 +87,15 @@ def bspline(demo: Demonstration, lam: float | None = None) -> Demonstration:
 
     Args:
         demo: The demonstration.
-        lam: Smoothing weight; None chooses it by generalised cross-validation per dimension.
+        lam: Smoothing weight, ≥ 0 (0 interpolates); None chooses it by generalised
+            cross-validation per dimension.
+
+    Raises:
+        BadParameter: ``lam`` negative or not finite, or fewer than 5 samples.
     """
+    demo = require_demonstration(demo)
+    if lam is not None:
+        lam = number_parameter("lam", lam, "a finite smoothing weight ≥ 0, or None", lowest=0.0)
     if len(demo) < 5:
         raise BadParameter("demo", len(demo), "at least 5 samples for a cubic smoothing spline")
     t = demo.time
@@ -85,7 +111,18 @@ BASELINES: dict[str, Callable[..., Demonstration]] = {
 
 
 def smooth(demo: Demonstration, method: str = "butterworth", **kwargs: Any) -> Demonstration:
-    """Apply the named baseline (``butterworth``, ``savgol`` or ``bspline``)."""
-    if method not in BASELINES:
+    """Apply the named baseline (``butterworth``, ``savgol`` or ``bspline``).
+
+    Raises:
+        BadParameter: an unknown method, or a keyword the method does not take.
+    """
+    if not isinstance(method, str) or method not in BASELINES:
         raise BadParameter("method", method, f"one of {', '.join(BASELINES)}")
-    return BASELINES[method](demo, **kwargs)
+    fn = BASELINES[method]
+    # A misspelt option would otherwise surface as Python's TypeError about the call.
+    known = [n for n in inspect.signature(fn).parameters if n != "demo"]
+    for name in kwargs:
+        if name not in known:
+            raise BadParameter(name, kwargs[name], f"an option of {method}: one of "
+                               f"{', '.join(known)}")
+    return fn(demo, **kwargs)

@@ -22,9 +22,12 @@ A user's own interface is a TOML file::
 
 from __future__ import annotations
 
+import json
+import os
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -72,6 +75,14 @@ class Interface:
                     )
             if len(set(dims)) != len(dims):
                 raise BadInterfaceFile(self.name, f"mode {k} repeats a dimension: {list(dims)}")
+        owner: dict[str, int] = {}
+        for k, dims in enumerate(self.modes, start=1):
+            for d in dims:
+                if d in owner:
+                    raise BadInterfaceFile(
+                        self.name, f"dimension {d!r} is in mode {owner[d]} and mode {k}; "
+                        "expected each dimension in at most one mode")
+                owner[d] = k
         if self.frame not in FRAMES:
             raise BadInterfaceFile(
                 self.name, f"frame {self.frame!r}: expected one of {', '.join(FRAMES)}"
@@ -103,6 +114,20 @@ class Interface:
         """Mask row (7,) of mode ``k`` (1-based)."""
         out: NDArray[np.bool_] = self._table[k]
         return out
+
+    @property
+    def is_builtin(self) -> bool:
+        """True for ``sip-puff`` and ``joystick`` exactly as shipped."""
+        return BUILTIN.get(self.name) == self
+
+    def to_dict(self) -> dict[str, Any]:
+        """The definition as plain data (the TOML file's keys).
+
+        :func:`interface_from_dict` reads it back; outputs carry it inline so that they read
+        back anywhere.
+        """
+        return {"name": self.name, "modes": [list(m) for m in self.modes],
+                "cycles": self.cycles, "frame": self.frame}
 
 
 SIP_PUFF = Interface(
@@ -137,24 +162,79 @@ def load_interface(spec: str | Path | Interface) -> Interface:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
         raise BadInterfaceFile(str(path), f"cannot read TOML: {err}") from err
+    return interface_from_dict(data, str(path), default_name=path.stem)
+
+
+def interface_from_dict(data: Any, source: str, default_name: str = "custom") -> Interface:
+    """Build an interface from its definition (a TOML file's keys, or :meth:`Interface.to_dict`).
+
+    Args:
+        data: Mapping with ``modes`` and optionally ``name``, ``cycles``, ``frame``.
+        source: Where the definition came from, for messages.
+        default_name: Name when ``data`` has none.
+
+    Raises:
+        BadInterfaceFile: unknown keys or a value of the wrong kind, naming ``source``.
+    """
+    if not isinstance(data, dict):
+        raise BadInterfaceFile(source, f"found {type(data).__name__}; expected a table of "
+                               "name, cycles, frame, modes")
     unknown = set(data) - {"name", "cycles", "frame", "modes"}
     if unknown:
         raise BadInterfaceFile(
-            str(path), f"unknown keys {sorted(unknown)}; expected name, cycles, frame, modes"
+            source, f"unknown keys {sorted(unknown)}; expected name, cycles, frame, modes"
         )
     modes = data.get("modes")
     if not isinstance(modes, list) or not all(
         isinstance(m, list) and all(isinstance(d, str) for d in m) for m in modes
     ):
-        raise BadInterfaceFile(
-            str(path), 'key "modes": expected a list of lists of dimension names'
-        )
+        raise BadInterfaceFile(source, 'key "modes": expected a list of lists of dimension names')
     cycles = data.get("cycles", True)
     if not isinstance(cycles, bool):
-        raise BadInterfaceFile(str(path), f'key "cycles": found {cycles!r}; expected true/false')
+        raise BadInterfaceFile(source, f'key "cycles": found {cycles!r}; expected true/false')
     frame = data.get("frame", "base")
-    label = str(data.get("name", path.stem))
+    if not isinstance(frame, str):
+        raise BadInterfaceFile(source, f'key "frame": found {frame!r}; expected "base" or "tool"')
+    label = data.get("name", default_name)
+    if not isinstance(label, str) or not label.strip():
+        raise BadInterfaceFile(source, f'key "name": found {label!r}; expected a non-empty text')
     try:
-        return Interface(label, tuple(tuple(m) for m in modes), cycles=cycles, frame=str(frame))
+        return Interface(label, tuple(tuple(m) for m in modes), cycles=cycles, frame=frame)
     except BadInterfaceFile as err:
-        raise BadInterfaceFile(str(path), err.problem) from err
+        raise BadInterfaceFile(source, err.problem) from err
+
+
+def interface_from_metadata(value: str, data_file: str | Path) -> Interface:
+    """Resolve the interface a data file's metadata names, treating it as data, not a path.
+
+    ``value`` is a built-in name, an inline JSON definition (``{"name": …, "modes": …}``, as
+    ifrecon writes for a custom interface), or a TOML file **relative to the data file's own
+    folder** that stays inside it. Absolute paths and paths that leave the folder are refused:
+    a recording must not make ifrecon read files elsewhere (pass ``interface=`` /
+    ``--interface`` for that).
+
+    Raises:
+        UnknownInterface: nothing of that name; the message says where it was looked for.
+        BadInterfaceFile: an inline definition or TOML file that is malformed.
+    """
+    text = value.strip()
+    if text in BUILTIN:
+        return BUILTIN[text]
+    if text.startswith("{"):
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as err:
+            raise BadInterfaceFile(str(data_file), f"inline interface definition is not "
+                                   f"valid JSON ({err})") from err
+        return interface_from_dict(data, f"{data_file} (inline interface)")
+    folder = Path(data_file).resolve().parent
+    candidate = Path(text)
+    if text and not candidate.is_absolute():
+        resolved = (folder / candidate).resolve()
+        inside = os.path.commonpath([resolved, folder]) == str(folder)
+        if inside and resolved.is_file():
+            return load_interface(resolved)
+    raise UnknownInterface(
+        text, sorted(BUILTIN),
+        where=f"named by {data_file}; a TOML file must lie in that file's folder "
+        "(relative path), or be given with interface= / --interface")

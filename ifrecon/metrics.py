@@ -18,15 +18,26 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ifrecon import quaternion as quat
-from ifrecon.demonstration import Demonstration
+from ifrecon.demonstration import Demonstration, require_demonstration
+from ifrecon.exceptions import BadParameter
 from ifrecon.interface import POSE_DIMENSIONS
 from ifrecon.params import ReconstructionParams
 from ifrecon.reconstruction import Reconstruction
 from ifrecon.table import format_table
 
 
+def _params(params: ReconstructionParams | None) -> ReconstructionParams:
+    """The thresholds to use; anything but ReconstructionParams or None is refused."""
+    if params is None:
+        return ReconstructionParams()
+    if not isinstance(params, ReconstructionParams):
+        raise BadParameter("params", params, "a ReconstructionParams (or None for the defaults)")
+    return params
+
+
 def twist(demo: Demonstration) -> NDArray[np.float64]:
     """Finite-difference twist (N-1, 6): linear [m/s] then angular [rad/s] velocity."""
+    demo = require_demonstration(demo)
     dt = np.diff(demo.time)[:, None]
     q = demo.orientation
     if demo.interface.frame == "tool":
@@ -42,7 +53,7 @@ def twist(demo: Demonstration) -> NDArray[np.float64]:
 def active_dimensions(demo: Demonstration, params: ReconstructionParams | None = None
                       ) -> NDArray[np.bool_]:
     """Which of the six twist dimensions are active over each step, (N-1, 6) bool."""
-    params = params or ReconstructionParams()
+    params = _params(params)
     limit = np.array([params.active_linear] * 3 + [params.active_angular] * 3)
     out: NDArray[np.bool_] = np.abs(twist(demo)) > limit
     return out
@@ -60,16 +71,19 @@ def dimension_shares(demo: Demonstration, params: ReconstructionParams | None = 
 
 def path_length(demo: Demonstration) -> float:
     """Length of the tool's path [m]."""
+    demo = require_demonstration(demo)
     return float(np.linalg.norm(np.diff(demo.position, axis=0), axis=1).sum())
 
 
 def angular_path(demo: Demonstration) -> float:
     """Total rotation along the path [rad] (sum of angles between consecutive samples)."""
+    demo = require_demonstration(demo)
     return float(quat.angle_between(demo.orientation[:-1], demo.orientation[1:]).sum())
 
 
 def mode_switches(demo: Demonstration) -> int:
     """Number of samples whose control-mode mask differs from the previous sample's."""
+    demo = require_demonstration(demo)
     return int((demo.mask[1:] != demo.mask[:-1]).any(axis=1).sum())
 
 
@@ -81,6 +95,8 @@ def block_dimensions(rec: Reconstruction, params: ReconstructionParams | None = 
     composed), so its count is the paper's Table 1 quantity: how many dimensions the user
     might have moved at once had the interface allowed it. Counted on the raw samples.
     """
+    if not isinstance(rec, Reconstruction):
+        raise BadParameter("rec", rec, "a Reconstruction, as ifrecon.reconstruct returns")
     active = active_dimensions(rec.raw, params)
     out = []
     for s in rec.segments:
@@ -120,6 +136,7 @@ class DemoMetrics:
 def demo_metrics(demo: Demonstration, params: ReconstructionParams | None = None,
                  rec: Reconstruction | None = None) -> DemoMetrics:
     """Compute :class:`DemoMetrics`; pass the demo's reconstruction to fill Table 1's value."""
+    demo = require_demonstration(demo)
     shares = dimension_shares(demo, params)
     return DemoMetrics(
         duration_s=demo.duration,
@@ -213,10 +230,30 @@ class Comparison:
 
 
 def compare(datasets: Mapping[str, Sequence[DemoMetrics]]) -> Comparison:
-    """Build a :class:`Comparison`; ``datasets`` must hold ``"raw"`` and equal-length lists."""
+    """Build a :class:`Comparison`; ``datasets`` must hold ``"raw"`` and equal-length lists.
+
+    Raises:
+        BadParameter: ``datasets`` is not a mapping of lists of :class:`DemoMetrics`, has no
+            ``"raw"`` entry, or its lists are empty or of different lengths.
+    """
+    if not isinstance(datasets, Mapping):
+        raise BadParameter("datasets", datasets, "a mapping of dataset name to a list of "
+                           "DemoMetrics (from demo_metrics), with a 'raw' entry")
     if "raw" not in datasets:
-        raise ValueError("compare() needs a 'raw' dataset")
-    lengths = {len(v) for v in datasets.values()}
-    if len(lengths) != 1 or 0 in lengths:
-        raise ValueError(f"datasets must hold the same, non-zero number of demos; got {lengths}")
-    return Comparison({k: list(v) for k, v in datasets.items()})
+        raise BadParameter("datasets", sorted(map(str, datasets)),
+                           "dataset names that include 'raw' (the demonstrations as recorded)")
+    out: dict[str, list[DemoMetrics]] = {}
+    for name, metrics in datasets.items():
+        if isinstance(metrics, str | bytes) or not isinstance(metrics, Sequence):
+            raise BadParameter(f"datasets[{name!r}]", metrics, "a list of DemoMetrics")
+        for k, m in enumerate(metrics):
+            if not isinstance(m, DemoMetrics):
+                raise BadParameter(f"datasets[{name!r}][{k}]", m,
+                                   "DemoMetrics, as demo_metrics() returns")
+        out[name] = list(metrics)
+    lengths = {k: len(v) for k, v in out.items()}
+    # summary() divides by the number of demos and compares them one to one.
+    if len(set(lengths.values())) != 1 or 0 in lengths.values():
+        raise BadParameter("datasets", lengths, "the same, non-zero number of demonstrations "
+                           "in every dataset (dataset name: demos)")
+    return Comparison(out)

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields, replace
+from numbers import Real
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon.exceptions import BadParameter
+from ifrecon.exceptions import BadParameter, plain
 
 
 @dataclass(frozen=True)
@@ -19,8 +21,8 @@ class ReconstructionParams:
         epsilon: Minimum segment length ε [samples] (the paper's 100, about 1 s at 100 Hz).
         epsilon_s: Minimum segment length [s]; when set it replaces ``epsilon``, converted with
             the demonstration's median sample interval.
-        delta: Environment-constraint threshold δ [m]: a segment whose clearance falls below
-            it anywhere is not lifted. 0.02 m by default (the paper gives no value): the
+        delta: Environment-constraint threshold δ [m], ≥ 0: a segment whose clearance falls
+            below it anywhere is not lifted. 0.02 m by default (the paper gives no value): the
             paper's tasks work within centimetres of objects (stirring in a bowl, a peg with
             millimetres of play), so a larger δ would freeze whole tasks, while 2 cm still
             keeps every approach and contact phase as demonstrated (under half a second from
@@ -44,17 +46,14 @@ class ReconstructionParams:
     active_angular: float = 0.02
 
     def __post_init__(self) -> None:
-        if isinstance(self.epsilon, bool) or int(self.epsilon) != self.epsilon or self.epsilon < 1:
-            raise BadParameter("epsilon", self.epsilon, "an integer number of samples ≥ 1")
-        if self.epsilon_s is not None and not (np.isfinite(self.epsilon_s) and self.epsilon_s > 0):
-            raise BadParameter("epsilon_s", self.epsilon_s, "a positive duration [s]")
-        for name in ("gripper_tolerance", "still_position", "still_rotation",
-                     "active_linear", "active_angular"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value >= 0):
-                raise BadParameter(name, value, "a finite value ≥ 0")
-        if not np.isfinite(self.delta):
-            raise BadParameter("delta", self.delta, "a finite distance [m]")
+        integer_parameter("epsilon", self.epsilon, "an integer number of samples ≥ 1", 1)
+        if self.epsilon_s is not None:
+            number_parameter("epsilon_s", self.epsilon_s, "a positive finite duration [s]",
+                             above=0.0)
+        for name, unit in (("delta", "[m]"), ("gripper_tolerance", "(command units)"),
+                           ("still_position", "[m]"), ("still_rotation", "[rad]"),
+                           ("active_linear", "[m/s]"), ("active_angular", "[rad/s]")):
+            number_parameter(name, getattr(self, name), f"a finite value ≥ 0 {unit}", lowest=0.0)
 
     def min_samples(self, time: NDArray[np.float64]) -> int:
         """ε in samples for a demonstration sampled at ``time`` [s]."""
@@ -64,10 +63,57 @@ class ReconstructionParams:
         return max(1, round(self.epsilon_s / dt))
 
     def updated(self, **changes: Any) -> ReconstructionParams:
-        """A copy with the given fields changed; ``None`` values are ignored."""
+        """A copy with the given fields changed; ``None`` values are ignored.
+
+        ``epsilon`` [samples] and ``epsilon_s`` [s] set the same length, so giving both (not
+        None) is refused. Giving ``epsilon`` clears an ``epsilon_s`` set before, since
+        ``epsilon_s`` would otherwise silently win over the value just asked for.
+
+        Raises:
+            BadParameter: an unknown field, both ``epsilon`` and ``epsilon_s``, or a value
+                out of range.
+        """
         names = {f.name for f in fields(self)}
-        unknown = set(changes) - names
+        unknown = sorted(set(changes) - names)
         if unknown:
-            raise BadParameter(sorted(unknown)[0], changes[sorted(unknown)[0]],
+            raise BadParameter(unknown[0], changes[unknown[0]], "a field of ReconstructionParams: "
                                f"one of {', '.join(sorted(names))}")
-        return replace(self, **{k: v for k, v in changes.items() if v is not None})
+        given = {k: v for k, v in changes.items() if v is not None}
+        if "epsilon" in given and "epsilon_s" in given:
+            raise BadParameter("epsilon_s", given["epsilon_s"],
+                               f"either epsilon [samples] or epsilon_s [s], not both "
+                               f"(epsilon={plain(given['epsilon'])} was given too)")
+        if "epsilon" in given:
+            given["epsilon_s"] = None
+        return replace(self, **given)
+
+
+def number_parameter(name: str, value: Any, expected: str, lowest: float | None = None,
+                     above: float | None = None) -> float:
+    """``value`` as a finite float, or :class:`BadParameter` naming ``name``.
+
+    Strings, bools, None and NaN or infinite numbers are refused, so that they are reported as
+    the parameter they are rather than failing later inside int(), numpy or scipy.
+
+    Args:
+        name: The parameter, for the message.
+        value: What the caller gave.
+        expected: What is expected, in words (with the unit), for the message.
+        lowest: Smallest value allowed, if any.
+        above: A value the parameter must exceed, if any.
+    """
+    if isinstance(value, bool) or not isinstance(value, Real):
+        raise BadParameter(name, value, expected)
+    number = float(value)
+    if not math.isfinite(number) or (lowest is not None and number < lowest) \
+            or (above is not None and number <= above):
+        raise BadParameter(name, value, expected)
+    return number
+
+
+def integer_parameter(name: str, value: Any, expected: str, lowest: int) -> int:
+    """``value`` as an int ≥ ``lowest`` (a whole float such as 4.0 counts), or BadParameter."""
+    number = number_parameter(name, value, expected, lowest=lowest)
+    if number != int(number):
+        raise BadParameter(name, value, expected)
+    return int(number)

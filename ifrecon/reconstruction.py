@@ -14,9 +14,10 @@ from ifrecon.constraints import (
     EnvironmentConstraint,
     ShortConstraint,
     TaskConstraint,
+    checked_constraints,
     violations,
 )
-from ifrecon.demonstration import Demonstration
+from ifrecon.demonstration import Demonstration, require_demonstration
 from ifrecon.exceptions import BadParameter
 from ifrecon.interface import DIMENSIONS, Interface, load_interface
 from ifrecon.merge import Merger, MergeRecord, PaperMerger, apply_constraints
@@ -260,19 +261,31 @@ def reconstruct(
             robot's tool frame).
         solver: With a robot, the IK's QP backend.
         tolerances: With a robot, :class:`~ifrecon.Tolerances` of the feasibility checks.
-        **overrides: Fields of :class:`ReconstructionParams` to change (``epsilon=50``...).
+        **overrides: Fields of :class:`ReconstructionParams` to change (``epsilon=50``...);
+            ``epsilon`` and ``epsilon_s`` may not both be given.
 
     Returns:
         The lifted demonstration with its segments, boundaries and merge log. Without a
         robot its joints are None (a lifted path's joint angles are not guessed).
+
+    Raises:
+        BadParameter: ``demo`` is not a :class:`Demonstration` (a path, say), ``params`` is
+            not :class:`ReconstructionParams`, a constraint lacks ``name`` or ``violated``,
+            ``merger`` is not callable, or an override is unknown or out of range.
     """
+    demo = require_demonstration(demo)
+    if params is not None and not isinstance(params, ReconstructionParams):
+        raise BadParameter("params", params, "a ReconstructionParams (or None for the defaults)")
+    if merger is not None and not callable(merger):
+        raise BadParameter("merger", merger, "a callable merger(left, right, before=None) "
+                           "returning a MergeOutcome, such as ifrecon.PaperMerger()")
     if interface is not None:
         iface = load_interface(interface)
         if iface != demo.interface:
             demo = demo.with_(interface=iface, mask=None)
     params = (params or ReconstructionParams()).updated(**overrides)
     checks = (ShortConstraint(),) + (
-        default_constraints(params) if constraints is None else tuple(constraints)
+        default_constraints(params) if constraints is None else checked_constraints(constraints)
     )
     raw = demo
     stage = None

@@ -31,7 +31,7 @@ def test_reconstruct_a_directory_as_json(tmp_path, demo_csv, capsys):
     assert main(["reconstruct", str(demo_csv.parent), "-o", str(out), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert len(data) == 2
-    assert sorted(p.name for p in out.iterdir()) == ["b.npz", "pp.csv"]
+    assert sorted(p.name for p in out.iterdir()) == [".ifrecon-output", "b.npz", "pp.csv"]
 
 
 def test_metrics_table_and_json(demo_csv, capsys):

@@ -182,7 +182,8 @@ def test_train_cli_scores_trains_saves_and_rolls_out(tmp_path, demo_folder, caps
     text = capsys.readouterr().out
     assert "Table 4 on xarm7" in text and "cut-food on xarm7 - policy rollouts" in text
     assert "Food cut?" in text and "Within joint limits?" in text
-    assert sorted(p.name for p in out.iterdir()) == ["sip-puff_kinematic.pt", "sip-puff_raw.pt"]
+    assert sorted(p.name for p in out.iterdir()) == [".ifrecon-output", "sip-puff_kinematic.pt",
+                                                     "sip-puff_raw.pt"]
 
 
 def test_train_cli_refuses_the_kinematic_lift_without_a_robot(tmp_path, demos, capsys):

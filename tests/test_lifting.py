@@ -108,7 +108,8 @@ def test_cli_reconstruct_with_robot_writes_joints_that_check_passes(tmp_path, xa
     assert main(["reconstruct", str(src), "-o", str(out), "--robot", "xarm7"]) == 0
     text = capsys.readouterr().out
     assert "split" in text and "joint6" in text
-    assert "joint_7" in out.read_text().splitlines()[2]
+    header = next(line for line in out.read_text().splitlines() if not line.startswith("#"))
+    assert "joint_7" in header
     assert main(["check", str(out), "--robot", "xarm7"]) == 0
     # the naive lift of the same input does not pass
     naive = tmp_path / "naive.csv"

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from ifrecon import compare, demo_metrics, reconstruct
+from ifrecon.exceptions import BadParameter
 from ifrecon.metrics import (
     active_dimensions,
     angular_path,
@@ -58,7 +59,7 @@ def test_comparison_reports_percent_change_and_serialises(pick_place):
 
 def test_compare_needs_raw_and_equal_lengths(pick_place):
     m = demo_metrics(pick_place)
-    with pytest.raises(ValueError):
+    with pytest.raises(BadParameter):
         compare({"smoothed": [m]})
-    with pytest.raises(ValueError):
+    with pytest.raises(BadParameter):
         compare({"raw": [m], "smoothed": [m, m]})

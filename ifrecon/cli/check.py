@@ -7,9 +7,11 @@ import json
 from pathlib import Path
 from typing import Any
 
-from ifrecon.cli.common import input_files, progress
+from ifrecon.cli.batch import Batch
+from ifrecon.cli.common import add_fail_fast_arg, add_force_arg, claim, input_files
 from ifrecon.exceptions import BadInput
-from ifrecon.io import load, save
+from ifrecon.io import file_format, load_trajectory, save
+from ifrecon.io.atomic import atomic_directory
 from ifrecon.table import format_table
 
 EXIT_INFEASIBLE = 3
@@ -31,13 +33,16 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--frame", metavar="NAME",
                    help="frame the demonstration poses are of (default: the robot's tool frame)")
     p.add_argument("--interface", metavar="NAME|FILE.toml",
-                   help="interface of files that do not record one")
+                   help="interface of files that do not record one (only needed to keep "
+                   "their gripper and mode columns in --write-joints: a check needs poses only)")
     p.add_argument("--solver", default="osqp",
                    help="QP backend: osqp (default) or a qpsolvers name (daqp, proxqp, quadprog)")
     p.add_argument("--write-joints", metavar="OUT",
                    help="write each demonstration with its tracked joints (a file for one "
                    "input, else a directory)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    add_force_arg(p)
+    add_fail_fast_arg(p)
     p.set_defaults(run=run)
 
 
@@ -51,20 +56,42 @@ def run(args: argparse.Namespace) -> int:
         robot.frame_id(args.frame)
     files = input_files(args.inputs)
     out = Path(args.write_joints) if args.write_joints else None
-    if out is not None and len(files) > 1 and out.suffix.lower() in (".csv", ".npz"):
-        raise BadInput(f"{out}: several inputs, so --write-joints must name a directory")
+    many = len(files) > 1
+    if out is not None:
+        if many and out.suffix.lower() in (".csv", ".npz"):
+            raise BadInput(f"{out}: several inputs, so --write-joints must name a directory")
+        if not many:
+            file_format(out)
+        claim(out, args, [*args.inputs, args.interface], folder=many)
+    batch = Batch(files, "check", args.fail_fast, args.debug)
     reports = []
-    for path in progress(files, "check"):
-        demo = load(path, args.interface)
-        report = check_feasibility(demo, robot, frame=args.frame, solver=args.solver)
-        reports.append(report)
-        if out is not None:
-            target = out / path.name if len(files) > 1 else out
-            save(report.with_joints(demo), target)
+
+    def check_all(folder: Path | None) -> None:
+        for path in batch:
+            with batch.each(path):
+                demo = load_trajectory(path, args.interface, keep_all=out is not None)
+                report = check_feasibility(demo, robot, frame=args.frame, solver=args.solver)
+                if out is not None:
+                    save_joints(report.with_joints(demo),
+                                folder / path.name if folder is not None else out, args.force)
+                reports.append(report)
+
+    if out is not None and many:
+        with atomic_directory(out, "demonstrations with tracked joints") as stage:
+            check_all(stage)
+    else:
+        check_all(None)
     if args.json:
-        data = [r.to_dict() for r in reports]
-        print(json.dumps(data if len(data) > 1 else data[0], indent=2))
+        data = [r.to_dict() for r in reports] + [f.to_dict() for f in batch.failures]
+        print(json.dumps(data if many else data[0], indent=2))
     else:
         print(f"robot {robot.name}, frame {args.frame or robot.tool_frame}, solver {args.solver}")
-        print(format_table(*summary_table(reports)))
-    return 0 if all(r.feasible for r in reports) else EXIT_INFEASIBLE
+        if reports:
+            print(format_table(*summary_table(reports)))
+    batch.report()
+    return batch.status(0 if all(r.feasible for r in reports) else EXIT_INFEASIBLE)
+
+
+def save_joints(demo: Any, target: Path, force: bool) -> None:
+    """Write the demonstration with its tracked joints."""
+    save(demo, target, overwrite=force)

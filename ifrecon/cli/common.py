@@ -37,9 +37,38 @@ def params_from(args: argparse.Namespace) -> ReconstructionParams:
     )
 
 
+def add_force_arg(parser: argparse.ArgumentParser) -> None:
+    """``--force``: replace an existing output that ifrecon wrote."""
+    parser.add_argument("--force", action="store_true",
+                        help="replace an existing output that ifrecon wrote (never anything "
+                        "else, never an input)")
+
+
+def add_fail_fast_arg(parser: argparse.ArgumentParser) -> None:
+    """``--fail-fast``: stop a batch at its first bad file."""
+    parser.add_argument("--fail-fast", action="store_true",
+                        help="stop at the first bad file (default: process every file, "
+                        "report the bad ones at the end, exit 2)")
+
+
 def input_files(paths: Iterable[str]) -> list[Path]:
     """Expand file and directory arguments into demonstration files."""
     return [f for p in paths for f in demo_files(p)]
+
+
+def input_folders(paths: Iterable[str]) -> list[str]:
+    """The arguments that are folders (outputs may not lie inside them)."""
+    return [p for p in paths if Path(p).is_dir()]
+
+
+def claim(out: str | Path, args: argparse.Namespace, inputs: Iterable[str | None],
+          folder: bool = False, kind: str | None = None) -> Path:
+    """Check before any work that ``out`` may be written (:func:`ifrecon.io.claim_output`)."""
+    from ifrecon.io.ownership import claim_output
+
+    given = [p for p in inputs if p]
+    return claim_output(out, inputs=given, read_folders=input_folders(given), folder=folder,
+                        overwrite=bool(getattr(args, "force", False)), kind=kind)
 
 
 def progress(items: list[T], label: str) -> Iterator[T]:

@@ -31,11 +31,17 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--workers", type=int, default=None,
                    help="processes (default: one per core)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.add_argument("--force", action="store_true",
+                   help="replace --out when it is a folder an earlier ifrecon run wrote")
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Execute the command."""
+    from pathlib import Path
+
+    from ifrecon.cli.common import claim
+    from ifrecon.io.atomic import atomic_directory
     from ifrecon.kinematics.robot import load_robot
     from ifrecon.sim.evaluation import INTERFACES, report, run_all, write_results
     from ifrecon.sim.paper import TASK_ORDER
@@ -43,6 +49,7 @@ def run(args: argparse.Namespace) -> int:
 
     robot = load_robot(args.robot)
     tasks = [task(t).name for t in (args.tasks or TASK_ORDER)]
+    final = claim(args.out, args, [args.robot], folder=True)
     jobs = len(tasks) * len(INTERFACES)
     t0 = time.perf_counter()
     bar = None
@@ -53,18 +60,20 @@ def run(args: argparse.Namespace) -> int:
                    file=sys.stderr)
     else:
         print(f"simulating {jobs} task/interface pairs on {robot.name} ...", file=sys.stderr)
-    results = run_all(robot.name, tasks, args.seed, args.out, args.workers,
-                      bar.update if bar else None, args.successes)
-    if bar:
-        bar.close()
-    text, data = report(results, robot.name)
-    data["seconds"] = time.perf_counter() - t0
-    print(text)
-    written = write_results(args.out, data, results)
-    if not args.no_figures:
-        from ifrecon.sim.figures import write_figures
+    with atomic_directory(final, "ifrecon demo results") as stage:
+        results = run_all(robot.name, tasks, args.seed, str(stage), args.workers,
+                          bar.update if bar else None, args.successes)
+        if bar:
+            bar.close()
+        text, data = report(results, robot.name)
+        data["seconds"] = time.perf_counter() - t0
+        written = write_results(str(stage), data, results)
+        if not args.no_figures:
+            from ifrecon.sim.figures import write_figures
 
-        written += write_figures(results, args.out)
-    print(f"wrote {', '.join(str(p) for p in written)} and the demonstrations under "
-          f"{args.out}/demos ({data['seconds']:.0f} s)")
+            written += write_figures(results, str(stage))
+    print(text)
+    shown = ", ".join(str(final / Path(p).relative_to(stage)) for p in written)
+    print(f"wrote {shown} and the demonstrations under {final / 'demos'} "
+          f"({data['seconds']:.0f} s)")
     return 0

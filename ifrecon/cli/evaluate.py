@@ -22,6 +22,8 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--json", metavar="FILE", help="also write the results to FILE (JSON)")
+    p.add_argument("--force", action="store_true",
+                   help="replace --json FILE when an earlier ifrecon run wrote it")
     p.set_defaults(run=run)
 
 
@@ -32,6 +34,10 @@ def run(args: argparse.Namespace) -> int:
     from ifrecon.sim.tasks import task
 
     tasks = [task(t).name for t in (args.tasks or TASK_ORDER)]
+    if args.json:
+        from ifrecon.cli.common import claim
+
+        claim(args.json, args, [args.robot], kind=".json")
     print(f"evaluating {len(tasks) * len(INTERFACES)} task/interface pairs ...", file=sys.stderr)
     results = run_all(args.robot, tasks, args.seed, args.epochs, args.workers)
     print(report(results, args.robot))
@@ -40,9 +46,11 @@ def run(args: argparse.Namespace) -> int:
         import json
 
         from ifrecon.io.atomic import atomic_write
+        from ifrecon.version import GENERATOR
 
         with atomic_write(args.json) as f:
-            json.dump({"robot": args.robot, "epochs": args.epochs, "seed": args.seed,
+            json.dump({"generator": GENERATOR, "robot": args.robot, "epochs": args.epochs,
+                       "seed": args.seed,
                        "results": [dataclasses.asdict(r) for r in results]}, f, indent=1)
         print(f"wrote {args.json}")
     return 0

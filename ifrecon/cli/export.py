@@ -5,7 +5,15 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ifrecon.cli.common import add_reconstruction_args, input_files, params_from, progress
+from ifrecon.cli.batch import Batch
+from ifrecon.cli.common import (
+    add_fail_fast_arg,
+    add_force_arg,
+    add_reconstruction_args,
+    claim,
+    input_files,
+    params_from,
+)
 
 
 def add_parser(sub: Any) -> None:
@@ -24,24 +32,39 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--robot", metavar="xarm7|jaco2|NAME|FILE.toml")
     p.add_argument("--task", default="", help="task label stored with the episodes")
     add_reconstruction_args(p)
+    add_force_arg(p)
+    add_fail_fast_arg(p)
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Execute the command."""
+    from ifrecon.exceptions import BadInput
     from ifrecon.io import load
     from ifrecon.learn.dataset import prepare_dataset
     from ifrecon.learn.export import to_lerobot, to_robomimic
 
     params = params_from(args)
-    demos = [load(f, args.interface) for f in progress(input_files(args.inputs), "load")]
+    files = input_files(args.inputs)
+    inputs = [*args.inputs, args.interface]
+    claim(args.output, args, inputs, folder=args.format == "lerobot",
+          kind=None if args.format == "lerobot" else ".hdf5")
+    batch = Batch(files, "load", args.fail_fast, args.debug)
+    demos = batch.collect(lambda path: load(path, args.interface))
+    if not demos:
+        batch.report()
+        raise BadInput("no demonstration could be read; nothing exported")
     lift = args.lift or ("kinematic" if args.robot else "paper")
     ds = prepare_dataset(demos, robot=args.robot, lift=lift, task=args.task,  # type: ignore[arg-type]
-                         epsilon=params.epsilon, epsilon_s=params.epsilon_s, delta=params.delta)
-    out = (to_lerobot(ds, args.output, robot_type=args.robot or "") if args.format == "lerobot"
-           else to_robomimic(ds, args.output))
+                         params=params)
+    given = [p for p in inputs if p]
+    out = (to_lerobot(ds, args.output, robot_type=args.robot or "", overwrite=args.force,
+                      inputs=given)
+           if args.format == "lerobot"
+           else to_robomimic(ds, args.output, overwrite=args.force, inputs=given))
     feasible = sum(1 for e in ds.episodes if e.feasible)
     verdict = f", {feasible}/{len(ds.episodes)} feasible on {args.robot}" if args.robot else ""
     print(f"wrote {out}: {len(ds.episodes)} episodes, {len(ds.states)} frames "
           f"({lift} lift{verdict})")
-    return 0
+    batch.report()
+    return batch.status()

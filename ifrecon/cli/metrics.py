@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ifrecon.cli.common import add_reconstruction_args, input_files, params_from, progress
+from ifrecon.cli.batch import Batch
+from ifrecon.cli.common import add_fail_fast_arg, add_reconstruction_args, input_files, params_from
 from ifrecon.demonstration import Demonstration
 from ifrecon.filters import BASELINES, smooth
 from ifrecon.io import load
@@ -26,6 +27,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--baseline", choices=sorted(BASELINES), default="butterworth",
                    help="smoothing baseline to compare against (default butterworth)")
     p.add_argument("--json", action="store_true", help="print JSON instead of tables")
+    add_fail_fast_arg(p)
     p.set_defaults(run=run)
 
 
@@ -45,11 +47,16 @@ def run(args: argparse.Namespace) -> int:
     """Execute the command."""
     params = params_from(args)
     files = input_files(args.inputs)
-    demos = [load(f, args.interface) for f in progress(files, "load")]
+    batch = Batch(files, "load", args.fail_fast, args.debug)
+    demos = batch.collect(lambda path: load(path, args.interface))
+    if not demos:
+        batch.report()
+        return batch.status()
     result = evaluate(demos, params, args.baseline)
     if args.json:
         print(result.to_json())
     else:
         print(f"{len(demos)} demonstration(s); smoothed = {args.baseline}\n")
         print(result)
-    return 0
+    batch.report()
+    return batch.status()

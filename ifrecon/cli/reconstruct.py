@@ -7,9 +7,18 @@ import json
 from pathlib import Path
 from typing import Any
 
-from ifrecon.cli.common import add_reconstruction_args, input_files, params_from, progress
+from ifrecon.cli.batch import Batch
+from ifrecon.cli.common import (
+    add_fail_fast_arg,
+    add_force_arg,
+    add_reconstruction_args,
+    claim,
+    input_files,
+    params_from,
+)
 from ifrecon.exceptions import BadInput
-from ifrecon.io import load, save
+from ifrecon.io import file_format, load, save
+from ifrecon.io.atomic import atomic_directory
 from ifrecon.reconstruction import reconstruct
 
 
@@ -33,6 +42,8 @@ def add_parser(sub: Any) -> None:
                    help="with --robot: obstacles (TOML or JSON); merges must keep clearance δ")
     p.add_argument("--solver", default="osqp", help="with --robot: the IK's QP backend")
     p.add_argument("--json", action="store_true", help="print the summaries as JSON")
+    add_force_arg(p)
+    add_fail_fast_arg(p)
     p.set_defaults(run=run)
 
 
@@ -54,22 +65,39 @@ def run(args: argparse.Namespace) -> int:
 
         scene = load_scene(args.scene)
     files = input_files([args.input])
-    out = Path(args.output)
     many = Path(args.input).is_dir()
+    out = Path(args.output)
     if many and out.suffix.lower() in (".csv", ".npz"):
         raise BadInput(f"{out}: IN is a directory, so OUT must be a directory, not a file")
+    if not many:
+        file_format(out)
+    claim(out, args, [args.input, args.interface, args.scene], folder=many)
+    batch = Batch(files, "reconstruct", args.fail_fast, args.debug)
     summaries: list[dict[str, Any]] = []
-    for path in progress(files, "reconstruct"):
-        demo = load(path, args.interface)
-        rec = reconstruct(demo, params=params, robot=robot, scene=scene, frame=args.frame,
-                          solver=args.solver)
-        target = out / path.name if many else out
-        save(rec.demo, target)
-        if args.json:
-            summaries.append(rec.to_dict() | {"output": str(target)})
-        else:
-            print(rec)
-            print(f"wrote {target}\n")
+
+    def lift_all(folder: Path | None) -> None:
+        for path in batch:
+            with batch.each(path):
+                demo = load(path, args.interface)
+                rec = reconstruct(demo, params=params, robot=robot, scene=scene,
+                                  frame=args.frame, solver=args.solver)
+                target = out / path.name if folder is not None else out
+                save(rec.demo, folder / path.name if folder is not None else out,
+                     overwrite=args.force)
+                if args.json:
+                    summaries.append({"input": str(path)} | rec.to_dict()
+                                     | {"output": str(target)})
+                else:
+                    print(rec)
+                    print(f"wrote {target}\n")
+
+    if many:
+        with atomic_directory(out, "lifted demonstrations") as stage:
+            lift_all(stage)
+    else:
+        lift_all(None)
     if args.json:
-        print(json.dumps(summaries if many else summaries[0], indent=2))
-    return 0
+        entries = summaries + [f.to_dict() for f in batch.failures]
+        print(json.dumps(entries if many else entries[0], indent=2))
+    batch.report()
+    return batch.status()

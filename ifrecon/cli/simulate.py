@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
 from ifrecon.table import format_table
@@ -18,11 +17,17 @@ def add_parser(sub: Any) -> None:
     )
     p.add_argument("--task", required=True,
                    help="pick-and-place, pour, peg-in-hole, stir, cut-food or brush-hair")
-    p.add_argument("--interface", default="sip-puff", metavar="sip-puff|joystick|FILE.toml")
-    p.add_argument("--robot", default="xarm7", metavar="xarm7|jaco2|NAME|FILE.toml")
+    p.add_argument("--interface", default="sip-puff", metavar="sip-puff|joystick|FILE.toml",
+                   help="the interface the simulated operator uses (default sip-puff)")
+    p.add_argument("--robot", default="xarm7", metavar="xarm7|jaco2|NAME|FILE.toml",
+                   help="the arm (default xarm7)")
     p.add_argument("-n", type=int, default=5, help="successful demonstrations (default 5)")
-    p.add_argument("--out", required=True, metavar="DIR")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="folder to write the demonstrations to (created; replaced only with "
+                   "--force when ifrecon wrote it)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--force", action="store_true",
+                   help="replace an existing output folder that ifrecon wrote")
     p.add_argument("--keep-failures", action="store_true",
                    help="also write the failed attempts (failed_K.csv)")
     p.set_defaults(run=run)
@@ -30,31 +35,36 @@ def add_parser(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Execute the command."""
+    from ifrecon.cli.common import claim
     from ifrecon.exceptions import BadParameter
     from ifrecon.io import save
+    from ifrecon.io.atomic import atomic_directory
     from ifrecon.sim.simulate import run_protocol
 
     if args.n < 1:
         raise BadParameter("n", args.n, "at least 1")
+    final = claim(args.out, args, [args.interface, args.robot], folder=True)
     result = run_protocol(args.task, args.interface, args.robot, args.seed,
                           successes=args.n, max_attempts=4 * args.n)
-    out = Path(args.out)
     rows = []
-    ok = 0
+    files: dict[str, Any] = {}
     for k, a in enumerate(result.attempts):
+        name = "-"
         if a.success:
-            name = f"demo_{ok}.csv"
-            ok += 1
+            name = f"demo_{sum(1 for n in files if n.startswith('demo_'))}.csv"
         elif args.keep_failures:
             name = f"failed_{k}.csv"
-        else:
-            name = "-"
         if name != "-":
-            save(a.demo, out / name)
+            files[name] = a.demo
         rows.append([str(k), "yes" if a.success else "no", f"{a.demo.duration:.1f}",
                      ", ".join(f"{q} {'✓' if v else '✗'}" for q, v in a.subgoals.items()),
                      a.fumble or "-", name])
+    with atomic_directory(final, "simulated demonstrations") as stage:
+        for name, demo in files.items():
+            save(demo, stage / name)
+    ok = sum(1 for a in result.attempts if a.success)
     print(format_table(["attempt", "success", "time [s]", "sub-goals", "mistake", "file"], rows,
                        title=f"{result.task} / {result.interface} / {result.robot}: "
                              f"{ok} of {len(result.attempts)} attempts succeeded"))
+    print(f"wrote {final}")
     return 0

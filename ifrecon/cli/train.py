@@ -6,7 +6,15 @@ import argparse
 import sys
 from typing import Any
 
-from ifrecon.cli.common import add_reconstruction_args, input_files, params_from, progress
+from ifrecon.cli.batch import Batch
+from ifrecon.cli.common import (
+    add_fail_fast_arg,
+    add_force_arg,
+    add_reconstruction_args,
+    claim,
+    input_files,
+    params_from,
+)
 
 LIFT_CHOICES = ("raw", "paper", "kinematic")
 
@@ -37,6 +45,8 @@ def add_parser(sub: Any) -> None:
                    help="skip the leave-one-out scores (train the final policies only)")
     p.add_argument("--out", metavar="DIR", help="write the policies to DIR/<interface>_<lift>.pt")
     add_reconstruction_args(p)
+    add_force_arg(p)
+    add_fail_fast_arg(p)
     p.set_defaults(run=run)
 
 
@@ -61,26 +71,30 @@ def run(args: argparse.Namespace) -> int:
         print(f"ifrecon: note: --task {args.task} without --robot: no rollouts",
               file=sys.stderr)
         rollout_task = None
-    demos = [load(f, args.interface) for f in progress(input_files(args.inputs), "load")]
+    if args.out:
+        claim(args.out, args, [*args.inputs, args.interface], folder=True)
+    batch = Batch(input_files(args.inputs), "load", args.fail_fast, args.debug)
+    demos = batch.collect(lambda path: load(path, args.interface))
+    if not demos:
+        batch.report()
+        raise BadParameter("IN", args.inputs, "at least one readable demonstration")
     groups: dict[str, list[Any]] = {}
     for d in demos:
         groups.setdefault(d.interface.name, []).append(d)
     options = {"epochs": args.epochs, "seed": args.seed, "augment": args.augment}
     results = []
-    written = []
+    policies: dict[str, Any] = {}
     for interface, group in groups.items():
         for lift in lifts:
             ds = prepare_dataset(group, robot=args.robot, lift=lift, task=args.task,
-                                 epsilon=params.epsilon, epsilon_s=params.epsilon_s,
-                                 delta=params.delta)
+                                 params=params)
             res = LearnResult(args.task or "demos", interface, lift, len(group),
                               feasible=sum(1 for e in ds.episodes if e.feasible))
             if not args.no_holdout and len(ds.episodes) >= 2:
                 res.mse = leave_one_out(ds, **options)
             policy = train_dataset(ds, **options)
             policy.meta.update(interface=interface, task=args.task, robot=args.robot or "")
-            if args.out:
-                written.append(save_policy(policy, Path(args.out) / f"{interface}_{lift}.pt"))
+            policies[f"{interface}_{lift}.pt"] = policy
             if rollout_task:
                 from ifrecon.learn.rollout import rollout
 
@@ -91,6 +105,13 @@ def run(args: argparse.Namespace) -> int:
                   + (f", {res.feasible} feasible on {args.robot}" if args.robot else ""),
                   file=sys.stderr)
     print(report(results, args.robot or "no robot"))
-    for path in written:
-        print(f"wrote {path}")
-    return 0
+    if args.out:
+        from ifrecon.io.atomic import atomic_directory
+
+        with atomic_directory(Path(args.out), "policies") as stage:
+            for name, policy in policies.items():
+                save_policy(policy, stage / name)
+        for name in policies:
+            print(f"wrote {Path(args.out) / name}")
+    batch.report()
+    return batch.status()

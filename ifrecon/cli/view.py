@@ -32,6 +32,8 @@ def add_parser(sub: Any) -> None:
                    help="serve for this long, then exit (default: until Ctrl-C)")
     p.add_argument("--delta", type=float, default=None,
                    help="clearance [m] below which a boundary counts as environmental")
+    p.add_argument("--force", action="store_true",
+                   help="replace an existing page that ifrecon wrote")
     p.set_defaults(run=run)
 
 
@@ -57,18 +59,25 @@ def boundaries_of(demo: Any, delta: float) -> list[tuple[int, tuple[str, ...]]]:
 
 def run(args: argparse.Namespace) -> int:
     """Execute the command."""
-    from ifrecon.io import load
+    from ifrecon.cli.common import claim
+    from ifrecon.demonstration import Demonstration
+    from ifrecon.io import load_trajectory
     from ifrecon.params import ReconstructionParams
     from ifrecon.viz.show import show
 
-    demo = load(args.input, args.interface)
-    raw = load(args.compare, args.interface) if args.compare else None
+    inputs = (args.input, args.compare, args.scene, args.interface)
+    if args.html:
+        claim(args.html, args, inputs, kind=".html")
+    demo = load_trajectory(args.input, args.interface)
+    raw = load_trajectory(args.compare, args.interface) if args.compare else None
+    marks = isinstance(demo, Demonstration) and raw is not None
     view = show(demo, args.robot, compare=raw, scene=args.scene, frame=args.frame,
                 serve=not args.html,
                 boundaries=boundaries_of(demo, args.delta or ReconstructionParams().delta)
-                if raw is not None else None)
+                if marks else None)
     if args.html:
-        path = view.save_html(args.html, title=f"ifrecon: {args.input}")
+        path = view.save_html(args.html, title=f"ifrecon: {args.input}", overwrite=args.force,
+                              inputs=tuple(p for p in inputs if p))
         print(f"wrote {path}")
         return 0
     print(f"meshcat: {view.url}  (Ctrl-C to stop)", flush=True)

@@ -7,15 +7,27 @@ from pathlib import Path
 from ifrecon.demonstration import Demonstration
 from ifrecon.exceptions import BadInput
 from ifrecon.interface import Interface
-from ifrecon.io.csv_format import IgnoredColumnsWarning, read_csv, write_csv
-from ifrecon.io.npz_format import read_npz, write_npz
+from ifrecon.io.csv_format import (
+    IgnoredColumnsWarning,
+    MetadataWarning,
+    read_csv,
+    read_csv_trajectory,
+    write_csv,
+)
+from ifrecon.io.npz_format import read_npz, read_npz_trajectory, write_npz
+from ifrecon.io.ownership import claim_output, written_by_ifrecon
+from ifrecon.trajectory import PoseTrajectory
 
 FORMATS = {".csv": (read_csv, write_csv), ".npz": (read_npz, write_npz)}
+TRAJECTORY_READERS = {".csv": read_csv_trajectory, ".npz": read_npz_trajectory}
 
-__all__ = ["IgnoredColumnsWarning", "demo_files", "load", "save"]
+__all__ = ["IgnoredColumnsWarning", "MetadataWarning", "claim_output", "demo_files",
+           "file_format", "load", "load_trajectory", "save", "written_by_ifrecon"]
 
 
-def _format(path: Path) -> str:
+def file_format(path: str | Path) -> str:
+    """The demonstration format a path's extension names (``.csv`` or ``.npz``)."""
+    path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in FORMATS:
         raise BadInput(f"{path}: unknown file type {suffix!r}; expected .csv or .npz")
@@ -32,27 +44,69 @@ def load(path: str | Path, interface: str | Interface | None = None) -> Demonstr
     path = Path(path)
     if not path.is_file():
         raise BadInput(f"{path}: no such file")
-    return FORMATS[_format(path)][0](path, interface)
+    return FORMATS[file_format(path)][0](path, interface)
 
 
-def save(demo: Demonstration, path: str | Path) -> None:
-    """Write a demonstration atomically as ``.csv`` or ``.npz`` (by the path's extension)."""
+def load_trajectory(path: str | Path, interface: str | Interface | None = None, *,
+                    keep_all: bool = False) -> Demonstration | PoseTrajectory:
+    """Read any pose trajectory from a ``.csv`` or ``.npz`` file, for checking or viewing.
+
+    ``time, x, y, z, qx, qy, qz, qw`` (NPZ: ``time``, ``position``, ``orientation``) are
+    enough; a file that also has gripper, modes and an interface (its own or ``interface``)
+    is read as a :class:`Demonstration`.
+
+    Args:
+        path: The file.
+        interface: Interface name, TOML path or object; overrides the one the file records.
+        keep_all: Refuse a file whose gripper and mode would be dropped for want of an
+            interface (for a caller that writes the trajectory back).
+    """
     path = Path(path)
-    FORMATS[_format(path)][1](demo, path)
+    if not path.is_file():
+        raise BadInput(f"{path}: no such file")
+    return TRAJECTORY_READERS[file_format(path)](path, interface, keep_all)
+
+
+def save(demo: Demonstration | PoseTrajectory, path: str | Path, *,
+         overwrite: bool = False) -> Path:
+    """Write a demonstration atomically as ``.csv`` or ``.npz`` (by the path's extension).
+
+    Args:
+        demo: The demonstration.
+        path: The output file.
+        overwrite: Replace ``path`` if it exists; only a file ifrecon wrote is ever replaced,
+            and never the file ``demo`` was read from.
+
+    Returns:
+        ``path``.
+
+    Raises:
+        OutputRefused: ``path`` exists (without ``overwrite``), was not written by ifrecon,
+            is a folder, or is ``demo``'s own source file.
+        OutputFailed: the place cannot take the file (permissions, read-only, full disk).
+    """
+    path = Path(path)
+    fmt = file_format(path)
+    inputs = [demo.source] if demo.source and Path(demo.source).exists() else []
+    claim_output(path, inputs=inputs, overwrite=overwrite, flag="overwrite=True")
+    FORMATS[fmt][1](demo, path)
+    return path
 
 
 def demo_files(path: str | Path) -> list[Path]:
     """The demonstration files a command-line argument names: the file, or a directory's files.
 
-    A directory contributes its ``.csv`` and ``.npz`` files (not recursively), sorted by name.
+    A directory contributes its ``.csv`` and ``.npz`` files (not recursively), sorted by name;
+    hidden files (``.name``: editors' and file systems' droppings) are skipped.
     """
     path = Path(path)
     if path.is_dir():
-        found = sorted(p for p in path.iterdir() if p.suffix.lower() in FORMATS and p.is_file())
+        found = sorted(p for p in path.iterdir() if p.suffix.lower() in FORMATS
+                       and not p.name.startswith(".") and p.is_file())
         if not found:
             raise BadInput(f"{path}: directory holds no .csv or .npz demonstrations")
         return found
     if not path.exists():
         raise BadInput(f"{path}: no such file or directory")
-    _format(path)
+    file_format(path)
     return [path]

@@ -1,39 +1,221 @@
-"""Atomic file output: write a temporary file beside the target, then rename it over."""
+"""Atomic output: files and folders are built beside their target, then renamed into place.
+
+A reader never sees a half-written output, and on any error (or SIGTERM/SIGINT, which the
+command line turns into exceptions) the temporary is removed and the target is left as it
+was. Temporaries are named ``.<target name>.ifrecon-<host>-<pid>-<random>.tmp`` (files) or
+``….tmpdir`` (folders); a temporary whose process is gone (killed with SIGKILL, say) is
+removed by the next write to the same target. Nothing else is ever removed: a folder is
+replaced only when it carries ifrecon's marker (:data:`MARKER`), and the rules of what may be
+replaced at all live in :mod:`ifrecon.io.ownership`.
+"""
 
 from __future__ import annotations
 
 import contextlib
+import errno
+import hashlib
+import json
 import os
+import re
+import shutil
+import socket
 import tempfile
+import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
+
+from ifrecon.exceptions import OutputFailed, OutputRefused
+from ifrecon.version import GENERATOR
+
+MARKER = ".ifrecon-output"
+"""File inside every folder ifrecon writes: JSON with the writer and what it wrote."""
+
+STALE_FOREIGN_AGE = 24 * 3600.0
+"""A temporary of another host (a shared file system) counts as stale after this long [s]."""
+
+# Failures of the place an output goes (the user's to fix), not of ifrecon.
+_PLACE_ERRORS = {errno.EACCES, errno.EPERM, errno.EROFS, errno.ENOSPC, errno.EDQUOT,
+                 errno.EISDIR, errno.ENOTDIR, errno.ENAMETOOLONG, errno.EEXIST, errno.ENOENT,
+                 errno.EINVAL, errno.EXDEV, errno.ENOTEMPTY, errno.EBUSY, errno.ELOOP}
+
+
+def _host_tag() -> str:
+    return hashlib.sha1(socket.gethostname().encode()).hexdigest()[:8]
+
+
+def _temp_prefix(target: Path) -> str:
+    return f".{target.name}.ifrecon-{_host_tag()}-{os.getpid()}-"
+
+
+_TEMP = re.compile(r"\.(?P<name>.+)\.ifrecon-(?P<host>[0-9a-f]{8})-(?P<pid>\d+)-"
+                   r"(?P<old>old-)?[^.]*\.(?P<kind>tmp|tmpdir)$")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def remove_stale(target: Path) -> list[Path]:
+    """Remove temporaries of ``target`` left by ifrecon processes that no longer run.
+
+    Only names of ifrecon's own pattern for this very target are considered; a folder is
+    removed only when it carries the marker. An interrupted folder replacement (the old
+    output set aside, the new one not yet in place) is undone rather than removed.
+
+    Returns:
+        The paths removed (or restored).
+    """
+    done: list[Path] = []
+    parent = target.parent
+    if not parent.is_dir():
+        return done
+    with contextlib.suppress(OSError):
+        for entry in parent.iterdir():
+            m = _TEMP.match(entry.name)
+            if not m or m.group("name") != target.name:
+                continue
+            pid = int(m.group("pid"))
+            if m.group("host") == _host_tag():
+                if pid == os.getpid() or _alive(pid):
+                    continue
+            else:
+                with contextlib.suppress(OSError):
+                    if time.time() - entry.lstat().st_mtime < STALE_FOREIGN_AGE:
+                        continue
+            with contextlib.suppress(OSError):
+                if m.group("kind") == "tmp" and entry.is_file() and not entry.is_symlink():
+                    entry.unlink()
+                elif m.group("kind") == "tmpdir" and (entry / MARKER).is_file():
+                    if m.group("old") and not target.exists():
+                        entry.rename(target)  # the swap was cut short: put the old one back
+                    else:
+                        shutil.rmtree(entry)
+                else:
+                    continue
+                done.append(entry)
+    return done
+
+
+def _failed(path: Path, err: OSError) -> OutputFailed:
+    return OutputFailed(path, err.strerror or str(err))
+
+
+@contextlib.contextmanager
+def _place_errors(path: Path) -> Iterator[None]:
+    """Report the output place's own failures (read-only, full, not a folder) as bad input."""
+    try:
+        yield
+    except OSError as err:
+        if err.errno in _PLACE_ERRORS:
+            raise _failed(path, err) from err
+        raise
+
+
+def _umask() -> int:
+    umask = os.umask(0)
+    os.umask(umask)
+    return umask
 
 
 @contextlib.contextmanager
 def atomic_write(path: str | Path, mode: str = "w") -> Iterator[IO[Any]]:
     """Open a temporary file for writing; on success it replaces ``path`` in one rename.
 
-    A reader never sees a half-written file, and on any error the target is left as it was.
+    This is the low-level primitive: it does not decide whether ``path`` may be replaced
+    (see :func:`ifrecon.io.ownership.claim_output`), but it never replaces a folder.
+
+    Raises:
+        OutputFailed: the place cannot take the file (permissions, read-only, full disk).
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    if path.is_dir():
+        raise OutputRefused(path, "is a folder; expected a file path")
+    with _place_errors(path):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        remove_stale(path)
+        fd, tmp = tempfile.mkstemp(prefix=_temp_prefix(path), suffix=".tmp", dir=path.parent)
     try:
-        # mkstemp makes the file private (0600); give it the permissions open() would.
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        handle: IO[Any] = (
-            os.fdopen(fd, mode) if "b" in mode
-            else os.fdopen(fd, mode, encoding="utf-8", newline="")
-        )
-        with handle:
-            yield handle
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
+        with _place_errors(path):
+            # mkstemp makes the file private (0600); give it the permissions open() would.
+            os.chmod(tmp, 0o666 & ~_umask())
+            handle: IO[Any] = (
+                os.fdopen(fd, mode) if "b" in mode
+                else os.fdopen(fd, mode, encoding="utf-8", newline="")
+            )
+            with handle:
+                yield handle
+                handle.flush()
+                os.fsync(handle.fileno())
+            os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def write_marker(folder: Path, what: str) -> None:
+    """Mark ``folder`` as ifrecon's output (``what``: e.g. ``"lerobot dataset"``)."""
+    (folder / MARKER).write_text(json.dumps({"generator": GENERATOR, "content": what}) + "\n",
+                                 encoding="utf-8")
+
+
+def has_marker(folder: Path) -> bool:
+    """True when ``folder`` is a folder that ifrecon wrote (it holds the marker file)."""
+    return (folder / MARKER).is_file() and not (folder / MARKER).is_symlink()
+
+
+@contextlib.contextmanager
+def atomic_directory(path: str | Path, what: str) -> Iterator[Path]:
+    """Build a folder in a temporary beside ``path``; on success it takes ``path``'s place.
+
+    ``path`` may not exist, be an empty folder, or be a folder ifrecon wrote (it carries the
+    marker); anything else is refused (the caller has checked this before doing any work;
+    this is the last line of defence). The new folder carries the marker.
+
+    Yields:
+        The temporary folder to fill.
+    """
+    path = Path(path)
+    with _place_errors(path):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        remove_stale(path)
+        stage = Path(tempfile.mkdtemp(prefix=_temp_prefix(path), suffix=".tmpdir",
+                                      dir=path.parent))
+    try:
+        with _place_errors(path):
+            os.chmod(stage, 0o777 & ~_umask())
+            write_marker(stage, what)
+        yield stage
+        with _place_errors(path):
+            _swap(stage, path)
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+
+
+def _swap(stage: Path, path: Path) -> None:
+    if not path.exists() and not path.is_symlink():
+        os.rename(stage, path)
+        return
+    if path.is_symlink() or not path.is_dir():
+        raise OutputRefused(path, "exists and is not a folder; refusing to replace it")
+    if not any(path.iterdir()):
+        os.rmdir(path)  # only ever succeeds on an empty folder
+        os.rename(stage, path)
+        return
+    if not has_marker(path):
+        raise OutputRefused(path, "is a folder that ifrecon did not write; refusing to "
+                            "replace it")
+    old = Path(tempfile.mkdtemp(prefix=_temp_prefix(path) + "old-", suffix=".tmpdir",
+                                dir=path.parent))
+    os.rmdir(old)
+    os.rename(path, old)
+    os.rename(stage, path)
+    shutil.rmtree(old, ignore_errors=True)

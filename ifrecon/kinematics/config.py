@@ -95,6 +95,13 @@ def _number(path: str, where: str, value: Any) -> float:
     return float(value)
 
 
+def _radius(path: str, value: Any) -> float:
+    radius = _number(path, "tool_radius", value)
+    if radius < 0:
+        raise BadRobotConfig(path, f"tool_radius: found {radius!r}; expected a radius ≥ 0 [m]")
+    return radius
+
+
 def _vector(path: str, where: str, value: Any) -> tuple[float, float, float]:
     if not isinstance(value, list) or len(value) != 3:
         raise BadRobotConfig(path, f"{where}: found {value!r}; expected a list of 3 numbers")
@@ -155,7 +162,7 @@ def parse_config(data: dict[str, Any], path: str) -> RobotConfig:
         flange_frame=str(data["flange_frame"]), tool_frame=str(data["tool_frame"]),
         joints=tuple(joints), tool=tool, description=str(data.get("description", "")),
         limits_source=str(data.get("limits_source", "")), path=path,
-        tool_radius=_number(path, "tool_radius", data.get("tool_radius", 0.04)),
+        tool_radius=_radius(path, data.get("tool_radius", 0.04)),
     )
 
 

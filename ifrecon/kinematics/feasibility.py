@@ -31,6 +31,7 @@ from ifrecon.exceptions import BadDemonstration
 from ifrecon.kinematics.ik import DifferentialIK, IKSettings
 from ifrecon.kinematics.robot import Robot, load_robot, pin
 from ifrecon.table import format_table
+from ifrecon.trajectory import PoseTrajectory
 
 F64 = NDArray[np.float64]
 
@@ -150,7 +151,8 @@ class FeasibilityReport:
         """One table row."""
         return format_table(*summary_table([self]))
 
-    def with_joints(self, demo: Demonstration) -> Demonstration:
+    def with_joints(self, demo: Demonstration | PoseTrajectory
+                    ) -> Demonstration | PoseTrajectory:
         """``demo`` with this report's tracked joint angles as its joints."""
         return demo.with_(joints=self.joints, robot=self.robot)
 
@@ -334,7 +336,7 @@ def _diagnose(row: int, robot: Robot, tr: Tracking, tol: Tolerances, ik_margin: 
                    None, float(tr.position_error[row]))
 
 
-def recorded(demo: Demonstration, robot: Robot, frame: str | None, tol: Tolerances
+def recorded(demo: Demonstration | PoseTrajectory, robot: Robot, frame: str | None, tol: Tolerances
              ) -> Tracking | None:
     """The demonstration's own recorded joints as a tracking record, if they match its poses.
 
@@ -396,7 +398,8 @@ def judge_recorded(tr: Tracking, robot: Robot, tol: Tolerances) -> Failure | Non
                    f"{tol.singular} from row {row}", None, float(tr.ratio[row]))
 
 
-def initial_angles(ik: DifferentialIK, demo: Demonstration, robot: Robot) -> F64 | None:
+def initial_angles(ik: DifferentialIK, demo: Demonstration | PoseTrajectory, robot: Robot
+                   ) -> F64 | None:
     """Start configuration: the demo's first recorded joints, else IK from home (or None)."""
     if demo.joints is not None:
         if demo.joints.shape[1] != robot.nv:
@@ -411,7 +414,7 @@ def initial_angles(ik: DifferentialIK, demo: Demonstration, robot: Robot) -> F64
 
 
 def check_feasibility(
-    demo: Demonstration,
+    demo: Demonstration | PoseTrajectory,
     robot: str | Robot,
     q0: F64 | None = None,
     frame: str | None = None,
@@ -423,7 +426,9 @@ def check_feasibility(
     """Track ``demo``'s poses on ``robot`` and judge whether the arm can execute them.
 
     Args:
-        demo: The demonstration; its poses are of ``frame``, in the robot's base frame.
+        demo: The demonstration, or any :class:`~ifrecon.trajectory.PoseTrajectory` (time and
+            poses are all a check needs); its poses are of ``frame``, in the robot's base
+            frame.
         robot: A :class:`Robot` or a name / TOML path for :func:`load_robot`.
         q0: Start joint angles [rad] (nv,); default the demo's first recorded joints, else
             an IK solution for the first pose found from the home configuration. When the

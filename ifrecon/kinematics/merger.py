@@ -23,11 +23,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ifrecon.compose import head, merge_segments, tail
+from ifrecon.exceptions import BadParameter, IfreconError
 from ifrecon.kinematics.feasibility import Failure, Tolerances, judge, track
 from ifrecon.kinematics.ik import DifferentialIK, IKSettings
 from ifrecon.kinematics.robot import Robot
 from ifrecon.kinematics.scene import ClearanceModel
 from ifrecon.merge import MergeOutcome
+from ifrecon.params import number_parameter
 from ifrecon.segment import Segment
 
 F64 = NDArray[np.float64]
@@ -49,6 +51,10 @@ class KinematicMerger:
         raw_failure: Row and reason where the raw demonstration itself fails on the arm, if
             it does: candidates with samples from there on are rejected without tracking,
             since the arm's state there is not known.
+
+    Raises:
+        BadParameter: ``robot`` is not a :class:`Robot`, or ``delta`` is negative or not
+            finite.
     """
 
     def __init__(self, robot: Robot, frame: str | None = None,
@@ -56,6 +62,9 @@ class KinematicMerger:
                  solver: str = "osqp", rotation_frame: str = "base",
                  clearance: ClearanceModel | None = None, delta: float = 0.02,
                  split: bool = True, raw_failure: tuple[int, str] | None = None) -> None:
+        if not isinstance(robot, Robot):
+            raise BadParameter("robot", robot, "a Robot (ifrecon.load_robot(name) builds one)")
+        number_parameter("delta", delta, "a finite clearance ≥ 0 [m]", lowest=0.0)
         self.robot = robot
         self.ik = DifferentialIK(robot, frame, settings, solver)
         self.tol = tolerances or Tolerances()
@@ -65,6 +74,9 @@ class KinematicMerger:
         self.split = split
         self.raw_failure = raw_failure
         self.tracked_steps = 0  # work done, for benchmarks
+
+    def __repr__(self) -> str:
+        return f"KinematicMerger(robot={self.robot.name!r})"
 
     def execute(self, seg: Segment, start: F64) -> tuple[Segment, Failure | None]:
         """Track a segment's path from joint angles ``start``.
@@ -93,7 +105,11 @@ class KinematicMerger:
         if src is not None and src.joints is not None:
             return np.array(src.joints[-1])
         if left.joints is None:
-            raise ValueError("the first segment has no joint angles to start from")
+            # The caller's doing, not a bug: segments carry joints only when the demonstration
+            # has them, which reconstruct(..., robot=...) sees to by tracking it first.
+            raise BadParameter("merger", self, "a KinematicMerger used with "
+                               "reconstruct(demo, robot=...) or on a demonstration with joint "
+                               "angles: the first segment has none to start from")
         return np.array(left.joints[0])
 
     def __call__(self, left: Segment, right: Segment, before: Segment | None = None
@@ -143,5 +159,7 @@ class KinematicMerger:
 def _end(seg: Segment) -> F64:
     """Joint angles at a tracked segment's last point."""
     if seg.joints is None:
-        raise ValueError(f"segment {seg.describe()} has not been tracked")
+        # Internal invariant: _split only passes segments that execute() returned, and
+        # execute() always sets their joints. Not an input error, hence IfreconError.
+        raise IfreconError(f"internal error: segment {seg.describe()} has not been tracked")
     return np.array(seg.joints[-1])

@@ -4,6 +4,10 @@ Joint state is handled as **joint angles** θ (nv,) [rad]: one angle per control
 unwrapped (continuous joints may exceed ±π). Pinocchio represents a continuous joint by
 (cos θ, sin θ), so its configuration vector q has nq ≠ nv entries; :meth:`Robot.q_of` and
 :meth:`Robot.angles_of` convert. Poses are expressed in the robot's base frame.
+
+The public methods that take joint angles check them (length nv, finite numbers) and raise
+:class:`~ifrecon.exceptions.BadInput` otherwise; :meth:`Robot.q_into` does not, since the IK
+calls it every step.
 """
 
 from __future__ import annotations
@@ -18,7 +22,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon.exceptions import BadRobotConfig, FrameNotFound, MissingDependency, RobotNotFound
+from ifrecon.exceptions import (
+    BadInput,
+    BadRobotConfig,
+    FrameNotFound,
+    MissingDependency,
+    RobotNotFound,
+    plain,
+)
 from ifrecon.kinematics.config import JointConfig, RobotConfig, read_config
 
 try:
@@ -210,16 +221,60 @@ class Robot:
             raise FrameNotFound(name, self.name, self.frame_names)
         return int(self.model.getFrameId(name))
 
+    # ---------------------------------------------------------------- checks
+    def check_joints(self, values: Any, method: str, kind: str = "angles", path: bool = False
+                     ) -> F64:
+        """``values`` as a float array of joint angles (or of configurations), or BadInput.
+
+        Costs about 1.5 µs on a valid float vector, so the public methods can afford
+        it; the IK's inner loop calls :meth:`q_into`, which does not check.
+
+        Args:
+            values: What the caller passed.
+            method: The public method it was passed to, for the message.
+            kind: ``"angles"``: joint angles (nv,) [rad]; ``"q"``: Pinocchio
+                configurations (nq,).
+            path: Also accept a path of them, shape (N, n).
+
+        Raises:
+            BadInput: not numbers, the wrong length or shape, or a NaN or infinite entry;
+                the message names the method, what was found and the length expected.
+        """
+        n = self.nv if kind == "angles" else self.nq
+        try:
+            a = np.asarray(values, dtype=float)
+        except (TypeError, ValueError):
+            raise self._bad_joints(method, kind, path, f"non-numeric {_short(values)}") from None
+        if a.shape[-1:] != (n,) or a.ndim > (2 if path else 1):
+            found = (f"{a.shape[0]} values" if a.ndim == 1 else
+                     f"the single number {plain(a)}" if a.ndim == 0 else f"shape {a.shape}")
+            raise self._bad_joints(method, kind, path, found)
+        if not np.isfinite(a).all():
+            raise self._bad_joints(method, kind, path, f"{_short(a)}, which is not finite")
+        return a
+
+    def _bad_joints(self, method: str, kind: str, path: bool, found: str) -> BadInput:
+        if kind == "angles":
+            what = (f"{self.nv} finite joint angles [rad] (nv={self.nv}, one per joint: "
+                    f"{', '.join(self.joint_names)})")
+        else:
+            what = f"a Pinocchio configuration of nq={self.nq} finite numbers"
+        if path:
+            what += f", or a path of them of shape (N, {self.nv if kind == 'angles' else self.nq})"
+        return BadInput(f"robot {self.name!r}: {method}({kind}): found {found}; expected {what}")
+
     # ---------------------------------------------------------------- conversions
     def q_of(self, angles: Sequence[float] | F64) -> F64:
         """Pinocchio configuration (nq,) of joint angles (nv,) [rad]."""
-        a = np.asarray(angles, dtype=float)
         q = np.zeros(self.nq)
-        self.q_into(a, q)
+        self.q_into(self.check_joints(angles, "q_of"), q)
         return q
 
     def q_into(self, angles: F64, q: F64) -> None:
-        """Write the configuration of ``angles`` into ``q`` (no new array for q)."""
+        """Write the configuration of ``angles`` (nv,) into ``q`` (nq,), with no new array.
+
+        Unchecked, for the IK's per-step use: the caller guarantees both lengths.
+        """
         q[self._lin_q] = angles[self._lin_a]
         if len(self._cs_a):
             a = angles[self._cs_a]
@@ -228,7 +283,7 @@ class Robot:
 
     def angles_of(self, q: Sequence[float] | F64) -> F64:
         """Joint angles (nv,) [rad] of a configuration; continuous joints in (-π, π]."""
-        q = np.asarray(q, dtype=float)
+        q = self.check_joints(q, "angles_of", kind="q")
         out = q[self._idx_q].copy()
         c = self._cos_sin
         out[c] = np.arctan2(q[self._idx_q[c] + 1], q[self._idx_q[c]])
@@ -236,27 +291,55 @@ class Robot:
 
     @staticmethod
     def unwrap(angles: F64, continuous: NDArray[np.bool_]) -> F64:
-        """Make a joint-angle path (N, nv) continuous across ±π on continuous joints."""
+        """Make a joint-angle path (N, nv) continuous across ±π on continuous joints.
+
+        Unchecked (a static method, it knows no nv): pass arrays of matching width.
+        """
         out = np.array(angles, dtype=float)
         out[:, continuous] = np.unwrap(out[:, continuous], axis=0)
         return out
 
     # ---------------------------------------------------------------- kinematics
     def placement(self, angles: Sequence[float] | F64, frame: str | None = None) -> Any:
-        """Pose of ``frame`` in the base frame (a ``pinocchio.SE3``)."""
+        """Pose of ``frame`` at joint angles (nv,) [rad], in the base frame (``pinocchio.SE3``).
+
+        Raises:
+            BadInput: ``angles`` are not nv finite numbers.
+        """
+        return self._placement(self.check_joints(angles, "placement"), frame)
+
+    def _placement(self, angles: F64, frame: str | None) -> Any:
         fid = self.frame_id(frame)
-        pin.framesForwardKinematics(self.model, self.data, self.q_of(angles))
+        q = np.zeros(self.nq)
+        self.q_into(angles, q)
+        pin.framesForwardKinematics(self.model, self.data, q)
         return self._base_inv * self.data.oMf[fid]
 
     def fk(self, angles: Sequence[float] | F64, frame: str | None = None) -> tuple[F64, F64]:
-        """Position [m] (3,) and quaternion (x, y, z, w) (4,) of ``frame`` in the base frame."""
-        T = self.placement(angles, frame)
+        """Position [m] (3,) and quaternion (x, y, z, w) (4,) of ``frame`` in the base frame.
+
+        Args:
+            angles: Joint angles (nv,) [rad].
+            frame: The frame (default: the tool frame).
+
+        Raises:
+            BadInput: ``angles`` are not nv finite numbers.
+            FrameNotFound: no such frame.
+        """
+        T = self._placement(self.check_joints(angles, "fk"), frame)
         return np.array(T.translation), np.array(pin.Quaternion(T.rotation).coeffs())
 
     def jacobian(self, angles: Sequence[float] | F64, frame: str | None = None) -> F64:
-        """Frame Jacobian (6, nv): linear [m/rad] then angular rows, base-frame axes."""
+        """Frame Jacobian (6, nv): linear [m/rad] then angular rows, base-frame axes.
+
+        Raises:
+            BadInput: ``angles`` are not nv finite numbers (joint angles [rad]).
+        """
+        a = self.check_joints(angles, "jacobian")
         fid = self.frame_id(frame)
-        J = pin.computeFrameJacobian(self.model, self.data, self.q_of(angles), fid,
+        q = np.zeros(self.nq)
+        self.q_into(a, q)
+        J = pin.computeFrameJacobian(self.model, self.data, q, fid,
                                      pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
         R = self._base_inv.rotation
         out: F64 = np.vstack((R @ J[:3], R @ J[3:]))
@@ -270,8 +353,11 @@ class Robot:
         """Distance [rad] of each joint angle to its nearer limit.
 
         Negative outside the limits, inf for continuous joints. Works on (nv,) or (N, nv).
+
+        Raises:
+            BadInput: not numbers, not nv wide, or not finite.
         """
-        a = np.asarray(angles, dtype=float)
+        a = self.check_joints(angles, "margins", path=True)
         with np.errstate(invalid="ignore"):
             out: F64 = np.minimum(a - self.lower, self.upper - a)
         return out
@@ -279,6 +365,12 @@ class Robot:
     def __repr__(self) -> str:
         return (f"Robot({self.name!r}, nq={self.nq}, nv={self.nv}, "
                 f"tool_frame={self.tool_frame!r})")
+
+
+def _short(value: Any, limit: int = 80) -> str:
+    """``value`` for a message, shortened: a joint vector can be long."""
+    text = plain(value)
+    return text if len(text) <= limit else f"{text[:limit - 3]}..."
 
 
 def _from_erd(name: str, config: RobotConfig | None = None) -> Robot:

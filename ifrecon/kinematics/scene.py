@@ -24,7 +24,13 @@ frame::
     [[obstacle]]
     type = "mesh"
     file = "shelf.stl"             # relative to the scene file
-    scale = [1.0, 1.0, 1.0]
+    scale = [1.0, 1.0, 1.0]        # optional, positive
+
+Every obstacle takes ``name``, ``type``, ``xyz`` and ``rpy``, plus the keys of its type shown
+above (box: ``size``; sphere: ``radius``; cylinder: ``radius``, ``length``; mesh: ``file``,
+``scale``); any other key is refused, as is a top-level key other than ``obstacle`` (or, in
+JSON, ``obstacles``). Sizes and radii are finite and positive [m]. A mesh file must exist and
+be readable by coal; that is checked when the scene is loaded.
 
 Clearance is the smallest distance [m] from the obstacles to the robot's **tool** (a capsule
 from the flange to the tool frame, radius ``tool_radius`` of the robot configuration) and to
@@ -40,17 +46,25 @@ import math
 import tomllib
 import warnings
 from dataclasses import dataclass
+from numbers import Real
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon.exceptions import BadInput
+from ifrecon.exceptions import BadInput, BadRobotConfig, plain
 from ifrecon.kinematics.robot import Robot, pin
 
 F64 = NDArray[np.float64]
 KINDS = ("box", "sphere", "cylinder", "mesh")
+COMMON_KEYS = ("name", "type", "xyz", "rpy")
+KIND_KEYS = {"box": ("size",), "sphere": ("radius",), "cylinder": ("radius", "length"),
+             "mesh": ("file", "scale")}
+"""Keys an obstacle of each type takes besides :data:`COMMON_KEYS`."""
+TOP_KEYS = ("obstacle", "obstacles")
+SIZES = {"box": 3, "sphere": 1, "cylinder": 2, "mesh": 3}
+"""Length of :attr:`Obstacle.size` for each type."""
 
 
 class BadScene(BadInput):
@@ -81,8 +95,28 @@ class Obstacle:
     rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
     file: str = ""
 
+    def __post_init__(self) -> None:
+        # Obstacles are also built in code (the simulator's tasks), not only by parse_scene:
+        # a bad one is refused here rather than by coal, or by a NaN clearance later.
+        where = f"obstacle {self.name!r}"
+        if self.kind not in KINDS:
+            raise BadInput(f"{where}: kind: found {plain(self.kind)}; expected one of "
+                           f"{', '.join(KINDS)}")
+        for field, n in (("size", SIZES[self.kind]), ("xyz", 3), ("rpy", 3)):
+            value = getattr(self, field)
+            if not _finite_numbers(value, n) or (field == "size" and min(value) <= 0):
+                want = "positive " if field == "size" else ""
+                raise BadInput(f"{where}: {field}: found {plain(value)}; expected {n} finite "
+                               f"{want}number{'s' if n > 1 else ''}")
+        if self.kind == "mesh" and not self.file:
+            raise BadInput(f"{where}: a mesh obstacle needs its file")
+
     def geometry(self) -> Any:
-        """The coal collision geometry."""
+        """The coal collision geometry.
+
+        Raises:
+            BadInput: a mesh file coal cannot read (missing, empty, not a mesh).
+        """
         import coal
 
         if self.kind == "box":
@@ -91,8 +125,10 @@ class Obstacle:
             return coal.Sphere(self.size[0])
         if self.kind == "cylinder":
             return coal.Cylinder(self.size[0], self.size[1])
-        loader = coal.MeshLoader()
-        return loader.load(self.file, np.array(self.size))
+        try:
+            return _load_mesh(self.file, self.size)
+        except BadInput as err:
+            raise BadInput(f"obstacle {self.name!r}: {err}") from None
 
     def placement(self) -> Any:
         """Pose in the base frame as a ``pinocchio.SE3``."""
@@ -107,63 +143,157 @@ class Scene:
     source: str = ""
 
 
-def _floats(path: str, where: str, value: Any, n: int | None = None) -> tuple[float, ...]:
+def _finite_numbers(value: Any, n: int) -> bool:
+    """True for a tuple, list or 1-D array of ``n`` finite numbers (bools excluded)."""
+    return isinstance(value, tuple | list | np.ndarray) and np.ndim(value) == 1 \
+        and len(value) == n and all(
+            isinstance(v, Real) and not isinstance(v, bool | np.bool_) and math.isfinite(v)
+            for v in value)
+
+
+def _floats(path: str, where: str, value: Any, n: int, positive: bool = False
+            ) -> tuple[float, ...]:
     vals = value if isinstance(value, list) else [value]
-    if (n is not None and len(vals) != n) or not all(
-            isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-            for v in vals):
-        want = f"{n} numbers" if n else "a number"
-        raise BadScene(path, f"{where}: found {value!r}; expected {want}")
+    if not _finite_numbers(vals, n) or (positive and min(vals) <= 0):
+        want = ("a number" if n == 1 else f"a list of {n} numbers") if not positive else \
+            ("a positive number [m]" if n == 1 else f"a list of {n} positive numbers")
+        raise BadScene(path, f"{where}: found {plain(value)}; expected {want} (finite)")
     return tuple(float(v) for v in vals)
 
 
+def _required(path: str, where: str, o: dict[str, Any], key: str) -> Any:
+    if key not in o:
+        raise BadScene(path, f"{where}: missing key {key!r}; a {o['type']} takes "
+                       f"{', '.join(KIND_KEYS[o['type']])}")
+    return o[key]
+
+
+def _load_mesh(file: str, scale: tuple[float, ...]) -> Any:
+    """The coal geometry of a mesh file, or BadInput naming the file and the problem."""
+    import coal
+
+    problem = _mesh_problem(file)
+    if problem is None:
+        try:
+            return coal.MeshLoader().load(file, np.array(scale))
+        except (ValueError, RuntimeError) as err:  # coal reports bad files as ValueError
+            problem = _coal_message(err)
+    raise BadInput(f"mesh file {file}: {problem}")
+
+
+def _mesh_problem(file: str) -> str | None:
+    """Why coal could not read ``file``, found without calling it; None if it may."""
+    mesh = Path(file)
+    if not mesh.exists():
+        return "not found"
+    if not mesh.is_file():
+        return "not a file"
+    try:
+        with mesh.open("rb") as f:
+            if not f.read(1):
+                return "the file is empty"
+    except OSError as err:
+        return f"cannot be read ({err.strerror or err})"
+    return None
+
+
+def _coal_message(err: Exception) -> str:
+    """The useful lines of a coal loader error, without its C++ file, function and hint."""
+    lines = [ln.strip() for ln in str(err).splitlines() if ln.strip()]
+    kept = [ln.removeprefix("message:").strip() for ln in lines
+            if not ln.startswith(("From file:", "in function:", "at line:", "Hint:"))]
+    kept = [ln for ln in kept if not ln.startswith("Could not load resource")]
+    return f"not a mesh coal can read ({'; '.join(kept) or 'no reason given'})"
+
+
 def parse_scene(data: dict[str, Any], path: str) -> Scene:
-    """Validate a scene document (format in the module docstring)."""
+    """Validate a scene document (format in the module docstring).
+
+    Mesh files resolve relative to the folder of ``path`` and are loaded once here, so that
+    a bad one is reported with the scene file that names it.
+
+    Raises:
+        BadScene: unknown keys, missing or non-numeric values, sizes that are not positive,
+            or a mesh file that is missing or unreadable; the message names the scene file,
+            the obstacle and the key.
+    """
+    if not isinstance(data, dict):
+        raise BadScene(path, f"found {type(data).__name__}; expected a table of obstacles")
+    unknown = sorted(set(data) - set(TOP_KEYS))
+    if unknown:
+        raise BadScene(path, f"unknown key {unknown[0]!r}; a scene holds only [[obstacle]] "
+                       "tables (key obstacle, or obstacles in JSON)")
+    if all(k in data for k in TOP_KEYS):
+        raise BadScene(path, "both 'obstacle' and 'obstacles'; give one list of obstacles")
     items = data.get("obstacle", data.get("obstacles"))
     if not isinstance(items, list):
-        raise BadScene(path, "expected a list of [[obstacle]] tables")
+        raise BadScene(path, f"found {plain(items)}; expected a list of [[obstacle]] tables")
     out = []
     for k, o in enumerate(items):
         where = f"obstacle {k}"
-        if not isinstance(o, dict) or o.get("type") not in KINDS:
-            raise BadScene(path, f"{where}: type must be one of {', '.join(KINDS)}")
+        if not isinstance(o, dict):
+            raise BadScene(path, f"{where}: found {plain(o)}; expected a table")
+        if o.get("type") not in KINDS:
+            raise BadScene(path, f"{where}: type: found {plain(o.get('type'))}; expected one "
+                           f"of {', '.join(KINDS)}")
         kind = o["type"]
-        name = str(o.get("name", f"{kind}{k}"))
+        name = o.get("name", f"{kind}{k}")
+        if not isinstance(name, str):
+            raise BadScene(path, f"{where}: name: found {plain(name)}; expected a string")
         where = f"obstacle {name!r}"
+        allowed = COMMON_KEYS + KIND_KEYS[kind]
+        extra = [key for key in o if key not in allowed]
+        if extra:
+            raise BadScene(path, f"{where}: unknown key {extra[0]!r} for a {kind}; allowed "
+                           f"keys: {', '.join(allowed)}")
         file = ""
         if kind == "box":
-            size = _floats(path, f"{where}.size", o.get("size"), 3)
+            size = _floats(path, f"{where}.size", _required(path, where, o, "size"), 3, True)
         elif kind == "sphere":
-            size = _floats(path, f"{where}.radius", o.get("radius"), 1)
+            size = _floats(path, f"{where}.radius", _required(path, where, o, "radius"), 1,
+                           True)
         elif kind == "cylinder":
-            size = (_floats(path, f"{where}.radius", o.get("radius"), 1)[0],
-                    _floats(path, f"{where}.length", o.get("length"), 1)[0])
+            size = (_floats(path, f"{where}.radius", _required(path, where, o, "radius"), 1,
+                            True)[0],
+                    _floats(path, f"{where}.length", _required(path, where, o, "length"), 1,
+                            True)[0])
         else:
-            mesh = Path(path).parent / str(o.get("file", ""))
-            if not mesh.is_file():
-                raise BadScene(path, f"{where}: mesh file {mesh} not found")
-            file = str(mesh)
-            size = _floats(path, f"{where}.scale", o.get("scale", [1.0, 1.0, 1.0]), 3)
-        if kind != "mesh" and min(size) <= 0:
-            raise BadScene(path, f"{where}: sizes must be positive [m]")
+            spec = _required(path, where, o, "file")
+            if not isinstance(spec, str) or not spec:
+                raise BadScene(path, f"{where}.file: found {plain(spec)}; expected the path of "
+                               "a mesh file, relative to the scene file")
+            file = str(Path(path).parent / spec)
+            size = _floats(path, f"{where}.scale", o.get("scale", [1.0, 1.0, 1.0]), 3, True)
         xyz = _floats(path, f"{where}.xyz", o.get("xyz", [0.0, 0.0, 0.0]), 3)
         rpy = _floats(path, f"{where}.rpy", o.get("rpy", [0.0, 0.0, 0.0]), 3)
+        if kind == "mesh":
+            # Loaded now rather than when the clearance model is built, so that the message
+            # names this scene file, and coal never sees a file that is not there.
+            try:
+                _load_mesh(file, size)
+            except BadInput as err:
+                raise BadScene(path, f"{where}: {err}") from None
         out.append(Obstacle(name, kind, size, xyz, rpy, file))  # type: ignore[arg-type]
     return Scene(tuple(out), path)
 
 
 def load_scene(path: str | Path | Scene) -> Scene:
-    """Read a scene from a ``.toml`` or ``.json`` file."""
+    """Read a scene from a ``.toml`` or ``.json`` file.
+
+    Raises:
+        BadScene: the file cannot be read or does not follow the format (module docstring).
+    """
     if isinstance(path, Scene):
         return path
+    if not isinstance(path, str | Path):
+        raise BadInput(f"scene: found {type(path).__name__} {plain(path)}; expected a Scene or "
+                       "the path of a scene file (.toml or .json)")
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")
         data = json.loads(text) if p.suffix.lower() == ".json" else tomllib.loads(text)
     except (OSError, UnicodeDecodeError, json.JSONDecodeError, tomllib.TOMLDecodeError) as err:
         raise BadScene(str(p), f"cannot read scene: {err}") from err
-    if not isinstance(data, dict):
-        raise BadScene(str(p), "expected a table of obstacles")
     return parse_scene(data, str(p))
 
 
@@ -198,11 +328,26 @@ class ClearanceModel:
         robot: The robot (its URDF's collision geometry, or visual where it has none).
         scene: The obstacles.
         frame: The tool frame (default: the robot's); the tool capsule spans flange → frame.
+
+    Raises:
+        BadInput: ``scene`` is not a :class:`Scene`.
+        BadRobotConfig: the robot's ``tool_radius`` is negative or not finite.
     """
 
     def __init__(self, robot: Robot, scene: Scene, frame: str | None = None) -> None:
         import coal
 
+        if not isinstance(scene, Scene):
+            raise BadInput(f"scene: found {type(scene).__name__}; expected a Scene "
+                           "(load_scene(path) reads one)")
+        radius = robot.config.tool_radius
+        # parse_config accepts any finite number, and a RobotConfig can be built in code; a
+        # negative capsule radius would make coal fail, or silently drop the tool.
+        if isinstance(radius, bool) or not isinstance(radius, int | float) \
+                or not math.isfinite(radius) or radius < 0:
+            raise BadRobotConfig(robot.config.path or robot.name,
+                                 f"tool_radius: found {plain(radius)}; expected a finite "
+                                 "radius ≥ 0 [m] (0: no tool capsule)")
         self.robot, self.scene = robot, scene
         self._coal = coal
         self._req = coal.DistanceRequest()
@@ -242,10 +387,18 @@ class ClearanceModel:
         return float(self._coal.distance(g1, T1, g2, T2, self._req, self._res))
 
     def at(self, angles: F64) -> tuple[float, str, str]:
-        """Smallest distance [m] at one configuration, the robot part and the obstacle."""
+        """Smallest distance [m] at joint angles (nv,) [rad], the robot part and the obstacle.
+
+        Raises:
+            BadInput: ``angles`` are not nv finite numbers.
+        """
+        return self._at(self.robot.check_joints(angles, "ClearanceModel.at"))
+
+    def _at(self, angles: F64) -> tuple[float, str, str]:
         r = self.robot
         model, data = r.model, self._data
-        q = r.q_of(angles)
+        q = np.zeros(r.nq)
+        r.q_into(angles, q)
         pin.framesForwardKinematics(model, data, q)
         best = (math.inf, "", "")
         parts: list[tuple[str, Any, Any]] = []
@@ -271,11 +424,19 @@ class ClearanceModel:
         return best
 
     def along(self, joints: F64) -> tuple[F64, list[tuple[str, str]]]:
-        """Clearance [m] at every row of a joint path (N, nv), and the closest pair per row."""
-        out = np.empty(len(joints))
+        """Clearance [m] at every row of a joint path (N, nv) [rad], and the closest pairs.
+
+        Raises:
+            BadInput: ``joints`` is not a path of nv finite joint angles per row.
+        """
+        path = self.robot.check_joints(joints, "ClearanceModel.along", path=True)
+        if path.ndim != 2:
+            raise BadInput(f"ClearanceModel.along(joints): found shape {path.shape}; expected "
+                           f"a path of joint angles [rad] of shape (N, {self.robot.nv})")
+        out = np.empty(len(path))
         pairs = []
-        for k, th in enumerate(joints):
-            d, part, obst = self.at(th)
+        for k, th in enumerate(path):  # checked once above, not per row
+            d, part, obst = self._at(th)
             out[k] = d
             pairs.append((part, obst))
         return out, pairs

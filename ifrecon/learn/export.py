@@ -9,44 +9,58 @@
   ``data/demo_<i>/actions``, attribute ``num_samples`` per demo, ``total`` and ``env_args``
   (JSON) on ``data``, and a ``mask/all`` list of demo names.
 
-Both are written to a temporary path and renamed into place.
+Both are written to a temporary path and renamed into place. An existing output is replaced
+only with ``overwrite=True`` and only when ifrecon wrote it (the folder's marker, the HDF5
+file's ``generator`` attribute); never onto an input (:func:`ifrecon.io.claim_output`).
 """
 
 from __future__ import annotations
 
 import json
-import shutil
-import tempfile
+from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ifrecon.exceptions import MissingDependency
+from ifrecon.io.atomic import atomic_directory, atomic_write
+from ifrecon.io.ownership import claim_output
 from ifrecon.learn.dataset import ACTION_NAMES, STATE_NAMES, Dataset
+from ifrecon.version import GENERATOR
 
 CODEBASE_VERSION = "v3.0"
 
 
-def _replace_dir(tmp: Path, out: Path) -> None:
-    if out.exists():
-        old = out.with_name(out.name + ".old")
-        out.rename(old)
-        tmp.rename(out)
-        shutil.rmtree(old)
-    else:
-        tmp.rename(out)
+def _sources(ds: Dataset) -> list[str]:
+    return [str(e.source) for e in ds.episodes if e.source and Path(str(e.source)).exists()]
 
 
-def to_lerobot(ds: Dataset, out: str | Path, robot_type: str = "") -> Path:
-    """Write a LeRobot v3-layout dataset folder (see the module docstring)."""
+def to_lerobot(ds: Dataset, out: str | Path, robot_type: str = "", *, overwrite: bool = False,
+               inputs: Iterable[str | Path] = ()) -> Path:
+    """Write a LeRobot v3-layout dataset folder (see the module docstring).
+
+    Args:
+        ds: The dataset.
+        out: The folder to write.
+        robot_type: LeRobot's ``robot_type``.
+        overwrite: Replace ``out`` if it is a folder ifrecon wrote.
+        inputs: Further inputs ``out`` must not be, hold or lie in (the episodes' source
+            files always count).
+    """
     try:
         import pyarrow as pa
         import pyarrow.parquet as pq
     except ImportError as err:
         raise MissingDependency("LeRobot export", "learn") from err
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    out = claim_output(out, inputs=[*_sources(ds), *inputs], folder=True, overwrite=overwrite,
+                       flag="overwrite=True")
+    with atomic_directory(out, "lerobot dataset") as tmp:
+        _write_lerobot(ds, tmp, robot_type, pa, pq)
+    return out
+
+
+def _write_lerobot(ds: Dataset, tmp: Path, robot_type: str, pa: Any, pq: Any) -> None:
     n = len(ds.states)
     frame_index = np.zeros(n, dtype=np.int64)
     timestamps = np.zeros(n)
@@ -108,27 +122,34 @@ def to_lerobot(ds: Dataset, out: str | Path, robot_type: str = "") -> Path:
             "index": feature("int64", None),
             "task_index": feature("int64", None),
         },
-        "ifrecon": {"lift": ds.lift, "horizon": ds.horizon,
+        "ifrecon": {"generator": GENERATOR, "lift": ds.lift, "horizon": ds.horizon,
                     "state": "tool position [m] (base frame), rotation vector [rad] from the "
                     "episode's first orientation, gripper command, phase",
                     "action": f"pose change [m, rad] to the sample {ds.horizon} ahead and "
                     "the gripper command there"},
     }
     (tmp / "meta" / "info.json").write_text(json.dumps(info, indent=2), encoding="utf-8")
-    _replace_dir(tmp, out)
-    return out
 
 
-def to_robomimic(ds: Dataset, out: str | Path, env_name: str = "ifrecon") -> Path:
-    """Write a robomimic-style HDF5 file (see the module docstring)."""
+def to_robomimic(ds: Dataset, out: str | Path, env_name: str = "ifrecon", *,
+                 overwrite: bool = False, inputs: Iterable[str | Path] = ()) -> Path:
+    """Write a robomimic-style HDF5 file (see the module docstring).
+
+    Args:
+        ds: The dataset.
+        out: The file to write.
+        env_name: robomimic's ``env_name``.
+        overwrite: Replace ``out`` if it is a file ifrecon wrote.
+        inputs: Further inputs ``out`` must not be (the episodes' sources always count).
+    """
     try:
         import h5py
     except ImportError as err:
         raise MissingDependency("robomimic export", "learn") from err
-    from ifrecon.io.atomic import atomic_write
-
-    out = Path(out)
+    out = claim_output(out, inputs=[*_sources(ds), *inputs], overwrite=overwrite,
+                       flag="overwrite=True", kind=".hdf5")
     with atomic_write(out, "wb") as handle, h5py.File(handle, "w") as f:
+        f.attrs["generator"] = GENERATOR
         data = f.create_group("data")
         names = []
         for k in range(len(ds.episodes)):

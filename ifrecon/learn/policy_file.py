@@ -21,12 +21,20 @@ FORMAT, VERSION = "ifrecon-policy", 1
 _ARRAYS = ("mean_s", "std_s", "mean_a", "std_a", "low", "high")
 
 
-def save_policy(policy: Policy, path: str | Path) -> Path:
-    """Write ``policy`` to ``path`` (atomically); returns the path."""
+def save_policy(policy: Policy, path: str | Path, *, overwrite: bool = False) -> Path:
+    """Write ``policy`` to ``path`` (atomically); returns the path.
+
+    An existing ``path`` is replaced only with ``overwrite=True`` and only when it is a
+    policy file ifrecon wrote.
+    """
+    from ifrecon.io.ownership import claim_output
+    from ifrecon.version import GENERATOR
+
+    claim_output(path, overwrite=overwrite, flag="overwrite=True", kind=".pt")
     torch = _torch()
     linear = [m for m in policy.model if isinstance(m, torch.nn.Linear)]
     payload: dict[str, Any] = {
-        "format": FORMAT, "version": VERSION,
+        "format": FORMAT, "version": VERSION, "generator": GENERATOR,
         "layers": [linear[0].in_features] + [m.out_features for m in linear],
         "state_dict": policy.model.state_dict(),
         "losses": list(policy.losses), "episode_length": float(policy.episode_length),

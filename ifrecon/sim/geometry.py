@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from ifrecon.exceptions import BadInput, BadParameter, plain
 from ifrecon.kinematics.robot import Robot, pin
 from ifrecon.kinematics.scene import Obstacle
 
@@ -17,12 +18,21 @@ class TaskFrame:
     The task frame's origin is on the table (z = 0 of the base frame) below the robot's home
     tool position; its x axis points horizontally from the base toward that position, z is up.
     So one task description fits any arm whose home pose is over the table in front of it.
+
+    Raises:
+        BadInput: the robot's home tool position is (within 1 mm) straight above its base,
+            which leaves the task frame's x axis undefined.
     """
 
     def __init__(self, robot: Robot) -> None:
         p, q = robot.fk(robot.home)
         x = np.array([p[0], p[1], 0.0])
-        x /= np.linalg.norm(x)
+        reach = float(np.linalg.norm(x))
+        if reach < 1e-3:  # the robot's configuration, not a bug: its home points straight up
+            raise BadInput(f"robot {robot.name!r}: home tool position {plain(p)} m is straight "
+                           "above the base; a task frame needs the home tool out over the "
+                           "table (horizontal distance ≥ 1 mm)")
+        x /= reach
         z = np.array([0.0, 0.0, 1.0])
         self.R = np.column_stack((x, np.cross(z, x), z))
         self.origin = np.array([p[0], p[1], 0.0])
@@ -56,7 +66,20 @@ def point_clearance(obstacles: list[Obstacle], points: F64) -> F64:
     """Distance [m] from each point (N, 3) to the nearest obstacle (negative inside).
 
     Exact for boxes, spheres and cylinders; meshes are not supported here.
+
+    Raises:
+        BadParameter: ``points`` is not (N, 3) finite numbers.
+        BadInput: a mesh obstacle (the simulator's tasks hold primitives only; a mesh comes
+            from a caller's own task).
     """
+    try:
+        pts = np.asarray(points, dtype=float)
+    except (TypeError, ValueError):
+        raise BadParameter("points", points, "an (N, 3) array of positions [m]") from None
+    if pts.ndim != 2 or pts.shape[1] != 3 or not np.isfinite(pts).all():
+        raise BadParameter("points", pts if pts.size <= 12 else f"array of shape {pts.shape}",
+                           "an (N, 3) array of finite positions [m]")
+    points = pts
     best = np.full(len(points), np.inf)
     for o in obstacles:
         R = pin.rpy.rpyToMatrix(*o.rpy)
@@ -72,6 +95,10 @@ def point_clearance(obstacles: list[Obstacle], points: F64) -> F64:
                                  np.abs(local[:, 2]) - 0.5 * h))
             d = np.linalg.norm(np.maximum(q, 0.0), axis=1) + np.minimum(q.max(axis=1), 0.0)
         else:
-            raise ValueError(f"point_clearance does not handle {o.kind} obstacles")
+            # Obstacle refuses unknown kinds, so only a mesh gets here: a valid obstacle that
+            # this closed-form distance cannot handle, named so the caller can replace it.
+            raise BadInput(f"obstacle {o.name!r}: point_clearance handles box, sphere and "
+                           f"cylinder obstacles; found a {o.kind} (use "
+                           "ifrecon.kinematics.scene.ClearanceModel for meshes)")
         best = np.minimum(best, d)
     return best

@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from ifrecon.demonstration import Demonstration
 from ifrecon.exceptions import BadInput, MissingDependency
 from ifrecon.reconstruction import Reconstruction
+from ifrecon.trajectory import PoseTrajectory
 
 F64 = NDArray[np.float64]
 COLOURS = {"raw": 0x000000, "smoothed": 0x2ca02c, "reconstructed": 0xd62ad6,
@@ -65,10 +66,18 @@ class View:
         out: str = self.window.html(title)
         return out
 
-    def save_html(self, path: str | Path, title: str = "ifrecon") -> Path:
-        """Write the page atomically."""
-        from ifrecon.io.atomic import atomic_write
+    def save_html(self, path: str | Path, title: str = "ifrecon", *, overwrite: bool = False,
+                  inputs: tuple[str | Path, ...] = ()) -> Path:
+        """Write the page atomically.
 
+        An existing ``path`` is replaced only with ``overwrite=True`` and only when it is a
+        page ifrecon wrote; never an input.
+        """
+        from ifrecon.io.atomic import atomic_write
+        from ifrecon.io.ownership import claim_output
+
+        claim_output(path, inputs=inputs, overwrite=overwrite, flag="overwrite=True",
+                     kind=".html")
         with atomic_write(path) as f:
             f.write(self.html(title))
         return Path(path)
@@ -143,7 +152,8 @@ def _line(vis: Any, name: str, points: F64, colour: int, g: Any) -> None:
                g.LineBasicMaterial(color=colour, linewidth=2)))
 
 
-def _joints_for(demo: Demonstration, robot: Any, frame: str | None) -> tuple[F64, Any]:
+def _joints_for(demo: Demonstration | PoseTrajectory, robot: Any, frame: str | None
+                ) -> tuple[F64, Any]:
     from ifrecon.kinematics.feasibility import check_feasibility
 
     report = check_feasibility(demo, robot, frame=frame)
@@ -151,13 +161,14 @@ def _joints_for(demo: Demonstration, robot: Any, frame: str | None) -> tuple[F64
 
 
 def show(obj: Demonstration | Reconstruction | Any, robot: Any, *,
-         compare: Demonstration | None = None, scene: Any = None, frame: str | None = None,
+         compare: Demonstration | PoseTrajectory | None = None, scene: Any = None,
+         frame: str | None = None,
          smoothed: bool = True, serve: bool = False,
          boundaries: list[tuple[int, tuple[str, ...]]] | None = None) -> View:
     """Build (and optionally serve) the view of ``obj`` on ``robot``.
 
     Args:
-        obj: A :class:`Demonstration` (its joints, or tracked ones), a
+        obj: A :class:`Demonstration` or any pose trajectory (its joints, or tracked ones), a
             :class:`Reconstruction` (the lifted demo, and its raw demo as the ghost) or a
             :class:`~ifrecon.kinematics.feasibility.FeasibilityReport` together with
             ``compare`` holding its demonstration.
@@ -180,6 +191,8 @@ def show(obj: Demonstration | Reconstruction | Any, robot: Any, *,
     arm = load_robot(robot)
     boundaries = list(boundaries or [])
     report = None
+    lifted: Demonstration | PoseTrajectory
+    raw: Demonstration | PoseTrajectory | None
     if isinstance(obj, Reconstruction):
         lifted, raw = obj.demo, obj.raw
         boundaries = [(b.sample, b.reasons) for b in obj.boundaries]
@@ -188,7 +201,7 @@ def show(obj: Demonstration | Reconstruction | Any, robot: Any, *,
         if compare is None:
             raise BadInput("showing a FeasibilityReport needs its demonstration as compare=")
         lifted, raw, report = compare, None, obj
-    elif isinstance(obj, Demonstration):
+    elif isinstance(obj, Demonstration | PoseTrajectory):
         lifted, raw = obj, compare
     else:
         raise BadInput(f"cannot show a {type(obj).__name__}; give a Demonstration, a "
@@ -230,7 +243,7 @@ def show(obj: Demonstration | Reconstruction | Any, robot: Any, *,
         ghost = _arm(vis, arm, "ghost", COLOURS["ghost"], 0.3, g)
         clips.append((ghost, _pose_matrices(arm, ghost, raw_joints), raw.time))
         _line(vis, "raw", raw.position, COLOURS["raw"], g)
-        if smoothed and len(raw) > 30:
+        if smoothed and isinstance(raw, Demonstration) and len(raw) > 30:
             _line(vis, "smoothed", butterworth(raw).position, COLOURS["smoothed"], g)
     _line(vis, "reconstructed" if raw is not None else "demonstration", lifted.position,
           COLOURS["reconstructed"] if raw is not None else COLOURS["raw"], g)

@@ -7,14 +7,18 @@ sent makes the export work with no server at all, and lets a live view forward t
 from __future__ import annotations
 
 import base64
+import html
+import json
 import os
 from typing import Any
 
 import umsgpack
 
+from ifrecon.version import GENERATOR
+
 HTML = """<!DOCTYPE html>
 <html>
-<head><meta charset="utf-8"><title>{title}</title>
+<head><meta charset="utf-8"><meta name="generator" content="{generator}"><title>{title}</title>
 <style>body {{ margin: 0; }} #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
 </style></head>
 <body>
@@ -28,7 +32,7 @@ var commands = [{commands}];
     const buffer = await (await fetch("data:application/octet-binary;base64," + c)).arrayBuffer();
     viewer.handle_command_bytearray(new Uint8Array(buffer));
   }}
-  document.title = "{title} (ready)";
+  document.title = {title_js} + " (ready)";
 }})();
 </script>
 </body>
@@ -60,4 +64,7 @@ class RecordingWindow:
         with open(viewer, encoding="utf-8") as f:
             mainjs = f.read()
         cmds = ",".join(f'"{base64.b64encode(c).decode()}"' for c in self.commands)
-        return HTML.format(title=title, mainjs=mainjs, commands=cmds)
+        # The title names a user's file: escaped for HTML, and as a JSON string for the script.
+        title_js = json.dumps(title).replace("<", "\\u003c")
+        return HTML.format(title=html.escape(title), title_js=title_js, mainjs=mainjs,
+                           commands=cmds, generator=GENERATOR)

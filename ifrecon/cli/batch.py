@@ -1,0 +1,116 @@
+"""A batch of input files that survives bad ones: each is tried, failures are collected.
+
+A bad file (a :class:`~ifrecon.exceptions.BadInput`) is reported with its message and the
+batch goes on; so does an internal error in one file. At the end the commands print a summary
+and exit 2 if any file was bad (1 if only internal errors happened); ``--fail-fast`` stops at
+the first instead.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TypeVar
+
+from ifrecon.cli.common import progress
+from ifrecon.exceptions import BadInput
+
+EXIT_INTERNAL, EXIT_BAD_INPUT = 1, 2
+T = TypeVar("T")
+
+
+@dataclass(frozen=True)
+class FileFailure:
+    """One input that could not be processed.
+
+    Attributes:
+        input: The file.
+        message: What was wrong (names the field, row and line where known).
+        internal: True for an error of ifrecon's, not of the file.
+    """
+
+    input: str
+    message: str
+    internal: bool = False
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        return {"input": self.input, "error": self.message,
+                "kind": "internal" if self.internal else "bad-input"}
+
+
+@dataclass
+class Batch:
+    """The files of one command, tried one by one.
+
+    Attributes:
+        files: The input files.
+        label: Progress-bar label.
+        fail_fast: Re-raise the first failure instead of collecting it.
+        debug: Re-raise internal errors (``--debug`` wants their traceback).
+        failures: What failed so far.
+    """
+
+    files: list[Path]
+    label: str
+    fail_fast: bool = False
+    debug: bool = False
+    failures: list[FileFailure] = field(default_factory=list)
+
+    def __iter__(self) -> Iterator[Path]:
+        """The files, with a progress bar on a terminal."""
+        return progress(self.files, self.label)
+
+    @contextlib.contextmanager
+    def each(self, path: Path) -> Iterator[None]:
+        """Run one file's work; a failure is recorded (or re-raised with ``fail_fast``)."""
+        try:
+            yield
+        except BadInput as err:
+            if self.fail_fast or len(self.files) == 1:
+                raise
+            self.failures.append(FileFailure(str(path), str(err)))
+        except Exception as err:
+            if self.fail_fast or self.debug or len(self.files) == 1:
+                raise
+            self.failures.append(FileFailure(str(path), f"{type(err).__name__}: {err}",
+                                             internal=True))
+
+    def collect(self, fn: Callable[[Path], T]) -> list[T]:
+        """``fn`` of every file that does not fail (e.g. loading them all)."""
+        out: list[T] = []
+        for path in self:
+            with self.each(path):
+                out.append(fn(path))
+        return out
+
+    @property
+    def failed(self) -> set[str]:
+        """The inputs that failed."""
+        return {f.input for f in self.failures}
+
+    def report(self) -> None:
+        """Print the failures and a one-line summary to stderr (nothing when all went well)."""
+        if not self.failures:
+            return
+        for f in self.failures:
+            kind = "internal error" if f.internal else "error"
+            print(f"ifrecon: {kind}: {f.message}" if f.message.startswith(f.input)
+                  else f"ifrecon: {kind}: {f.input}: {f.message}", file=sys.stderr)
+        bad = sum(not f.internal for f in self.failures)
+        internal = len(self.failures) - bad
+        parts = [f"{bad} bad"] if bad else []
+        parts += [f"{internal} internal error(s) (rerun with --debug)"] if internal else []
+        print(f"ifrecon: {self.label}: {len(self.files) - len(self.failures)} of "
+              f"{len(self.files)} files done; {', '.join(parts)}", file=sys.stderr)
+
+    def status(self, ok: int = 0) -> int:
+        """Exit status: 2 if any file was bad, else 1 after internal errors, else ``ok``."""
+        if any(not f.internal for f in self.failures):
+            return EXIT_BAD_INPUT
+        if self.failures:
+            return EXIT_INTERNAL
+        return ok
