@@ -108,11 +108,6 @@ def main() -> None:
     print(f"{'active-set':10s} {a:9.1f} {'-':>9s} {'-':>7s} "
           f"{1e6 * statistics.median(ours_e):11.4f} / {1e6 * max(ours_e):7.4f}"
           "   (ifrecon's exact solver; pink has none)")
-    if "quadprog" in args.solvers.split(","):
-        direct = DifferentialIK(robot, solver="quadprog").qp.direct  # type: ignore[attr-defined]
-        how = ("its Goldfarb-Idnani routine, called from compiled code" if direct
-               else "quadprog.solve_qp (this quadprog release's routine is not known here)")
-        print(f"quadprog - ours: {how}; pink: qpsolvers, then quadprog.solve_qp")
 
 
 if __name__ == "__main__":

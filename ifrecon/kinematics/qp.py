@@ -3,9 +3,9 @@
 ``osqp`` (default) uses OSQP's own API: the solver is set up once, then each step only
 updates H's values, g and the bounds, and starts warm from the previous solution.
 ``daqp`` and ``proxqp`` are called through their own APIs too (proxqp set up once and
-warm-started), quadprog's routine from compiled code (:mod:`~ifrecon.kinematics.quadprog_qp`);
+warm-started), ``quadprog`` through its public ``solve_qp`` with the bound rows built once;
 ``active-set`` is ifrecon's exact compiled solver, and any other name is a qpsolvers backend
-called through ``qpsolvers.solve_qp``.
+called through ``qpsolvers.solve_qp``. Every backend goes through its package's public API.
 """
 
 from __future__ import annotations
@@ -16,7 +16,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ifrecon.exceptions import BadParameter, MissingDependency
-from ifrecon.kinematics.quadprog_qp import QuadprogBoxQP
 from ifrecon.kinematics.step_kernels import SOLVED, box_qp
 
 F64 = NDArray[np.float64]
@@ -86,6 +85,35 @@ class DaqpBoxQP:
         return np.asarray(x, dtype=float) if flag in (1, 2) else None
 
 
+class QuadprogBoxQP:
+    """quadprog (Goldfarb–Idnani) through its public ``solve_qp``.
+
+    quadprog takes only inequality rows Cᵀx ≥ b, so the box becomes the 2n rows [I, −I] with
+    b = [lo, −hi]; C is built once.
+    """
+
+    name = "quadprog"
+
+    def __init__(self, n: int) -> None:
+        try:
+            import quadprog
+        except ImportError as err:
+            raise MissingDependency("the quadprog IK solver", "solvers") from err
+        self._solve = quadprog.solve_qp
+        self._C = np.hstack([np.eye(n), -np.eye(n)])
+        self._b = np.zeros(2 * n)
+
+    def solve(self, H: F64, g: F64, lo: F64, hi: F64) -> F64 | None:
+        """Solve; None when H is not positive definite or the bounds are inconsistent."""
+        n = len(g)
+        self._b[:n], self._b[n:] = lo, -hi
+        try:
+            x = self._solve(H, -g, self._C, self._b, 0)[0]
+        except ValueError:  # "matrix G is not positive definite" / "constraints inconsistent"
+            return None
+        return np.asarray(x, dtype=float)
+
+
 class ProxqpBoxQP:
     """ProxQP (proxsuite, dense) set up once with box constraints, warm-started each step."""
 
@@ -112,7 +140,9 @@ class ProxqpBoxQP:
 
         The answer is a view of the solver's result (its next warm start): read, don't write.
         """
-        self._update(H=H, g=g, l_box=lo, u_box=hi, update_preconditioner=False)
+        # The preconditioner must follow H: kept from the first problem, proxqp reported
+        # "solved" for answers 0.09 off the exact minimiser (tests/test_qp.py).
+        self._update(H=H, g=g, l_box=lo, u_box=hi, update_preconditioner=True)
         self._solve()
         if self._info.status != self._ok:
             return None
