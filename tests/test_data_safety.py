@@ -334,15 +334,14 @@ def test_output_under_an_unwritable_place_is_exit_2(tmp_path, capsys):
 def test_a_closed_pipe_ends_quietly(tmp_path):
     src = tmp_path / "x.csv"
     save(simple_demo(300), src)
-    proc = subprocess.Popen([sys.executable, "-c", "from ifrecon.cli import entry_point; "
-                             "entry_point()", "metrics", str(src)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    assert proc.stdout is not None and proc.stderr is not None
-    proc.stdout.readline()
-    proc.stdout.close()
-    err = proc.stderr.read().decode()
-    assert proc.wait(timeout=60) == 141
-    assert err == ""
+    read, write = os.pipe()
+    os.close(read)  # the reader is gone before the first line is written (``| head -0``)
+    r = subprocess.run([sys.executable, "-c", "from ifrecon.cli import entry_point; "
+                        "entry_point()", "metrics", str(src)],
+                       stdout=write, stderr=subprocess.PIPE, timeout=60, check=False)
+    os.close(write)
+    assert r.returncode == 141
+    assert r.stderr == b""
 
 
 def test_messages_print_plain_numbers(tmp_path, capsys):
@@ -544,7 +543,7 @@ def _commands(src: Path, folder: Path, out: Path) -> list[list[str]]:
         ["train", str(folder), "--out", str(out), "--epochs", "1"],
         ["simulate", "--task", "pour", "--interface", "joystick", "-n", "1", "--out", str(out)],
         ["demo", "--tasks", "pour", "--out", str(out)],
-        ["evaluate", "--tasks", "pour", "--json", str(out)],
+        ["evaluate", "--tasks", "pour", "-o", str(out)],
     ]
 
 

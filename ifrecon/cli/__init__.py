@@ -1,3 +1,4 @@
+# PYTHON_ARGCOMPLETE_OK
 """The ``ifrecon`` command line: one module per command, no library logic here.
 
 Exit status: 0 success, 2 bad input (the message names the file, field and row), 1 internal
@@ -29,6 +30,7 @@ from ifrecon.cli import (
     train,
     view,
 )
+from ifrecon.cli.common import set_quiet
 from ifrecon.exceptions import BadInput
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT = 0, 1, 2
@@ -48,27 +50,75 @@ def _show_warning(message: Warning | str, category: type[Warning], filename: str
     """Warnings read as the command's own notes, not as Python source locations."""
     print(f"ifrecon: warning: {message}", file=sys.stderr)
 
+
 COMMANDS = (reconstruct, metrics, check, simulate, view, export, demo, train, evaluate)
+
+
+class _Commands:
+    """The sub-command registry: every command gets the shared options and help layout."""
+
+    def __init__(self, sub: Any, shared: argparse.ArgumentParser) -> None:
+        self._sub, self._shared = sub, shared
+        self.parsers: dict[str, argparse.ArgumentParser] = {}
+
+    def add_parser(self, name: str, **kwargs: Any) -> argparse.ArgumentParser:
+        parser: argparse.ArgumentParser = self._sub.add_parser(
+            name, parents=[self._shared], formatter_class=HelpFormatter, **kwargs)
+        self.parsers[name] = parser
+        return parser
+
+
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows each option's default, except where there is none to show."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        nothing = action.default is None or action.default is False \
+            or action.default == argparse.SUPPRESS
+        if nothing or not action.option_strings:
+            return action.help
+        return super()._get_help_string(action)
+
+
+def _shared_options(top: bool) -> argparse.ArgumentParser:
+    """``--debug`` and ``--quiet``, accepted before and after the command's name."""
+    shared = argparse.ArgumentParser(add_help=False)
+    default = False if top else argparse.SUPPRESS  # the command's copy never overrides
+    shared.add_argument("--debug", action="store_true", default=default,
+                        help="show tracebacks of errors")
+    shared.add_argument("-q", "--quiet", action="store_true", default=default,
+                        help="no progress bars or notes on stderr; results and errors only")
+    return shared
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every sub-command."""
+    return _build()[0]
+
+
+def command_parsers() -> dict[str, argparse.ArgumentParser]:
+    """Each sub-command's own parser, by name (for its help and tests)."""
+    return _build()[1]
+
+
+def _build() -> tuple[argparse.ArgumentParser, dict[str, argparse.ArgumentParser]]:
     parser = argparse.ArgumentParser(
-        prog="ifrecon",
+        prog="ifrecon", parents=[_shared_options(top=True)], formatter_class=HelpFormatter,
         description="Interface-aware reconstruction of assistive-robot demonstrations.",
     )
     parser.add_argument("--version", action="version", version=f"ifrecon {__version__}")
-    parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    commands = _Commands(sub, _shared_options(top=False))
     for command in COMMANDS:
-        command.add_parser(sub)
-    return parser
+        command.add_parser(commands)
+    return parser, commands.parsers
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
     parser = build_parser()
+    _complete(parser)
     args = parser.parse_args(argv)
+    set_quiet(args.quiet)
     previous = signal.signal(signal.SIGTERM, _on_sigterm)
     shown = warnings.showwarning
     warnings.showwarning = _show_warning
@@ -102,6 +152,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         warnings.showwarning = shown
         signal.signal(signal.SIGTERM, previous)
+
+
+def _complete(parser: argparse.ArgumentParser) -> None:
+    """Shell completion through argcomplete, when the shell asks for it (and it is installed).
+
+    Enable it once with ``eval "$(register-python-argcomplete ifrecon)"`` (bash, zsh).
+    """
+    if "_ARGCOMPLETE" not in os.environ:
+        return
+    try:
+        import argcomplete
+    except ImportError:
+        return
+    argcomplete.autocomplete(parser)
 
 
 def entry_point() -> None:

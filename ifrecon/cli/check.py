@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from ifrecon.cli.batch import Batch
-from ifrecon.cli.common import add_fail_fast_arg, add_force_arg, claim, input_files
+from ifrecon.cli.common import add_fail_fast_arg, add_force_arg, add_json_arg, claim, input_files
 from ifrecon.exceptions import BadInput
 from ifrecon.io import file_format, load_trajectory, save
 from ifrecon.io.atomic import atomic_directory
@@ -37,10 +37,10 @@ def add_parser(sub: Any) -> None:
                    "their gripper and mode columns in --write-joints: a check needs poses only)")
     p.add_argument("--solver", default="osqp",
                    help="QP backend: osqp (default) or a qpsolvers name (daqp, proxqp, quadprog)")
-    p.add_argument("--write-joints", metavar="OUT",
+    p.add_argument("--write-joints", "-o", "--output", dest="write_joints", metavar="OUT",
                    help="write each demonstration with its tracked joints (a file for one "
                    "input, else a directory)")
-    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    add_json_arg(p, "the reports")
     add_force_arg(p)
     add_fail_fast_arg(p)
     p.set_defaults(run=run)

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import TypeVar
 
@@ -51,6 +52,47 @@ def add_fail_fast_arg(parser: argparse.ArgumentParser) -> None:
                         "report the bad ones at the end, exit 2)")
 
 
+def add_output_arg(parser: argparse.ArgumentParser, help: str, *, required: bool = True,
+                   default: str | None = None, dest: str = "output", metavar: str = "OUT"
+                   ) -> None:
+    """``-o/--output`` (``--out`` too), the one spelling of every command's output."""
+    parser.add_argument("-o", "--output", "--out", dest=dest, metavar=metavar, help=help,
+                        required=required and default is None, default=default)
+
+
+def add_json_arg(parser: argparse.ArgumentParser, what: str = "the results") -> None:
+    """``--json``: print the results as JSON on stdout instead of text."""
+    parser.add_argument("--json", action="store_true",
+                        help=f"print {what} as JSON on stdout instead of tables")
+
+
+_quiet = False
+
+
+def set_quiet(quiet: bool) -> None:
+    """``--quiet``: no progress bars and no notes (results and errors still print)."""
+    global _quiet
+    _quiet = quiet
+
+
+def note(message: str) -> None:
+    """A note for the person at the terminal, on stderr (not with ``--quiet``)."""
+    if not _quiet:
+        print(message, file=sys.stderr)
+
+
+@contextlib.contextmanager
+def progress_bar(total: int, label: str, unit: str) -> Iterator[Callable[[int], None]]:
+    """A progress bar on stderr (a terminal, not ``--quiet``); yields its ``update``."""
+    if _quiet or total < 2 or not sys.stderr.isatty():
+        yield lambda n: None
+        return
+    from tqdm import tqdm
+
+    with tqdm(total=total, desc=label, unit=unit, file=sys.stderr) as bar:
+        yield bar.update
+
+
 def input_files(paths: Iterable[str]) -> list[Path]:
     """Expand file and directory arguments into demonstration files."""
     return [f for p in paths for f in demo_files(p)]
@@ -73,7 +115,7 @@ def claim(out: str | Path, args: argparse.Namespace, inputs: Iterable[str | None
 
 def progress(items: list[T], label: str) -> Iterator[T]:
     """Iterate with a progress bar on stderr when there are several items and a terminal."""
-    if len(items) < 2 or not sys.stderr.isatty():
+    if _quiet or len(items) < 2 or not sys.stderr.isatty():
         yield from items
         return
     from tqdm import tqdm

@@ -7,6 +7,8 @@ import sys
 import time
 from typing import Any
 
+from ifrecon.cli.common import add_json_arg, add_output_arg, note, progress_bar
+
 DEFAULT_OUT = "demo-results"
 
 
@@ -20,17 +22,19 @@ def add_parser(sub: Any) -> None:
         "print Tables 1-3 and the feasibility table beside the paper's numbers. Writes CSV, "
         "JSON and PNG figures into --out.",
     )
-    p.add_argument("--robot", default="xarm7", metavar="xarm7|jaco2|NAME|FILE.toml")
+    p.add_argument("--robot", default="xarm7", metavar="xarm7|jaco2|NAME|FILE.toml",
+                   help="the arm the demonstrations are simulated and checked on")
     p.add_argument("--tasks", nargs="+", metavar="TASK",
                    help="a subset of: pick-and-place pour peg-in-hole stir cut-food brush-hair")
-    p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
-                   help=f"folder for results, demos and figures (default {DEFAULT_OUT})")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    add_output_arg(p, "folder for results, demos and figures", default=DEFAULT_OUT,
+                   metavar="DIR")
+    p.add_argument("--seed", type=int, default=0, help="random seed")
     p.add_argument("--successes", type=int, default=5,
-                   help="successful demonstrations per task and interface (default 5)")
+                   help="successful demonstrations per task and interface")
     p.add_argument("--workers", type=int, default=None,
                    help="processes (default: one per core)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    add_json_arg(p, "the results")
     p.add_argument("--force", action="store_true",
                    help="replace --out when it is a folder an earlier ifrecon run wrote")
     p.set_defaults(run=run)
@@ -49,22 +53,15 @@ def run(args: argparse.Namespace) -> int:
 
     robot = load_robot(args.robot)
     tasks = [task(t).name for t in (args.tasks or TASK_ORDER)]
-    final = claim(args.out, args, [args.robot], folder=True)
+    final = claim(args.output, args, [args.robot], folder=True)
     jobs = len(tasks) * len(INTERFACES)
     t0 = time.perf_counter()
-    bar = None
-    if sys.stderr.isatty():
-        from tqdm import tqdm
-
-        bar = tqdm(total=jobs, desc="simulate + reconstruct + check", unit="pair",
-                   file=sys.stderr)
-    else:
-        print(f"simulating {jobs} task/interface pairs on {robot.name} ...", file=sys.stderr)
+    if not sys.stderr.isatty():
+        note(f"simulating {jobs} task/interface pairs on {robot.name} ...")
     with atomic_directory(final, "ifrecon demo results") as stage:
-        results = run_all(robot.name, tasks, args.seed, str(stage), args.workers,
-                          bar.update if bar else None, args.successes)
-        if bar:
-            bar.close()
+        with progress_bar(jobs, "simulate + reconstruct + check", "pair") as step:
+            results = run_all(robot.name, tasks, args.seed, str(stage), args.workers, step,
+                              args.successes)
         text, data = report(results, robot.name)
         data["seconds"] = time.perf_counter() - t0
         written = write_results(str(stage), data, results)
@@ -72,8 +69,13 @@ def run(args: argparse.Namespace) -> int:
             from ifrecon.sim.figures import write_figures
 
             written += write_figures(results, str(stage))
+    shown = [str(final / Path(p).relative_to(stage)) for p in written]
+    if args.json:
+        import json
+
+        print(json.dumps(data | {"output": str(final), "files": shown}, indent=2, default=str))
+        return 0
     print(text)
-    shown = ", ".join(str(final / Path(p).relative_to(stage)) for p in written)
-    print(f"wrote {shown} and the demonstrations under {final / 'demos'} "
+    print(f"wrote {', '.join(shown)} and the demonstrations under {final / 'demos'} "
           f"({data['seconds']:.0f} s)")
     return 0

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from typing import Any
+
+from ifrecon.cli.common import add_json_arg, add_output_arg, note, progress_bar
 
 
 def add_parser(sub: Any) -> None:
@@ -16,41 +19,54 @@ def add_parser(sub: Any) -> None:
         "kinematics-aware-lifted data: leave-one-out MSE (Table 4), a policy trained on all "
         "demonstrations and its rollout's sub-goal checks, beside the paper's results.",
     )
-    p.add_argument("--robot", default="xarm7", metavar="xarm7|jaco2|NAME|FILE.toml")
-    p.add_argument("--tasks", nargs="+", metavar="TASK")
+    p.add_argument("--robot", default="xarm7", metavar="xarm7|jaco2|NAME|FILE.toml",
+                   help="the arm the demonstrations are simulated and rolled out on")
+    p.add_argument("--tasks", nargs="+", metavar="TASK",
+                   help="a subset of: pick-and-place pour peg-in-hole stir cut-food brush-hair "
+                   "(default: all six)")
     p.add_argument("--epochs", type=int, default=20, help="training epochs (paper: 20-100)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--workers", type=int, default=None)
-    p.add_argument("--json", metavar="FILE", help="also write the results to FILE (JSON)")
+    p.add_argument("--seed", type=int, default=0, help="random seed")
+    p.add_argument("--workers", type=int, default=None,
+                   help="processes (default: one per core, at most one per pair)")
+    add_output_arg(p, "also write the results to this JSON file", required=False,
+                   metavar="FILE.json")
+    p.add_argument("--json-file", dest="output", metavar="FILE.json", help=argparse.SUPPRESS)
+    add_json_arg(p, "the results")
     p.add_argument("--force", action="store_true",
-                   help="replace --json FILE when an earlier ifrecon run wrote it")
+                   help="replace the --output file when an earlier ifrecon run wrote it")
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Execute the command."""
+    import dataclasses
+
     from ifrecon.learn.evaluate import INTERFACES, report, run_all
     from ifrecon.sim.paper import TASK_ORDER
     from ifrecon.sim.tasks import task
+    from ifrecon.version import GENERATOR
 
     tasks = [task(t).name for t in (args.tasks or TASK_ORDER)]
-    if args.json:
+    if args.output:
         from ifrecon.cli.common import claim
 
-        claim(args.json, args, [args.robot], kind=".json")
-    print(f"evaluating {len(tasks) * len(INTERFACES)} task/interface pairs ...", file=sys.stderr)
-    results = run_all(args.robot, tasks, args.seed, args.epochs, args.workers)
-    print(report(results, args.robot))
-    if args.json:
-        import dataclasses
-        import json
-
+        claim(args.output, args, [args.robot], kind=".json")
+    jobs = len(tasks) * len(INTERFACES)
+    if not sys.stderr.isatty():
+        note(f"evaluating {jobs} task/interface pairs ...")
+    with progress_bar(jobs, "evaluate", "pair") as step:
+        results = run_all(args.robot, tasks, args.seed, args.epochs, args.workers, step)
+    data = {"generator": GENERATOR, "robot": args.robot, "epochs": args.epochs,
+            "seed": args.seed, "results": [dataclasses.asdict(r) for r in results]}
+    if args.output:
         from ifrecon.io.atomic import atomic_write
-        from ifrecon.version import GENERATOR
 
-        with atomic_write(args.json) as f:
-            json.dump({"generator": GENERATOR, "robot": args.robot, "epochs": args.epochs,
-                       "seed": args.seed,
-                       "results": [dataclasses.asdict(r) for r in results]}, f, indent=1)
-        print(f"wrote {args.json}")
+        with atomic_write(args.output) as f:
+            json.dump(data, f, indent=1)
+    if args.json:
+        print(json.dumps(data, indent=1))
+        return 0
+    print(report(results, args.robot))
+    if args.output:
+        print(f"wrote {args.output}")
     return 0

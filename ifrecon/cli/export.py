@@ -9,10 +9,13 @@ from ifrecon.cli.batch import Batch
 from ifrecon.cli.common import (
     add_fail_fast_arg,
     add_force_arg,
+    add_json_arg,
+    add_output_arg,
     add_reconstruction_args,
     claim,
     input_files,
     params_from,
+    progress_bar,
 )
 
 
@@ -25,13 +28,16 @@ def add_parser(sub: Any) -> None:
         "HDF5 file of (state, action) pairs with per-demo feasibility.",
     )
     p.add_argument("inputs", nargs="+", metavar="IN", help="demonstration files or directories")
-    p.add_argument("--format", required=True, choices=("lerobot", "robomimic"))
-    p.add_argument("-o", "--output", required=True, metavar="OUT")
+    p.add_argument("--format", required=True, choices=("lerobot", "robomimic"),
+                   help="lerobot: a LeRobot v3 dataset folder; robomimic: an HDF5 file")
+    add_output_arg(p, "the dataset folder (lerobot) or HDF5 file (robomimic)")
     p.add_argument("--lift", choices=("raw", "paper", "kinematic"), default=None,
                    help="default: kinematic with --robot, else paper")
-    p.add_argument("--robot", metavar="xarm7|jaco2|NAME|FILE.toml")
+    p.add_argument("--robot", metavar="xarm7|jaco2|NAME|FILE.toml",
+                   help="the arm for the kinematics-aware lift and per-episode verdicts")
     p.add_argument("--task", default="", help="task label stored with the episodes")
     add_reconstruction_args(p)
+    add_json_arg(p, "the summary")
     add_force_arg(p)
     add_fail_fast_arg(p)
     p.set_defaults(run=run)
@@ -55,16 +61,26 @@ def run(args: argparse.Namespace) -> int:
         batch.report()
         raise BadInput("no demonstration could be read; nothing exported")
     lift = args.lift or ("kinematic" if args.robot else "paper")
-    ds = prepare_dataset(demos, robot=args.robot, lift=lift, task=args.task,  # type: ignore[arg-type]
-                         params=params)
+    with progress_bar(len(demos), f"{lift} lift", "demo") as step:
+        ds = prepare_dataset(demos, robot=args.robot, lift=lift,  # type: ignore[arg-type]
+                             task=args.task, params=params, progress=step)
     given = [p for p in inputs if p]
     out = (to_lerobot(ds, args.output, robot_type=args.robot or "", overwrite=args.force,
                       inputs=given)
            if args.format == "lerobot"
            else to_robomimic(ds, args.output, overwrite=args.force, inputs=given))
     feasible = sum(1 for e in ds.episodes if e.feasible)
-    verdict = f", {feasible}/{len(ds.episodes)} feasible on {args.robot}" if args.robot else ""
-    print(f"wrote {out}: {len(ds.episodes)} episodes, {len(ds.states)} frames "
-          f"({lift} lift{verdict})")
+    if args.json:
+        import json
+
+        print(json.dumps({"output": str(out), "format": args.format, "lift": lift,
+                          "episodes": len(ds.episodes), "frames": len(ds.states),
+                          "feasible": feasible if args.robot else None,
+                          "errors": [f.to_dict() for f in batch.failures]}, indent=2))
+    else:
+        verdict = f", {feasible}/{len(ds.episodes)} feasible on {args.robot}" if args.robot \
+            else ""
+        print(f"wrote {out}: {len(ds.episodes)} episodes, {len(ds.states)} frames "
+              f"({lift} lift{verdict})")
     batch.report()
     return batch.status()

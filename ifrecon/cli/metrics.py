@@ -6,7 +6,13 @@ import argparse
 from typing import Any
 
 from ifrecon.cli.batch import Batch
-from ifrecon.cli.common import add_fail_fast_arg, add_reconstruction_args, input_files, params_from
+from ifrecon.cli.common import (
+    add_fail_fast_arg,
+    add_json_arg,
+    add_reconstruction_args,
+    input_files,
+    params_from,
+)
 from ifrecon.demonstration import Demonstration
 from ifrecon.filters import BASELINES, smooth
 from ifrecon.io import load
@@ -25,8 +31,8 @@ def add_parser(sub: Any) -> None:
     p.add_argument("inputs", nargs="+", metavar="IN", help="demonstration files or directories")
     add_reconstruction_args(p)
     p.add_argument("--baseline", choices=sorted(BASELINES), default="butterworth",
-                   help="smoothing baseline to compare against (default butterworth)")
-    p.add_argument("--json", action="store_true", help="print JSON instead of tables")
+                   help="smoothing baseline to compare against")
+    add_json_arg(p, "the metrics")
     add_fail_fast_arg(p)
     p.set_defaults(run=run)
 

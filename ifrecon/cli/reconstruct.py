@@ -11,6 +11,8 @@ from ifrecon.cli.batch import Batch
 from ifrecon.cli.common import (
     add_fail_fast_arg,
     add_force_arg,
+    add_json_arg,
+    add_output_arg,
     add_reconstruction_args,
     claim,
     input_files,
@@ -30,8 +32,7 @@ def add_parser(sub: Any) -> None:
         "Algorithms 1-4 and write the lifted demonstration(s).",
     )
     p.add_argument("input", metavar="IN", help="demonstration file or directory")
-    p.add_argument("-o", "--output", metavar="OUT", required=True,
-                   help="output file (.csv or .npz), or a directory when IN is one")
+    add_output_arg(p, "output file (.csv or .npz), or a directory when IN is one")
     add_reconstruction_args(p)
     p.add_argument("--robot", metavar="xarm7|jaco2|NAME|FILE.toml",
                    help="make the lift kinematics-aware: every merge is tracked on this arm and "
@@ -41,7 +42,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--scene", metavar="FILE",
                    help="with --robot: obstacles (TOML or JSON); merges must keep clearance δ")
     p.add_argument("--solver", default="osqp", help="with --robot: the IK's QP backend")
-    p.add_argument("--json", action="store_true", help="print the summaries as JSON")
+    add_json_arg(p, "the summaries")
     add_force_arg(p)
     add_fail_fast_arg(p)
     p.set_defaults(run=run)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from ifrecon.cli.common import add_json_arg, add_output_arg, progress_bar
 from ifrecon.table import format_table
 
 
@@ -18,18 +19,18 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--task", required=True,
                    help="pick-and-place, pour, peg-in-hole, stir, cut-food or brush-hair")
     p.add_argument("--interface", default="sip-puff", metavar="sip-puff|joystick|FILE.toml",
-                   help="the interface the simulated operator uses (default sip-puff)")
+                   help="the interface the simulated operator uses")
     p.add_argument("--robot", default="xarm7", metavar="xarm7|jaco2|NAME|FILE.toml",
-                   help="the arm (default xarm7)")
-    p.add_argument("-n", type=int, default=5, help="successful demonstrations (default 5)")
-    p.add_argument("--out", required=True, metavar="DIR",
-                   help="folder to write the demonstrations to (created; replaced only with "
-                   "--force when ifrecon wrote it)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+                   help="the arm")
+    p.add_argument("-n", type=int, default=5, help="successful demonstrations")
+    add_output_arg(p, "folder to write the demonstrations to (created; replaced only with "
+                   "--force when ifrecon wrote it)", metavar="DIR")
+    p.add_argument("--seed", type=int, default=0, help="random seed")
     p.add_argument("--force", action="store_true",
                    help="replace an existing output folder that ifrecon wrote")
     p.add_argument("--keep-failures", action="store_true",
                    help="also write the failed attempts (failed_K.csv)")
+    add_json_arg(p, "the attempts")
     p.set_defaults(run=run)
 
 
@@ -43,9 +44,10 @@ def run(args: argparse.Namespace) -> int:
 
     if args.n < 1:
         raise BadParameter("n", args.n, "at least 1")
-    final = claim(args.out, args, [args.interface, args.robot], folder=True)
-    result = run_protocol(args.task, args.interface, args.robot, args.seed,
-                          successes=args.n, max_attempts=4 * args.n)
+    final = claim(args.output, args, [args.interface, args.robot], folder=True)
+    with progress_bar(4 * args.n, f"simulate {args.task}", "attempt") as step:
+        result = run_protocol(args.task, args.interface, args.robot, args.seed,
+                              successes=args.n, max_attempts=4 * args.n, progress=step)
     rows = []
     files: dict[str, Any] = {}
     for k, a in enumerate(result.attempts):
@@ -63,6 +65,16 @@ def run(args: argparse.Namespace) -> int:
         for name, demo in files.items():
             save(demo, stage / name)
     ok = sum(1 for a in result.attempts if a.success)
+    if args.json:
+        import json
+
+        print(json.dumps({"task": result.task, "interface": result.interface,
+                          "robot": result.robot, "output": str(final), "attempts": [
+                              {"attempt": int(r[0]), "success": r[1] == "yes",
+                               "duration_s": a.demo.duration, "subgoals": dict(a.subgoals),
+                               "mistake": a.fumble or None, "file": None if r[5] == "-"
+                               else r[5]} for r, a in zip(rows, result.attempts)]}, indent=2))
+        return 0
     print(format_table(["attempt", "success", "time [s]", "sub-goals", "mistake", "file"], rows,
                        title=f"{result.task} / {result.interface} / {result.robot}: "
                              f"{ok} of {len(result.attempts)} attempts succeeded"))

@@ -3,16 +3,18 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from typing import Any
 
 from ifrecon.cli.batch import Batch
 from ifrecon.cli.common import (
     add_fail_fast_arg,
     add_force_arg,
+    add_json_arg,
+    add_output_arg,
     add_reconstruction_args,
     claim,
     input_files,
+    note,
     params_from,
 )
 
@@ -40,10 +42,12 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--epochs", type=int, default=20, help="training epochs (paper: 20-100)")
     p.add_argument("--augment", type=int, default=4,
                    help="noise-perturbed copies per sample (0: plain cloning as the paper)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="random seed")
     p.add_argument("--no-holdout", action="store_true",
                    help="skip the leave-one-out scores (train the final policies only)")
-    p.add_argument("--out", metavar="DIR", help="write the policies to DIR/<interface>_<lift>.pt")
+    add_output_arg(p, "write the policies to DIR/<interface>_<lift>.pt", required=False,
+                   metavar="DIR")
+    add_json_arg(p, "the results")
     add_reconstruction_args(p)
     add_force_arg(p)
     add_fail_fast_arg(p)
@@ -68,11 +72,10 @@ def run(args: argparse.Namespace) -> int:
         raise BadParameter("--lift", "kinematic", "--robot as well (the lift checks the arm)")
     rollout_task = args.task if args.task in TASKS else None
     if rollout_task and not args.robot:
-        print(f"ifrecon: note: --task {args.task} without --robot: no rollouts",
-              file=sys.stderr)
+        note(f"ifrecon: note: --task {args.task} without --robot: no rollouts")
         rollout_task = None
-    if args.out:
-        claim(args.out, args, [*args.inputs, args.interface], folder=True)
+    if args.output:
+        claim(args.output, args, [*args.inputs, args.interface], folder=True)
     batch = Batch(input_files(args.inputs), "load", args.fail_fast, args.debug)
     demos = batch.collect(lambda path: load(path, args.interface))
     if not demos:
@@ -101,17 +104,26 @@ def run(args: argparse.Namespace) -> int:
                 r = rollout(policy, rollout_task, args.robot)
                 res.checks, res.limit_row = r.checks, r.limit_row
             results.append(res)
-            print(f"{interface} / {lift}: {len(ds.episodes)} demos, {len(ds.states)} pairs"
-                  + (f", {res.feasible} feasible on {args.robot}" if args.robot else ""),
-                  file=sys.stderr)
-    print(report(results, args.robot or "no robot"))
-    if args.out:
+            note(f"{interface} / {lift}: {len(ds.episodes)} demos, {len(ds.states)} pairs"
+                 + (f", {res.feasible} feasible on {args.robot}" if args.robot else ""))
+    if args.output:
         from ifrecon.io.atomic import atomic_directory
 
-        with atomic_directory(Path(args.out), "policies") as stage:
+        with atomic_directory(Path(args.output), "policies") as stage:
             for name, policy in policies.items():
                 save_policy(policy, stage / name)
-        for name in policies:
-            print(f"wrote {Path(args.out) / name}")
+    written = [str(Path(args.output) / name) for name in policies] if args.output else []
+    if args.json:
+        import dataclasses
+        import json
+
+        print(json.dumps({"robot": args.robot, "results": [dataclasses.asdict(r)
+                                                            for r in results],
+                          "policies": written,
+                          "errors": [f.to_dict() for f in batch.failures]}, indent=2))
+    else:
+        print(report(results, args.robot or "no robot"))
+        for path in written:
+            print(f"wrote {path}")
     batch.report()
     return batch.status()

@@ -22,12 +22,14 @@ def add_parser(sub: Any) -> None:
     )
     p.add_argument("input", metavar="IN", help="demonstration file (e.g. a lifted one)")
     p.add_argument("--compare", metavar="RAW", help="the raw demonstration, shown as a ghost")
-    p.add_argument("--robot", required=True, metavar="xarm7|jaco2|NAME|FILE.toml")
+    p.add_argument("--robot", required=True, metavar="xarm7|jaco2|NAME|FILE.toml",
+                   help="the arm: a shipped robot, an example-robot-data name or a TOML file")
     p.add_argument("--frame", metavar="NAME", help="frame the poses are of (default: tool)")
     p.add_argument("--scene", metavar="FILE", help="obstacles to draw (TOML or JSON)")
     p.add_argument("--interface", metavar="NAME|FILE.toml",
                    help="interface of files that do not record one")
-    p.add_argument("--html", metavar="OUT.html", help="write a static page instead of serving")
+    p.add_argument("--html", "-o", "--output", dest="html", metavar="OUT.html",
+                   help="write a self-contained page instead of serving")
     p.add_argument("--seconds", type=float, default=None,
                    help="serve for this long, then exit (default: until Ctrl-C)")
     p.add_argument("--delta", type=float, default=None,

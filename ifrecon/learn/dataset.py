@@ -19,7 +19,7 @@ under a millimetre) and makes the gripper a command to reach, not a one-sample s
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -155,7 +155,8 @@ def build(episodes: list[Episode], lift: str, horizon: int = HORIZON) -> Dataset
 
 def prepare_dataset(demos: Sequence[Demonstration], interface: str | Interface | None = None,
                     robot: Any = None, scene: Any = None, lift: Lift = "kinematic",
-                    task: str = "", horizon: int = HORIZON, **params: Any) -> Dataset:
+                    task: str = "", horizon: int = HORIZON,
+                    progress: Callable[[int], None] | None = None, **params: Any) -> Dataset:
     """Lift demonstrations and return training pairs with per-demo feasibility verdicts.
 
     Args:
@@ -167,6 +168,7 @@ def prepare_dataset(demos: Sequence[Demonstration], interface: str | Interface |
             (merges checked on ``robot``; needs a robot).
         task: Task label stored with every episode.
         horizon: Look-ahead of the actions [samples].
+        progress: Called with 1 after each demonstration (a progress bar's ``update``).
         **params: :class:`~ifrecon.ReconstructionParams` fields.
     """
     if lift not in ("raw", "paper", "kinematic"):
@@ -194,4 +196,6 @@ def prepare_dataset(demos: Sequence[Demonstration], interface: str | Interface |
                 report = check_feasibility(out, robot)
             feasible, reason = report.feasible, report.reason
         episodes.append(Episode(out, d.source, feasible, reason, task))
+        if progress is not None:
+            progress(1)
     return build(episodes, lift, horizon)

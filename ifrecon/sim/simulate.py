@@ -10,6 +10,7 @@ joints. The success check reads only the recording.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -340,11 +341,13 @@ class ProtocolResult:
 
 def run_protocol(t: Task | str, interface: str | Interface, robot: str | Robot, seed: int,
                  *, successes: int = 5, max_attempts: int = 20,
-                 model: OperatorModel | None = None) -> ProtocolResult:
+                 model: OperatorModel | None = None,
+                 progress: Callable[[int], None] | None = None) -> ProtocolResult:
     """The paper's protocol: attempt until ``successes`` succeed, at most ``max_attempts``.
 
     Each attempt fumbles with the task's per-interface difficulty as probability. Seeded:
-    the same arguments give the same attempts.
+    the same arguments give the same attempts. ``progress`` is called with 1 after each
+    attempt.
     """
     t = task(t) if isinstance(t, str) else t
     iface = load_interface(interface)
@@ -360,6 +363,8 @@ def run_protocol(t: Task | str, interface: str | Interface, robot: str | Robot, 
         demo, made, timed_out = simulate(t, iface, robot, rng, fumble=fumble, model=model, ik=ik)
         ok, subgoals = check_success(t, robot, demo)
         result.attempts.append(Attempt(demo, ok, subgoals, made, timed_out))
+        if progress is not None:
+            progress(1)
         if len(result.successes) >= successes:
             break
     return result
