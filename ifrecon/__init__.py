@@ -5,29 +5,29 @@ Public API: :class:`Demonstration`, :func:`load`, :func:`save`, :func:`reconstru
 :func:`load_interface`, the constraints, the smoothing baselines and the metrics.
 """
 
-from ifrecon.constraints import Constraint, EnvironmentConstraint, TaskConstraint
-from ifrecon.demonstration import Demonstration
+from ifrecon.compare.baselines import bspline, butterworth, savitzky_golay, smooth
+from ifrecon.compare.metrics import compare, demo_metrics
+from ifrecon.core.demonstration import Demonstration
+from ifrecon.core.interface import DIMENSIONS, JOYSTICK, SIP_PUFF, Interface, load_interface
+from ifrecon.core.params import ReconstructionParams
 from ifrecon.exceptions import BadDemonstration, BadInput, IfreconError
-from ifrecon.filters import bspline, butterworth, savitzky_golay, smooth
-from ifrecon.interface import DIMENSIONS, JOYSTICK, SIP_PUFF, Interface, load_interface
 from ifrecon.io import load, save
-from ifrecon.merge import MergeOutcome, Merger, PaperMerger
-from ifrecon.metrics import compare, demo_metrics
-from ifrecon.params import ReconstructionParams
-from ifrecon.reconstruction import Reconstruction, reconstruct
-from ifrecon.segment import Segment, segment_by_mode
+from ifrecon.lift.apply_constraints import MergeOutcome, Merger, PaperMerger
+from ifrecon.lift.constraints import Constraint, EnvironmentConstraint, TaskConstraint
+from ifrecon.lift.reconstruction import Reconstruction, reconstruct
+from ifrecon.lift.segment import Segment, segment_by_mode
 from ifrecon.version import __version__ as __version__
 
 # The robot-aware parts need the ``robots`` extra (Pinocchio, OSQP); they load on first use
 # so that ``import ifrecon`` works without it.
 _LAZY = {
-    "Robot": "ifrecon.kinematics.robot",
-    "load_robot": "ifrecon.kinematics.robot",
-    "DifferentialIK": "ifrecon.kinematics.ik",
-    "IKSettings": "ifrecon.kinematics.ik",
-    "FeasibilityReport": "ifrecon.kinematics.feasibility",
-    "Tolerances": "ifrecon.kinematics.feasibility",
-    "check_feasibility": "ifrecon.kinematics.feasibility",
+    "Robot": "ifrecon.robot.model",
+    "load_robot": "ifrecon.robot.model",
+    "DifferentialIK": "ifrecon.ik.differential_ik",
+    "IKSettings": "ifrecon.ik.differential_ik",
+    "FeasibilityReport": "ifrecon.feasibility.check",
+    "Tolerances": "ifrecon.feasibility.check",
+    "check_feasibility": "ifrecon.feasibility.check",
 }
 
 

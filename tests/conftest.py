@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ifrecon import Demonstration
-from ifrecon.synthetic import PICK_AND_PLACE, PLACE_OBSTACLE, staircase
+from ifrecon.sim.synthetic import PICK_AND_PLACE, PLACE_OBSTACLE, staircase
 
 
 def simple_demo(n: int = 5, **changes: object) -> Demonstration:
@@ -32,7 +32,7 @@ def pick_place() -> Demonstration:
 def xarm():
     """The shipped xArm7 (needs the robots extra)."""
     pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
-    from ifrecon.kinematics.robot import load_robot
+    from ifrecon.robot.model import load_robot
 
     return load_robot("xarm7")
 
@@ -41,6 +41,6 @@ def xarm():
 def jaco():
     """The shipped Gen2 Jaco 7-DoF (needs the robots extra)."""
     pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
-    from ifrecon.kinematics.robot import load_robot
+    from ifrecon.robot.model import load_robot
 
     return load_robot("jaco2")

@@ -7,8 +7,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from ifrecon import Demonstration
-from ifrecon import quaternion as quat
-from ifrecon.interface import DIMENSIONS, Interface, load_interface
+from ifrecon.core import quaternion as quat
+from ifrecon.core.interface import DIMENSIONS, Interface, load_interface
 
 
 def from_steps(modes: Sequence[int], steps: np.ndarray, interface: str | Interface = "sip-puff",

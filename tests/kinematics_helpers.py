@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ifrecon import Demonstration
-from ifrecon.kinematics.robot import Robot
+from ifrecon.robot.model import Robot
 
 
 def demo_from_joints(robot: Robot, path: np.ndarray, dt: float = 0.01,

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from ifrecon import reconstruct
-from ifrecon.constraints import EnvironmentConstraint, TaskConstraint
+from ifrecon.compare.baselines import bspline, butterworth, savitzky_golay, smooth
+from ifrecon.compare.metrics import active_dimensions, compare, demo_metrics
+from ifrecon.core.params import ReconstructionParams
 from ifrecon.exceptions import BadDemonstration, BadInput, BadParameter, BadRobotConfig
-from ifrecon.filters import bspline, butterworth, savitzky_golay, smooth
-from ifrecon.metrics import active_dimensions, compare, demo_metrics
-from ifrecon.params import ReconstructionParams
+from ifrecon.lift.constraints import EnvironmentConstraint, TaskConstraint
 from tests.conftest import simple_demo
 
 NAN, INF = float("nan"), float("inf")
@@ -246,14 +246,14 @@ def test_compare_refuses_items_that_are_not_demo_metrics():
 
 
 def test_kinematic_merger_refuses_a_negative_delta(xarm):
-    from ifrecon.kinematics.merger import KinematicMerger
+    from ifrecon.lift.kinematic_merger import KinematicMerger
 
     with pytest.raises(BadParameter, match=r"parameter delta=-0\.01: expected a finite"):
         KinematicMerger(xarm, delta=-0.01)
 
 
 def test_kinematic_merger_without_joints_names_the_merger(xarm, pick_place):
-    from ifrecon.kinematics.merger import KinematicMerger
+    from ifrecon.lift.kinematic_merger import KinematicMerger
 
     with pytest.raises(BadParameter, match=r"merger=KinematicMerger\(robot='xarm7'\): "
                                            r"expected a KinematicMerger used with "
@@ -263,7 +263,7 @@ def test_kinematic_merger_without_joints_names_the_merger(xarm, pick_place):
 
 def test_point_clearance_refuses_a_mesh_obstacle():
     pytest.importorskip("pinocchio")
-    from ifrecon.kinematics.scene import Obstacle
+    from ifrecon.robot.scene import Obstacle
     from ifrecon.sim.geometry import point_clearance
 
     mesh = Obstacle("shelf", "mesh", (1.0, 1.0, 1.0), file="shelf.stl")
@@ -274,7 +274,7 @@ def test_point_clearance_refuses_a_mesh_obstacle():
 
 def test_point_clearance_refuses_points_of_the_wrong_shape():
     pytest.importorskip("pinocchio")
-    from ifrecon.kinematics.scene import Obstacle
+    from ifrecon.robot.scene import Obstacle
     from ifrecon.sim.geometry import point_clearance
 
     ball = Obstacle("ball", "sphere", (0.1,))
@@ -342,7 +342,7 @@ def _scene(tmp_path: Path, text: str, name: str = "scene.toml") -> Path:
 
 def _load(path: Path):
     pytest.importorskip("pinocchio")
-    from ifrecon.kinematics.scene import load_scene
+    from ifrecon.robot.scene import load_scene
 
     return load_scene(path)
 
@@ -420,7 +420,7 @@ def test_scene_resolves_a_mesh_relative_to_the_scene_file(tmp_path, monkeypatch)
 
 def test_load_scene_refuses_a_value_that_is_not_a_path():
     pytest.importorskip("pinocchio")
-    from ifrecon.kinematics.scene import load_scene
+    from ifrecon.robot.scene import load_scene
 
     with pytest.raises(BadInput, match=r"scene: found int 5; expected a Scene or the path"):
         load_scene(5)  # type: ignore[arg-type]
@@ -428,7 +428,7 @@ def test_load_scene_refuses_a_value_that_is_not_a_path():
 
 def test_obstacle_refuses_a_negative_radius():
     pytest.importorskip("pinocchio")
-    from ifrecon.kinematics.scene import Obstacle
+    from ifrecon.robot.scene import Obstacle
 
     with pytest.raises(BadInput, match=r"obstacle 'ball': size: found \(-0\.1,\); expected 1 "
                                        r"finite positive number"):
@@ -436,7 +436,7 @@ def test_obstacle_refuses_a_negative_radius():
 
 
 def test_clearance_model_refuses_a_negative_tool_radius(xarm):
-    from ifrecon.kinematics.scene import ClearanceModel, Scene
+    from ifrecon.robot.scene import ClearanceModel, Scene
 
     robot = copy.copy(xarm)
     robot.config = replace(xarm.config, tool_radius=-0.01)
@@ -446,7 +446,7 @@ def test_clearance_model_refuses_a_negative_tool_radius(xarm):
 
 
 def test_clearance_along_refuses_a_path_of_the_wrong_width(xarm):
-    from ifrecon.kinematics.scene import ClearanceModel, Scene
+    from ifrecon.robot.scene import ClearanceModel, Scene
 
     with pytest.raises(BadInput, match=r"ClearanceModel\.along\(angles\): found shape \(4, 6\)"):
         ClearanceModel(xarm, Scene(())).along(np.zeros((4, 6)))

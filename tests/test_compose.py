@@ -1,10 +1,10 @@
 import numpy as np
 import pytest
 
-from ifrecon import quaternion as quat
 from ifrecon import reconstruct
-from ifrecon.compose import merge_segments, time_warp, warp_grid
-from ifrecon.segment import segment_by_mode
+from ifrecon.core import quaternion as quat
+from ifrecon.lift.compose import merge_segments, time_warp, warp_grid
+from ifrecon.lift.segment import segment_by_mode
 from tests.helpers import runs
 
 
@@ -48,7 +48,7 @@ def test_merged_segment_takes_the_longer_duration():
 
 @pytest.mark.parametrize("frame", ["base", "tool"])
 def test_rotations_compose_in_demonstrated_order_and_end_exactly(frame):
-    from ifrecon.interface import Interface
+    from ifrecon.core.interface import Interface
 
     iface = Interface(f"sp-{frame}", (("vx",), ("vy",), ("vz",), ("wx",), ("wy",), ("wz",),
                                       ("g",)), frame=frame)

@@ -515,7 +515,7 @@ def test_an_interface_with_a_dimension_in_two_modes_is_refused(tmp_path, capsys)
 def test_reading_a_csv_peaks_under_three_times_its_size(tmp_path):
     import tracemalloc
 
-    from ifrecon.synthetic import PICK_AND_PLACE, staircase
+    from ifrecon.sim.synthetic import PICK_AND_PLACE, staircase
 
     demo = staircase(PICK_AND_PLACE * 10, "sip-puff")
     f = tmp_path / "long.csv"

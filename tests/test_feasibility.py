@@ -8,7 +8,7 @@ pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed
 
 from ifrecon import save
 from ifrecon.cli import main
-from ifrecon.kinematics.feasibility import Tolerances, check_feasibility
+from ifrecon.feasibility.check import Tolerances, check_feasibility
 from tests.kinematics_helpers import demo_from_joints
 
 

@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 
 from ifrecon import bspline, butterworth, savitzky_golay, smooth
+from ifrecon.compare.metrics import path_length
 from ifrecon.exceptions import BadParameter
-from ifrecon.metrics import path_length
 from tests.helpers import runs
 
 
@@ -29,7 +29,7 @@ def test_rotations_past_pi_stay_continuous(f):
     # 4 rad about x in one segment: a component-wise or shortest-arc filter would jump at π
     d = runs([(4, 400, {"wx": 0.01})])
     s = f(d)
-    from ifrecon import quaternion as quat
+    from ifrecon.core import quaternion as quat
 
     steps = quat.angle_between(s.orientation[1:], s.orientation[:-1])
     assert steps.max() < 0.05

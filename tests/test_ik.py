@@ -3,9 +3,9 @@ import pytest
 
 pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
 
-from ifrecon.kinematics.ik import DifferentialIK
-from ifrecon.kinematics.robot import load_robot, pin
-from ifrecon.kinematics.singularity import singular_task
+from ifrecon.ik.differential_ik import DifferentialIK
+from ifrecon.ik.singularity import singular_task
+from ifrecon.robot.model import load_robot, pin
 
 
 @pytest.fixture(scope="module", params=["xarm7", "jaco2"])
@@ -99,7 +99,7 @@ def test_unknown_solver_is_rejected():
 
 
 def test_active_set_fallback_solves_box_qps_exactly():
-    from ifrecon.kinematics.qp import box_qp_active_set
+    from ifrecon.ik.solvers import box_qp_active_set
     qpsolvers = pytest.importorskip("qpsolvers")
     rng = np.random.default_rng(5)
     for _ in range(30):
@@ -151,7 +151,7 @@ def test_posture_moves_the_joints_in_the_null_space_only():
 
 def test_a_backend_through_qpsolvers_solves_like_its_native_api():
     pytest.importorskip("quadprog")
-    from ifrecon.kinematics.qp import QpsolversBoxQP, QuadprogBoxQP
+    from ifrecon.ik.solvers import QpsolversBoxQP, QuadprogBoxQP
 
     rng = np.random.default_rng(4)
     A = rng.normal(size=(7, 7))

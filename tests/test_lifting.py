@@ -11,10 +11,10 @@ pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed
 
 from ifrecon import PaperMerger, reconstruct, save
 from ifrecon.cli import main
-from ifrecon.kinematics.feasibility import check_feasibility
-from ifrecon.kinematics.robot import load_robot
-from ifrecon.kinematics.scene import ClearanceModel, Obstacle, Scene
-from ifrecon.synthetic import staircase
+from ifrecon.feasibility.check import check_feasibility
+from ifrecon.robot.model import load_robot
+from ifrecon.robot.scene import ClearanceModel, Obstacle, Scene
+from ifrecon.sim.synthetic import staircase
 
 # Found by search (tools-free, fixed here): tilt the tool about y, then lower it. Each
 # one-axis move is fine on the xArm7, but doing both at once drives joint6 below its limit.

@@ -4,8 +4,7 @@ import numpy as np
 import pytest
 
 from ifrecon import compare, demo_metrics, reconstruct
-from ifrecon.exceptions import BadParameter
-from ifrecon.metrics import (
+from ifrecon.compare.metrics import (
     active_dimensions,
     angular_path,
     block_dimensions,
@@ -14,6 +13,7 @@ from ifrecon.metrics import (
     path_length,
     twist,
 )
+from ifrecon.exceptions import BadParameter
 from tests.helpers import runs
 
 

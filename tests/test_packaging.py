@@ -43,7 +43,7 @@ def test_robots_load_from_the_installed_wheel(wheel, tmp_path):
     subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target",
                     str(target), str(wheel)], check=True)
     code = ("import sys; sys.path.insert(0, sys.argv[1]); "
-            "from ifrecon.kinematics.robot import load_robot, config_dir; "
+            "from ifrecon.robot.model import load_robot, config_dir; "
             "assert str(config_dir()).startswith(sys.argv[1]), config_dir(); "
             "print(load_robot('jaco2').nq, load_robot('xarm7').nv)")
     r = subprocess.run([sys.executable, "-I", "-c", code, str(target)], cwd=tmp_path,

@@ -5,7 +5,7 @@ import pytest
 
 pytest.importorskip("numba", reason="the robots extra (numba) is not installed")
 
-from ifrecon.kinematics.qp import box_qp_active_set, make_qp
+from ifrecon.ik.solvers import box_qp_active_set, make_qp
 
 
 def _problems(n, count, seed=0):

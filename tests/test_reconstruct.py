@@ -4,10 +4,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ifrecon import MergeOutcome, Reconstruction, reconstruct
-from ifrecon import quaternion as quat
-from ifrecon.constraints import TaskConstraint
-from ifrecon.metrics import active_dimensions
-from ifrecon.synthetic import Sphere, staircase
+from ifrecon.compare.metrics import active_dimensions
+from ifrecon.core import quaternion as quat
+from ifrecon.lift.constraints import TaskConstraint
+from ifrecon.sim.synthetic import Sphere, staircase
 from tests.helpers import runs
 
 TOL = 1e-9
@@ -123,7 +123,7 @@ def test_a_merger_can_reject_and_the_pair_stays_sequential():
 
 
 def test_a_merger_can_split_and_the_split_boundary_stays():
-    from ifrecon.compose import head, merge_segments, tail
+    from ifrecon.lift.compose import head, merge_segments, tail
 
     def half(left, right, before=None):
         k = right.steps // 2
@@ -210,7 +210,7 @@ def test_reconstruction_is_idempotent_on_its_output_blocks(pick_place):
 
 @pytest.mark.parametrize("interface", ["sip-puff", "joystick"])
 def test_lifted_demo_moves_more_dimensions_at_once(interface):
-    from ifrecon.synthetic import PICK_AND_PLACE
+    from ifrecon.sim.synthetic import PICK_AND_PLACE
 
     d = staircase(PICK_AND_PLACE, interface)
     rec = reconstruct(d)

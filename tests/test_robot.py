@@ -6,7 +6,7 @@ import pytest
 pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
 
 from ifrecon.exceptions import BadRobotConfig, FrameNotFound, RobotNotFound
-from ifrecon.kinematics.robot import load_robot, shipped_robots
+from ifrecon.robot.model import load_robot, shipped_robots
 
 
 def _mdh_xarm7(th):

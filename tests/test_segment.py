@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 
 from ifrecon import ReconstructionParams, segment_by_mode
-from ifrecon.interface import Interface
-from ifrecon.segment import cycling_samples
+from ifrecon.core.interface import Interface
+from ifrecon.lift.segment import cycling_samples
 from tests.helpers import from_steps, runs
 
 

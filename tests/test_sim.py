@@ -7,8 +7,8 @@ pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed
 
 from ifrecon import load
 from ifrecon.cli import main
-from ifrecon.kinematics.robot import load_robot
-from ifrecon.metrics import active_dimensions
+from ifrecon.compare.metrics import active_dimensions
+from ifrecon.robot.model import load_robot
 from ifrecon.sim.simulate import check_success, run_protocol, simulate
 from ifrecon.sim.tasks import TASKS
 

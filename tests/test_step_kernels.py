@@ -5,7 +5,7 @@ import pytest
 
 pin = pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
 
-from ifrecon.kinematics import step_kernels as K  # noqa: E402
+from ifrecon.ik import kernels as K  # noqa: E402
 
 
 def _se3(rng):

@@ -7,9 +7,9 @@ import pytest
 
 from ifrecon import load, save
 from ifrecon.cli import main
+from ifrecon.core.trajectory import PoseTrajectory
 from ifrecon.exceptions import BadDemonstration
 from ifrecon.io import load_trajectory
-from ifrecon.trajectory import PoseTrajectory
 from tests.kinematics_helpers import demo_from_joints
 
 POSE_HEADER = "time,x,y,z,qx,qy,qz,qw"
@@ -56,7 +56,7 @@ def test_check_takes_a_pose_only_file_and_writes_its_joints(tmp_path, sweep, cap
 
 
 def test_check_feasibility_of_a_pose_trajectory_equals_that_of_its_demonstration(xarm, sweep):
-    from ifrecon.kinematics.feasibility import check_feasibility
+    from ifrecon.feasibility.check import check_feasibility
 
     poses = PoseTrajectory.of(sweep.with_(joints=None))
     a = check_feasibility(poses, xarm)

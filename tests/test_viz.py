@@ -14,7 +14,7 @@ pytest.importorskip("meshcat", reason="the viz extra (meshcat) is not installed"
 
 from ifrecon import reconstruct, save
 from ifrecon.cli import main
-from ifrecon.kinematics.robot import load_robot
+from ifrecon.robot.model import load_robot
 from ifrecon.sim.simulate import simulate
 from ifrecon.viz import show
 from ifrecon.viz.server import MeshcatServer
@@ -64,7 +64,7 @@ def test_scene_has_both_arms_paths_boundaries_and_animation(reconstruction):
 def test_infeasible_samples_are_marked(tmp_path):
     import umsgpack
 
-    from ifrecon.kinematics.feasibility import check_feasibility
+    from ifrecon.feasibility.check import check_feasibility
     from tests.kinematics_helpers import demo_from_joints
 
     robot = load_robot("xarm7")

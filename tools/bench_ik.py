@@ -21,9 +21,9 @@ import time
 import numpy as np
 
 from ifrecon import reconstruct
-from ifrecon.kinematics.ik import DifferentialIK
-from ifrecon.kinematics.robot import load_robot, pin
-from ifrecon.synthetic import PICK_AND_PLACE, staircase
+from ifrecon.ik.differential_ik import DifferentialIK
+from ifrecon.robot.model import load_robot, pin
+from ifrecon.sim.synthetic import PICK_AND_PLACE, staircase
 
 
 def target_stream(robot):

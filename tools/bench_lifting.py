@@ -21,8 +21,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_reconstruct import benchmark_demo
 
 from ifrecon import reconstruct
-from ifrecon.kinematics.feasibility import check_feasibility
-from ifrecon.kinematics.robot import load_robot
+from ifrecon.feasibility.check import check_feasibility
+from ifrecon.robot.model import load_robot
 
 
 def main() -> None:

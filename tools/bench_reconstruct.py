@@ -15,12 +15,12 @@ import time
 from typing import Any
 
 from ifrecon import Demonstration, reconstruct
-from ifrecon.constraints import ShortConstraint
-from ifrecon.merge import PaperMerger, apply_constraints
-from ifrecon.params import ReconstructionParams
-from ifrecon.reconstruction import default_constraints
-from ifrecon.segment import segment_by_mode
-from ifrecon.synthetic import staircase
+from ifrecon.core.params import ReconstructionParams
+from ifrecon.lift.apply_constraints import PaperMerger, apply_constraints
+from ifrecon.lift.constraints import ShortConstraint
+from ifrecon.lift.reconstruction import default_constraints
+from ifrecon.lift.segment import segment_by_mode
+from ifrecon.sim.synthetic import staircase
 
 DIMS = ("vx", "vy", "vz", "wx", "wy", "wz")
 
@@ -32,7 +32,7 @@ def benchmark_demo(linear: float = 0.09, angular: float = 0.45, **kwargs: Any
     Args:
         linear: Length of each translation [m].
         angular: Angle of each rotation [rad].
-        **kwargs: Passed to :func:`ifrecon.synthetic.staircase` (e.g. the start pose).
+        **kwargs: Passed to :func:`ifrecon.sim.synthetic.staircase` (e.g. the start pose).
     """
     moves = []
     for k in range(40):

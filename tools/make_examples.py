@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ifrecon import save
-from ifrecon.synthetic import (
+from ifrecon.sim.synthetic import (
     PICK_AND_PLACE,
     PICK_AND_PLACE_JOYSTICK,
     PLACE_OBSTACLE,

@@ -9,10 +9,10 @@ from typing import Any
 
 from ifrecon.cli.batch import Batch
 from ifrecon.cli.common import add_fail_fast_arg, add_force_arg, add_json_arg, claim, input_files
+from ifrecon.core.table import format_table
 from ifrecon.exceptions import BadInput
 from ifrecon.io import file_format, load_trajectory, save
 from ifrecon.io.atomic import atomic_directory
-from ifrecon.table import format_table
 
 EXIT_INFEASIBLE = 3
 
@@ -48,8 +48,8 @@ def add_parser(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Execute the command."""
-    from ifrecon.kinematics.feasibility import check_feasibility, summary_table
-    from ifrecon.kinematics.robot import load_robot
+    from ifrecon.feasibility.check import check_feasibility, summary_table
+    from ifrecon.robot.model import load_robot
 
     robot = load_robot(args.robot)
     if args.frame:

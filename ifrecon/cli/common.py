@@ -9,8 +9,8 @@ from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import TypeVar
 
+from ifrecon.core.params import ReconstructionParams
 from ifrecon.io import demo_files
-from ifrecon.params import ReconstructionParams
 
 T = TypeVar("T")
 

@@ -46,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
 
     from ifrecon.cli.common import claim
     from ifrecon.io.atomic import atomic_directory
-    from ifrecon.kinematics.robot import load_robot
+    from ifrecon.robot.model import load_robot
     from ifrecon.sim.evaluation import INTERFACES, report, run_all, write_results
     from ifrecon.sim.paper import TASK_ORDER
     from ifrecon.sim.tasks import task

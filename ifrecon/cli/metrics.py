@@ -13,12 +13,12 @@ from ifrecon.cli.common import (
     input_files,
     params_from,
 )
-from ifrecon.demonstration import Demonstration
-from ifrecon.filters import BASELINES, smooth
+from ifrecon.compare.baselines import BASELINES, smooth
+from ifrecon.compare.metrics import Comparison, DemoMetrics, compare, demo_metrics
+from ifrecon.core.demonstration import Demonstration
+from ifrecon.core.params import ReconstructionParams
 from ifrecon.io import load
-from ifrecon.metrics import Comparison, DemoMetrics, compare, demo_metrics
-from ifrecon.params import ReconstructionParams
-from ifrecon.reconstruction import reconstruct
+from ifrecon.lift.reconstruction import reconstruct
 
 
 def add_parser(sub: Any) -> None:

@@ -21,7 +21,7 @@ from ifrecon.cli.common import (
 from ifrecon.exceptions import BadInput
 from ifrecon.io import file_format, load, save
 from ifrecon.io.atomic import atomic_directory
-from ifrecon.reconstruction import reconstruct
+from ifrecon.lift.reconstruction import reconstruct
 
 
 def add_parser(sub: Any) -> None:
@@ -55,14 +55,14 @@ def run(args: argparse.Namespace) -> int:
         raise BadInput("--frame and --scene need --robot")
     robot = None
     if args.robot:
-        from ifrecon.kinematics.robot import load_robot
+        from ifrecon.robot.model import load_robot
 
         robot = load_robot(args.robot)
         if args.frame:
             robot.frame_id(args.frame)
     scene = None
     if args.scene:
-        from ifrecon.kinematics.scene import load_scene
+        from ifrecon.robot.scene import load_scene
 
         scene = load_scene(args.scene)
     files = input_files([args.input])

@@ -6,7 +6,7 @@ import argparse
 from typing import Any
 
 from ifrecon.cli.common import add_json_arg, add_output_arg, progress_bar
-from ifrecon.table import format_table
+from ifrecon.core.table import format_table
 
 
 def add_parser(sub: Any) -> None:

@@ -62,9 +62,9 @@ def boundaries_of(demo: Any, delta: float) -> list[tuple[int, tuple[str, ...]]]:
 def run(args: argparse.Namespace) -> int:
     """Execute the command."""
     from ifrecon.cli.common import claim
-    from ifrecon.demonstration import Demonstration
+    from ifrecon.core.demonstration import Demonstration
+    from ifrecon.core.params import ReconstructionParams
     from ifrecon.io import load_trajectory
-    from ifrecon.params import ReconstructionParams
     from ifrecon.viz.show import show
 
     inputs = (args.input, args.compare, args.scene, args.interface)

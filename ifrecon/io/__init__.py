@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ifrecon.demonstration import Demonstration
+from ifrecon.core.demonstration import Demonstration
+from ifrecon.core.interface import Interface
+from ifrecon.core.trajectory import PoseTrajectory
 from ifrecon.exceptions import BadInput
-from ifrecon.interface import Interface
 from ifrecon.io.csv_format import (
     IgnoredColumnsWarning,
     MetadataWarning,
@@ -16,7 +17,6 @@ from ifrecon.io.csv_format import (
 )
 from ifrecon.io.npz_format import read_npz, read_npz_trajectory, write_npz
 from ifrecon.io.ownership import claim_output, written_by_ifrecon
-from ifrecon.trajectory import PoseTrajectory
 
 FORMATS = {".csv": (read_csv, write_csv), ".npz": (read_npz, write_npz)}
 TRAJECTORY_READERS = {".csv": read_csv_trajectory, ".npz": read_npz_trajectory}

@@ -21,7 +21,7 @@ mask_vx … mask_g   0/1       control-mode mask, all seven or none (optional; r
 ``# interface:`` is data, not a path to anywhere: a built-in name, an inline JSON definition
 (what ifrecon writes for a custom interface, so the file reads back anywhere), or a TOML
 file relative to the CSV's own folder (see
-:func:`~ifrecon.interface.interface_from_metadata`).
+:func:`~ifrecon.core.interface.interface_from_metadata`).
 
 Unknown columns are ignored with an :class:`IgnoredColumnsWarning` naming them; they are not
 written back. Numbers are written with Python's shortest round-trip representation, so
@@ -44,7 +44,9 @@ from typing import IO, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon.demonstration import Demonstration
+from ifrecon.core.demonstration import Demonstration
+from ifrecon.core.interface import DIMENSIONS, Interface, interface_from_metadata, load_interface
+from ifrecon.core.trajectory import PoseTrajectory
 from ifrecon.exceptions import (
     BadDemonstration,
     BadInput,
@@ -52,9 +54,7 @@ from ifrecon.exceptions import (
     UnknownInterface,
     plain,
 )
-from ifrecon.interface import DIMENSIONS, Interface, interface_from_metadata, load_interface
 from ifrecon.io.atomic import atomic_write
-from ifrecon.trajectory import PoseTrajectory
 from ifrecon.version import GENERATOR
 
 POSE = ("time", "x", "y", "z", "qx", "qy", "qz", "qw")
@@ -406,7 +406,7 @@ def write_csv(demo: Demonstration | PoseTrajectory, path: str | Path) -> None:
 
     Mask columns are written when the demonstration is lifted (some mode is 0) or its mask
     differs from what its modes imply; otherwise the mask follows from the modes. A
-    :class:`~ifrecon.trajectory.PoseTrajectory` is written as its pose columns (and
+    :class:`~ifrecon.core.trajectory.PoseTrajectory` is written as its pose columns (and
     clearance and joints). Rows are formatted a block at a time, so memory stays bounded for
     long recordings.
     """

@@ -23,17 +23,17 @@ from typing import IO, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon.demonstration import Demonstration
-from ifrecon.exceptions import BadDemonstration, BadInput, BadInterfaceFile, UnknownInterface
-from ifrecon.interface import (
+from ifrecon.core.demonstration import Demonstration
+from ifrecon.core.interface import (
     Interface,
     interface_from_dict,
     interface_from_metadata,
     load_interface,
 )
+from ifrecon.core.trajectory import PoseTrajectory
+from ifrecon.exceptions import BadDemonstration, BadInput, BadInterfaceFile, UnknownInterface
 from ifrecon.io.atomic import atomic_write
 from ifrecon.io.csv_format import IgnoredColumnsWarning, MetadataWarning, interface_metadata
-from ifrecon.trajectory import PoseTrajectory
 from ifrecon.version import GENERATOR
 
 POSE = ("time", "position", "orientation")

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon import quaternion as quat
+from ifrecon.core import quaternion as quat
 from ifrecon.exceptions import BadParameter
 from ifrecon.learn.dataset import (
     GRIPPER_HORIZON,

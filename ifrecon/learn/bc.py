@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon import quaternion as quat
+from ifrecon.core import quaternion as quat
 from ifrecon.exceptions import BadParameter, MissingDependency
 from ifrecon.learn.dataset import Dataset
 

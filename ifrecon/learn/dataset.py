@@ -26,11 +26,11 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon import quaternion as quat
-from ifrecon.demonstration import Demonstration
+from ifrecon.core import quaternion as quat
+from ifrecon.core.demonstration import Demonstration
+from ifrecon.core.interface import Interface
 from ifrecon.exceptions import BadParameter
-from ifrecon.interface import Interface
-from ifrecon.reconstruction import reconstruct
+from ifrecon.lift.reconstruction import reconstruct
 
 F64 = NDArray[np.float64]
 Lift = Literal["raw", "paper", "kinematic"]
@@ -178,23 +178,20 @@ def prepare_dataset(demos: Sequence[Demonstration], interface: str | Interface |
     lookahead(2, horizon)  # validates it before any lifting
     episodes = []
     for d in demos:
+        report = None
         if lift == "raw":
             out = d
+            if robot is not None:
+                from ifrecon.feasibility.check import check_feasibility
+
+                report = check_feasibility(d, robot)
         else:
-            rec = reconstruct(d, interface, robot=robot if lift == "kinematic" else None,
-                              scene=scene if lift == "kinematic" else None, **params)
-            out = rec.demo
-        feasible, reason = None, ""
-        if robot is not None:
-            if lift == "paper":
-                from ifrecon.kinematics.lifting import unchecked_lift_feasibility
-
-                report = unchecked_lift_feasibility(d, robot)
-            else:
-                from ifrecon.kinematics.feasibility import check_feasibility
-
-                report = check_feasibility(out, robot)
-            feasible, reason = report.feasible, report.reason
+            # the paper's lift is judged on the arm as lifted (repair=False: no merge checked)
+            rec = reconstruct(d, interface, robot=robot,
+                              scene=scene if lift == "kinematic" else None,
+                              repair=lift == "kinematic", **params)
+            out, report = rec.demo, rec.feasibility
+        feasible, reason = (None, "") if report is None else (report.feasible, report.reason)
         episodes.append(Episode(out, d.source, feasible, reason, task))
         if progress is not None:
             progress(1)

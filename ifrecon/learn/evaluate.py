@@ -14,11 +14,11 @@ from typing import Any
 
 import numpy as np
 
+from ifrecon.core.table import format_table
 from ifrecon.learn.bc import leave_one_out, train_dataset
 from ifrecon.learn.dataset import prepare_dataset
 from ifrecon.learn.rollout import rollout
 from ifrecon.sim.simulate import run_protocol
-from ifrecon.table import format_table
 
 LIFTS = ("raw", "paper", "kinematic")
 INTERFACES = ("joystick", "sip-puff")

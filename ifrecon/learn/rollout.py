@@ -23,12 +23,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon import quaternion as quat
-from ifrecon.demonstration import Demonstration
-from ifrecon.interface import SIP_PUFF
-from ifrecon.kinematics.feasibility import Tolerances
-from ifrecon.kinematics.ik import DifferentialIK
-from ifrecon.kinematics.robot import Robot, load_robot, pin
+from ifrecon.core import quaternion as quat
+from ifrecon.core.demonstration import Demonstration
+from ifrecon.core.interface import SIP_PUFF
+from ifrecon.feasibility.check import Tolerances
+from ifrecon.ik.differential_ik import DifferentialIK
+from ifrecon.robot.model import Robot, load_robot, pin
 from ifrecon.sim.geometry import TaskFrame, point_clearance
 from ifrecon.sim.simulate import check_success
 from ifrecon.sim.tasks import Task, task

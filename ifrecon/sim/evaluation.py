@@ -19,16 +19,15 @@ from typing import Any
 
 import numpy as np
 
-from ifrecon.filters import butterworth
+from ifrecon.compare.baselines import butterworth
+from ifrecon.compare.metrics import active_dimensions, block_dimensions, demo_metrics
+from ifrecon.core.params import ReconstructionParams
+from ifrecon.core.table import format_table
 from ifrecon.io import save
-from ifrecon.kinematics.lifting import unchecked_lift_feasibility
-from ifrecon.kinematics.robot import Robot, load_robot
-from ifrecon.metrics import active_dimensions, block_dimensions, demo_metrics
-from ifrecon.params import ReconstructionParams
-from ifrecon.reconstruction import reconstruct
+from ifrecon.lift.reconstruction import reconstruct
+from ifrecon.robot.model import Robot, load_robot
 from ifrecon.sim import paper
 from ifrecon.sim.simulate import run_protocol
-from ifrecon.table import format_table
 
 INTERFACES = ("joystick", "sip-puff")
 DATASETS = ("raw", "smoothed", "reconstructed", "kinematic")
@@ -98,7 +97,7 @@ def evaluate_pair(task: str, interface: str, robot_name: str, seed: int,
         res.metrics["reconstructed"].append(demo_metrics(rec.demo, params).to_dict())
         res.metrics["kinematic"].append(demo_metrics(kin.demo, params).to_dict())
         res.table1.append(max(block_dimensions(rec, params)))
-        paper_check = unchecked_lift_feasibility(raw, robot)
+        paper_check = reconstruct(raw, robot=robot, repair=False).feasibility
         for name, rep in (("raw", kin.raw_feasibility), ("reconstructed", paper_check),
                           ("kinematic", kin.feasibility)):
             res.feasible[name].append(bool(rep.feasible))

@@ -6,8 +6,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ifrecon.exceptions import BadInput, BadParameter, plain
-from ifrecon.kinematics.robot import Robot, pin
-from ifrecon.kinematics.scene import Obstacle
+from ifrecon.robot.model import Robot, pin
+from ifrecon.robot.scene import Obstacle
 
 F64 = NDArray[np.float64]
 
@@ -99,6 +99,6 @@ def point_clearance(obstacles: list[Obstacle], points: F64) -> F64:
             # this closed-form distance cannot handle, named so the caller can replace it.
             raise BadInput(f"obstacle {o.name!r}: point_clearance handles box, sphere and "
                            f"cylinder obstacles; found a {o.kind} (use "
-                           "ifrecon.kinematics.scene.ClearanceModel for meshes)")
+                           "ifrecon.robot.scene.ClearanceModel for meshes)")
         best = np.minimum(best, d)
     return best

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon.interface import DIMENSIONS, Interface
+from ifrecon.core.interface import DIMENSIONS, Interface
 
 F64 = NDArray[np.float64]
 

@@ -16,11 +16,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon.demonstration import Demonstration
-from ifrecon.interface import Interface, load_interface
-from ifrecon.kinematics.ik import DifferentialIK, IKSettings
-from ifrecon.kinematics.robot import Robot, load_robot, pin
-from ifrecon.kinematics.scene import Obstacle, Scene
+from ifrecon.core.demonstration import Demonstration
+from ifrecon.core.interface import Interface, load_interface
+from ifrecon.ik.differential_ik import DifferentialIK, IKSettings
+from ifrecon.robot.model import Robot, load_robot, pin
+from ifrecon.robot.scene import Obstacle, Scene
 from ifrecon.sim.geometry import TaskFrame, point_clearance
 from ifrecon.sim.operator import Operator, OperatorModel
 from ifrecon.sim.tasks import Task, rotation_matrix, task

@@ -17,8 +17,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon.kinematics.robot import pin
-from ifrecon.kinematics.scene import Obstacle
+from ifrecon.robot.model import pin
+from ifrecon.robot.scene import Obstacle
 
 F64 = NDArray[np.float64]
 OPEN, CLOSED = 0.0, 1.0

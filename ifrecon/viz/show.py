@@ -17,10 +17,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon.demonstration import Demonstration
+from ifrecon.core.demonstration import Demonstration
+from ifrecon.core.trajectory import PoseTrajectory
 from ifrecon.exceptions import BadInput, MissingDependency
-from ifrecon.reconstruction import Reconstruction
-from ifrecon.trajectory import PoseTrajectory
+from ifrecon.lift.reconstruction import Reconstruction
 
 F64 = NDArray[np.float64]
 COLOURS = {"raw": 0x000000, "smoothed": 0x2ca02c, "reconstructed": 0xd62ad6,
@@ -112,7 +112,7 @@ _Y_TO_Z = np.array([[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]], dt
 
 
 def _arm(vis: Any, robot: Any, name: str, colour: int, opacity: float, g: Any) -> list[Any]:
-    from ifrecon.kinematics.scene import robot_geometry
+    from ifrecon.robot.scene import robot_geometry
 
     objects = robot_geometry(robot, ("visual", "collision"))
     material = g.MeshLambertMaterial(color=colour, opacity=opacity, transparent=opacity < 1)
@@ -154,7 +154,7 @@ def _line(vis: Any, name: str, points: F64, colour: int, g: Any) -> None:
 
 def _joints_for(demo: Demonstration | PoseTrajectory, robot: Any, frame: str | None
                 ) -> tuple[F64, Any]:
-    from ifrecon.kinematics.feasibility import check_feasibility
+    from ifrecon.feasibility.check import check_feasibility
 
     report = check_feasibility(demo, robot, frame=frame)
     return report.joints, report
@@ -170,11 +170,11 @@ def show(obj: Demonstration | Reconstruction | Any, robot: Any, *,
     Args:
         obj: A :class:`Demonstration` or any pose trajectory (its joints, or tracked ones), a
             :class:`Reconstruction` (the lifted demo, and its raw demo as the ghost) or a
-            :class:`~ifrecon.kinematics.feasibility.FeasibilityReport` together with
+            :class:`~ifrecon.feasibility.check.FeasibilityReport` together with
             ``compare`` holding its demonstration.
         robot: Robot name, TOML path or :class:`~ifrecon.Robot`.
         compare: The raw demonstration for the ghost arm (a Reconstruction brings its own).
-        scene: Obstacles (a scene file or :class:`~ifrecon.kinematics.scene.Scene`).
+        scene: Obstacles (a scene file or :class:`~ifrecon.robot.scene.Scene`).
         frame: Frame the demonstration's poses are of.
         smoothed: Also draw the Butterworth-smoothed raw path (green).
         serve: Start a meshcat server and stream the scene to it (``View.url``).
@@ -182,10 +182,10 @@ def show(obj: Demonstration | Reconstruction | Any, robot: Any, *,
             Reconstruction brings its own.
     """
     meshcat, g, tf, Animation = _meshcat()
-    from ifrecon.filters import butterworth
-    from ifrecon.kinematics.feasibility import FeasibilityReport
-    from ifrecon.kinematics.robot import load_robot
-    from ifrecon.kinematics.scene import load_scene
+    from ifrecon.compare.baselines import butterworth
+    from ifrecon.feasibility.check import FeasibilityReport
+    from ifrecon.robot.model import load_robot
+    from ifrecon.robot.scene import load_scene
     from ifrecon.viz.window import RecordingWindow
 
     arm = load_robot(robot)

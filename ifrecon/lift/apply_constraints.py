@@ -17,9 +17,9 @@ import itertools
 from dataclasses import dataclass, field
 from typing import Any, Literal, Protocol
 
-from ifrecon.compose import merge_segments
-from ifrecon.constraints import Constraint, violations
-from ifrecon.segment import Segment
+from ifrecon.lift.compose import merge_segments
+from ifrecon.lift.constraints import Constraint, violations
+from ifrecon.lift.segment import Segment
 
 Decision = Literal["accepted", "rejected", "split"]
 

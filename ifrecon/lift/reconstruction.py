@@ -9,7 +9,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon.constraints import (
+from ifrecon.core.demonstration import Demonstration, require_demonstration
+from ifrecon.core.interface import Interface, load_interface
+from ifrecon.core.params import ReconstructionParams
+from ifrecon.core.table import format_table
+from ifrecon.exceptions import BadParameter
+from ifrecon.lift.apply_constraints import Merger, MergeRecord, PaperMerger, apply_constraints
+from ifrecon.lift.assemble import assemble
+from ifrecon.lift.constraints import (
     Constraint,
     EnvironmentConstraint,
     ShortConstraint,
@@ -17,13 +24,7 @@ from ifrecon.constraints import (
     checked_constraints,
     violations,
 )
-from ifrecon.demonstration import Demonstration, require_demonstration
-from ifrecon.exceptions import BadParameter
-from ifrecon.interface import DIMENSIONS, Interface, load_interface
-from ifrecon.merge import Merger, MergeRecord, PaperMerger, apply_constraints
-from ifrecon.params import ReconstructionParams
-from ifrecon.segment import Segment, segment_by_mode
-from ifrecon.table import format_table
+from ifrecon.lift.segment import segment_by_mode
 
 
 @dataclass(frozen=True)
@@ -183,48 +184,6 @@ def default_constraints(params: ReconstructionParams) -> tuple[Constraint, ...]:
     return (EnvironmentConstraint(params.delta), TaskConstraint(params.gripper_tolerance))
 
 
-def _assemble(raw: Demonstration, segments: list[Segment]
-              ) -> tuple[Demonstration, NDArray[np.int64], list[int]]:
-    sizes = [s.steps for s in segments]
-    n = 1 + sum(sizes)
-    t = np.empty(n)
-    p = np.empty((n, 3))
-    q = np.empty((n, 4))
-    g = np.empty(n)
-    c = None if raw.clearance is None else np.empty(n)
-    mode = np.empty(n, dtype=np.int64)
-    mask = np.empty((n, len(DIMENSIONS)), dtype=bool)
-    seg_of = np.empty(n, dtype=np.int64)
-    # Sample 0 is the raw start pose: every segment's motion is relative to the one before.
-    t[0], p[0], q[0], g[0] = raw.time[0], raw.position[0], raw.orientation[0], raw.gripper[0]
-    mode[0], mask[0], seg_of[0] = raw.mode[0], raw.mask[0], 0
-    if c is not None and raw.clearance is not None:
-        c[0] = raw.clearance[0]
-    starts = []
-    k = 1
-    clock = float(raw.time[0])
-    for i, s in enumerate(segments):
-        starts.append(k)
-        m = s.steps
-        if m == 0:
-            continue
-        # Where no time has been removed yet the raw clock is kept bit for bit.
-        t[k:k + m] = s.t[1:] if s.t[0] == clock else clock + (s.t[1:] - s.t[0])
-        p[k:k + m], q[k:k + m], g[k:k + m] = s.p[1:], s.q[1:], s.g[1:]
-        if c is not None and s.c is not None:
-            c[k:k + m] = s.c[1:]
-        mode[k:k + m] = s.mode
-        mask[k:k + m] = s.dims
-        seg_of[k:k + m] = i
-        k += m
-        clock = float(t[k - 1])
-    lifted = Demonstration(
-        time=t, position=p, orientation=q, gripper=g, mode=mode, interface=raw.interface,
-        mask=mask, clearance=c, joints=None, robot=raw.robot, source=raw.source,
-    )
-    return lifted, seg_of, starts
-
-
 def reconstruct(
     demo: Demonstration,
     interface: str | Interface | None = None,
@@ -237,6 +196,7 @@ def reconstruct(
     frame: str | None = None,
     solver: str = "osqp",
     tolerances: Any = None,
+    repair: bool = True,
     **overrides: Any,
 ) -> Reconstruction:
     """Lift a demonstration into the robot's full control space (the paper's Algorithms 1–4).
@@ -249,18 +209,23 @@ def reconstruct(
         constraints: Checks that keep segments as demonstrated; default: the paper's
             environment (clearance < δ) and task (gripper change) constraints. Segments flagged
             short by Algorithm 1 are always kept.
-        merger: Decides candidate merges; default :class:`~ifrecon.merge.PaperMerger`, or
-            with ``robot`` the :class:`~ifrecon.kinematics.merger.KinematicMerger`.
+        merger: Decides candidate merges; default
+            :class:`~ifrecon.lift.apply_constraints.PaperMerger`, or with ``robot`` the
+            :class:`~ifrecon.lift.kinematic_merger.KinematicMerger`.
         robot: None (the paper's algorithm), or a robot name / TOML path /
             :class:`~ifrecon.Robot`: every candidate merge is then tracked on the arm and
             accepted, split or rejected, and the output carries the joints that execute it.
-        scene: With a robot, a scene file or :class:`~ifrecon.kinematics.scene.Scene`:
+        scene: With a robot, a scene file or :class:`~ifrecon.robot.scene.Scene`:
             clearance is computed from it for the tool and the arm's links, merges that come
             closer than δ are split or rejected, and the output's clearance is recomputed.
         frame: With a robot, the frame the demonstration's poses are of (default: the
             robot's tool frame).
         solver: With a robot, the IK's QP backend.
         tolerances: With a robot, :class:`~ifrecon.Tolerances` of the feasibility checks.
+        repair: With a robot: True (default) checks every merge on the arm and takes back
+            those the arm cannot execute; False lifts as the paper does (every merge accepted
+            unchecked) and only judges the result on the arm — ``feasibility`` then says how
+            the arm fares with the paper's lift.
         **overrides: Fields of :class:`ReconstructionParams` to change (``epsilon=50``...);
             ``epsilon`` and ``epsilon_s`` may not both be given.
 
@@ -290,13 +255,13 @@ def reconstruct(
     raw = demo
     stage = None
     if robot is not None:
-        from ifrecon.kinematics.lifting import RobotStage
+        from ifrecon.lift.kinematic_lift import RobotStage
 
         stage = RobotStage(robot, demo, frame=frame, scene=scene, delta=params.delta,
                            rotation_frame=demo.interface.frame, tolerances=tolerances,
                            solver=solver)
         demo = stage.prepared
-        merger = merger or stage.merger
+        merger = merger or (stage.merger if repair else None)
     elif scene is not None:
         raise BadParameter("scene", scene, "a robot as well: clearance to a scene needs the "
                            "arm's geometry (pass robot=)")
@@ -305,16 +270,14 @@ def reconstruct(
     segments, log, vetoed = result.segments, list(result.log), dict(result.vetoed)
     feasibility = None
     if stage is not None:
-        def assemble(segs: list[Segment]) -> tuple[Demonstration, NDArray[np.int64]]:
-            d, of, _ = _assemble(demo, segs)
-            return d, of
-
-        segments, lifted, feasibility, extra, more = stage.finalize(segments, assemble)
-        log += extra
-        vetoed.update(more)
-        _, seg_of, starts = _assemble(demo, segments)
+        final = stage.finalize(segments, repair=repair)
+        segments, feasibility = final.segments, final.report
+        log += final.log
+        vetoed.update(final.vetoed)
+        lifted = final.demo
+        _, seg_of, starts = assemble(demo, segments)
     else:
-        lifted, seg_of, starts = _assemble(demo, segments)
+        lifted, seg_of, starts = assemble(demo, segments)
     reasons = [violations(s, checks) for s in segments]
     stops = [*starts[1:], len(lifted)]
     summaries = tuple(

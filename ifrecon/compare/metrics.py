@@ -17,13 +17,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon import quaternion as quat
-from ifrecon.demonstration import Demonstration, require_demonstration
+from ifrecon.core import quaternion as quat
+from ifrecon.core.demonstration import Demonstration, require_demonstration
+from ifrecon.core.interface import POSE_DIMENSIONS
+from ifrecon.core.params import ReconstructionParams
+from ifrecon.core.table import format_table
 from ifrecon.exceptions import BadParameter
-from ifrecon.interface import POSE_DIMENSIONS
-from ifrecon.params import ReconstructionParams
-from ifrecon.reconstruction import Reconstruction
-from ifrecon.table import format_table
+from ifrecon.lift.reconstruction import Reconstruction
 
 
 def _params(params: ReconstructionParams | None) -> ReconstructionParams:

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ifrecon.exceptions import BadParameter, MissingDependency
-from ifrecon.kinematics.step_kernels import SOLVED, box_qp
+from ifrecon.ik.kernels import SOLVED, box_qp
 
 F64 = NDArray[np.float64]
 
@@ -199,7 +199,7 @@ def make_qp(solver: str, n: int) -> BoxQP:
 def box_qp_active_set(H: F64, g: F64, lo: F64, hi: F64, max_iter: int = 50) -> F64 | None:
     """Exact minimiser of ½xᵀHx + gᵀx on lo ≤ x ≤ hi for small positive-definite H.
 
-    A primal active-set method (:func:`ifrecon.kinematics.step_kernels.box_qp`, compiled):
+    A primal active-set method (:func:`ifrecon.ik.kernels.box_qp`, compiled):
     solve with the active bounds fixed, add the most violated bound, release a bound whose
     multiplier has the wrong sign, repeat. Exact where an iterative solver gives up (OSQP
     can stall when a bound is active and H is ill conditioned).

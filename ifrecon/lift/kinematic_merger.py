@@ -1,6 +1,7 @@
 """The robot-aware merger: every candidate merge is tracked on the arm before it is accepted.
 
-:class:`KinematicMerger` plugs into Algorithm 2 (:func:`ifrecon.merge.apply_constraints`).
+:class:`KinematicMerger` plugs into Algorithm 2
+(:func:`ifrecon.lift.apply_constraints.apply_constraints`).
 For a candidate pair (L, R) it composes the pair (Algorithm 4), tracks the merged path with
 the IK stage from the joint state at which it begins in the reconstruction so far (the end of
 the segment before L), and checks joint position and velocity limits, singularity and —
@@ -22,15 +23,15 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon.compose import head, merge_segments, tail
+from ifrecon.core.params import number_parameter
 from ifrecon.exceptions import BadParameter, IfreconError
-from ifrecon.kinematics.feasibility import Failure, Tolerances, judge, track
-from ifrecon.kinematics.ik import DifferentialIK, IKSettings
-from ifrecon.kinematics.robot import Robot
-from ifrecon.kinematics.scene import ClearanceModel
-from ifrecon.merge import MergeOutcome
-from ifrecon.params import number_parameter
-from ifrecon.segment import Segment
+from ifrecon.feasibility.check import Failure, Tolerances, judge, track
+from ifrecon.ik.differential_ik import DifferentialIK, IKSettings
+from ifrecon.lift.apply_constraints import MergeOutcome
+from ifrecon.lift.compose import head, merge_segments, tail
+from ifrecon.lift.segment import Segment
+from ifrecon.robot.model import Robot
+from ifrecon.robot.scene import ClearanceModel
 
 F64 = NDArray[np.float64]
 

@@ -1,9 +1,9 @@
 """A timed tool-pose trajectory: everything a feasibility check or a viewer needs.
 
-A :class:`~ifrecon.demonstration.Demonstration` adds the gripper, the control modes and the
+A :class:`~ifrecon.core.demonstration.Demonstration` adds the gripper, the control modes and the
 interface, which only lifting needs; ``ifrecon check`` and ``ifrecon view`` take any pose
 trajectory (``time, x, y, z, qx, qy, qz, qw`` are enough), and so does
-:func:`~ifrecon.kinematics.feasibility.check_feasibility`.
+:func:`~ifrecon.feasibility.check.check_feasibility`.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon.demonstration import Demonstration, validate_pose_fields
+from ifrecon.core.demonstration import Demonstration, validate_pose_fields
 from ifrecon.exceptions import BadDemonstration
 
 

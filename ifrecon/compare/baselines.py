@@ -20,10 +20,10 @@ from numpy.typing import NDArray
 from scipy import signal
 from scipy.interpolate import make_smoothing_spline
 
-from ifrecon import quaternion as quat
-from ifrecon.demonstration import Demonstration, require_demonstration
+from ifrecon.core import quaternion as quat
+from ifrecon.core.demonstration import Demonstration, require_demonstration
+from ifrecon.core.params import integer_parameter, number_parameter
 from ifrecon.exceptions import BadParameter
-from ifrecon.params import integer_parameter, number_parameter
 
 F64 = NDArray[np.float64]
 

@@ -18,10 +18,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon import quaternion as quat
-from ifrecon.demonstration import Demonstration
+from ifrecon.core import quaternion as quat
+from ifrecon.core.demonstration import Demonstration
+from ifrecon.core.interface import DIMENSIONS, Interface, load_interface
 from ifrecon.exceptions import BadParameter
-from ifrecon.interface import DIMENSIONS, Interface, load_interface
 
 Move = dict[str, float]
 """Dimension name → distance: [m] for vx/vy/vz, [rad] for wx/wy/wz, target in [0, 1] for g."""

@@ -26,12 +26,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon.demonstration import Demonstration
+from ifrecon.core.demonstration import Demonstration
+from ifrecon.core.table import format_table
+from ifrecon.core.trajectory import PoseTrajectory
 from ifrecon.exceptions import BadDemonstration
-from ifrecon.kinematics.ik import DifferentialIK, IKSettings
-from ifrecon.kinematics.robot import Robot, load_robot, pin
-from ifrecon.table import format_table
-from ifrecon.trajectory import PoseTrajectory
+from ifrecon.ik.differential_ik import DifferentialIK, IKSettings
+from ifrecon.robot.model import Robot, load_robot, pin
 
 F64 = NDArray[np.float64]
 
@@ -426,7 +426,7 @@ def check_feasibility(
     """Track ``demo``'s poses on ``robot`` and judge whether the arm can execute them.
 
     Args:
-        demo: The demonstration, or any :class:`~ifrecon.trajectory.PoseTrajectory` (time and
+        demo: The demonstration, or any :class:`~ifrecon.core.trajectory.PoseTrajectory` (time and
             poses are all a check needs); its poses are of ``frame``, in the robot's base
             frame.
         robot: A :class:`Robot` or a name / TOML path for :func:`load_robot`.

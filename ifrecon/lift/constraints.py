@@ -17,12 +17,12 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from ifrecon.core.params import number_parameter
 from ifrecon.exceptions import BadParameter
-from ifrecon.params import number_parameter
-from ifrecon.segment import Segment
+from ifrecon.lift.segment import Segment
 
 CONSTRAINT = ("a constraint: an object with a `name` (str) and a `violated(segment)` method "
-              "(see ifrecon.constraints)")
+              "(see ifrecon.lift.constraints)")
 
 
 @runtime_checkable
@@ -87,7 +87,7 @@ class ShortConstraint:
     name: str = "short"
 
     def violated(self, segment: Segment) -> bool:
-        """True for segments flagged short by :func:`~ifrecon.segment.segment_by_mode`."""
+        """True for segments flagged short by :func:`~ifrecon.lift.segment.segment_by_mode`."""
         return segment.short
 
 

@@ -30,10 +30,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon import quaternion as quat
-from ifrecon.demonstration import LIFTED_MODE, Demonstration
-from ifrecon.interface import DIMENSIONS
-from ifrecon.params import ReconstructionParams
+from ifrecon.core import quaternion as quat
+from ifrecon.core.demonstration import LIFTED_MODE, Demonstration
+from ifrecon.core.interface import DIMENSIONS
+from ifrecon.core.params import ReconstructionParams
 
 F64 = NDArray[np.float64]
 

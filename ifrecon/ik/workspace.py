@@ -1,6 +1,6 @@
 """The IK step's working memory and the compiled phases of a step that run on it.
 
-A :class:`~ifrecon.kinematics.ik.DifferentialIK` keeps every array of its step in one float
+A :class:`~ifrecon.ik.differential_ik.DifferentialIK` keeps every array of its step in one float
 buffer (and one int buffer), laid out by :func:`views`. The phases below take the buffers
 instead of thirty separate arrays: a compiled call's cost grows with its argument count
 (about 0.1 µs per array), and a step makes five of them. Between the phases the IK stage
@@ -8,7 +8,7 @@ calls Pinocchio (the frame's Jacobian and placement) and, unless the exact solve
 an external QP solver.
 
 Units: angles [rad], positions [m], ``dt`` [s]; Jacobians and errors are scaled as in
-:mod:`ifrecon.kinematics.step_kernels`.
+:mod:`ifrecon.ik.kernels`.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon.kinematics.step_kernels import (
+from ifrecon.ik.kernels import (
     SOLVED,
     box_qp,
     configuration,

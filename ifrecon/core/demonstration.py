@@ -10,8 +10,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ifrecon.core.interface import DIMENSIONS, Interface, load_interface
 from ifrecon.exceptions import BadDemonstration, BadParameter, plain
-from ifrecon.interface import DIMENSIONS, Interface, load_interface
 
 QUATERNION_ORDER = ("qx", "qy", "qz", "qw")
 """Quaternions are scalar-last: (x, y, z, w)."""
@@ -73,7 +73,7 @@ def validate_pose_fields(time: ArrayLike, position: ArrayLike, orientation: Arra
                          ) -> dict[str, NDArray[np.float64] | None]:
     """Validated float copies of the timed-pose fields (those of :class:`Demonstration`).
 
-    Shared by :class:`Demonstration` and :class:`~ifrecon.trajectory.PoseTrajectory`, so that
+    Shared by :class:`Demonstration` and :class:`~ifrecon.core.trajectory.PoseTrajectory`, so that
     both accept and refuse the same values. Shapes, units and rules are those of the
     :class:`Demonstration` attributes of the same names; near-unit quaternions are
     renormalised.
@@ -143,7 +143,8 @@ class Demonstration:
             demonstration, 0 marks samples that move the dimensions of several modes at once;
             their ``mask`` says which.
         interface: The control-mode paradigm the demonstration was recorded with.
-        mask: Control-mode mask, shape (N, 7) booleans over :data:`~ifrecon.interface.DIMENSIONS`.
+        mask: Control-mode mask, shape (N, 7) booleans over
+            :data:`~ifrecon.core.interface.DIMENSIONS`.
             Derived from ``mode`` and ``interface`` when omitted; required where a mode is 0.
         clearance: Distance from the tool to the nearest obstacle [m], shape (N,), optional
             (the paper's world state). Negative values mean penetration.

@@ -17,7 +17,7 @@ Each step moves the joints by Δθ [rad] toward the next target pose of a frame,
   J(θ + Δθ/2) Δθ to second order, so a steadily moving target is tracked with no lag from
   the path's curvature (on a lifted demo the median per-step error drops from 0.2 µm to
   below 0.001 µm). J_s and e' are its JParse treatment (see
-  :mod:`ifrecon.kinematics.singularity`); away from singularities they are J and e;
+  :mod:`ifrecon.ik.singularity`); away from singularities they are J and e;
 * λ is damping; the μ term pulls limited joints toward the middle of their range, inside
   the null space of J_s (N is its projector), so it keeps joints away from their limits
   without ever pulling the tool off its target;
@@ -36,10 +36,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ifrecon.exceptions import BadParameter
-from ifrecon.kinematics import ik_workspace as W
-from ifrecon.kinematics import step_kernels as K
-from ifrecon.kinematics.qp import make_qp
-from ifrecon.kinematics.robot import Robot, pin
+from ifrecon.ik import kernels as K
+from ifrecon.ik import workspace as W
+from ifrecon.ik.solvers import make_qp
+from ifrecon.robot.model import Robot, pin
 
 F64 = NDArray[np.float64]
 
@@ -120,7 +120,7 @@ class DifferentialIK:
     """Tracks target poses of one frame with one box-constrained QP per step.
 
     Pinocchio computes the frame's placement and Jacobian; the rest of a step runs as
-    compiled kernels (:mod:`ifrecon.kinematics.step_kernels`) on arrays allocated here once.
+    compiled kernels (:mod:`ifrecon.ik.kernels`) on arrays allocated here once.
 
     Args:
         robot: The robot.

@@ -54,7 +54,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ifrecon.exceptions import BadInput, BadRobotConfig, plain
-from ifrecon.kinematics.robot import Robot, pin
+from ifrecon.robot.model import Robot, pin
 
 F64 = NDArray[np.float64]
 KINDS = ("box", "sphere", "cylinder", "mesh")

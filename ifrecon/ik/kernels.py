@@ -7,7 +7,7 @@ stage allocates once. A step therefore costs a few Python calls instead of dozen
 operations (see ``tools/bench_ik.py``).
 
 Conventions: the Jacobian ``J`` is *scaled* (translational rows divided by the length scale L,
-so both halves are in rad-like units; see :mod:`ifrecon.kinematics.singularity`), rotations
+so both halves are in rad-like units; see :mod:`ifrecon.ik.singularity`), rotations
 are 3×3 matrices, angles are in [rad], positions in [m], ``dt`` in [s].
 """
 

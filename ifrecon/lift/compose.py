@@ -29,8 +29,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon import quaternion as quat
-from ifrecon.segment import Segment
+from ifrecon.core import quaternion as quat
+from ifrecon.lift.segment import Segment
 
 F64 = NDArray[np.float64]
 

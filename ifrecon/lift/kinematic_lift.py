@@ -8,7 +8,7 @@ demonstration at the end.
 1. it tracks the raw demonstration once (from its recorded joints, or IK from home), so every
    raw segment knows its joint angles, and — with a scene — recomputes the raw clearance from
    the scene, so the environment constraint sees the arm's links as well as the tool;
-2. it provides the :class:`~ifrecon.kinematics.merger.KinematicMerger` for Algorithm 2;
+2. it provides the :class:`~ifrecon.lift.kinematic_merger.KinematicMerger` for Algorithm 2;
 3. :meth:`finalize` walks the assembled output in time order from the raw start, keeping each
    segment's joints where they start at the current state and tracking the rest. Where that
    fails inside a composed segment (its start state differs from the one its candidate check
@@ -22,13 +22,12 @@ demonstration at the end.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
-from ifrecon.demonstration import Demonstration
-from ifrecon.kinematics.feasibility import (
+from ifrecon.core.demonstration import Demonstration
+from ifrecon.feasibility.check import (
     Failure,
     FeasibilityReport,
     Tolerances,
@@ -36,14 +35,31 @@ from ifrecon.kinematics.feasibility import (
     judge,
     track,
 )
-from ifrecon.kinematics.ik import IKSettings
-from ifrecon.kinematics.merger import KinematicMerger
-from ifrecon.kinematics.robot import Robot, load_robot
-from ifrecon.kinematics.scene import ClearanceModel, Scene, load_scene
-from ifrecon.merge import MergeRecord
-from ifrecon.segment import Segment
+from ifrecon.ik.differential_ik import IKSettings
+from ifrecon.lift.apply_constraints import MergeRecord
+from ifrecon.lift.assemble import assemble
+from ifrecon.lift.kinematic_merger import KinematicMerger
+from ifrecon.lift.segment import Segment
+from ifrecon.robot.model import Robot, load_robot
+from ifrecon.robot.scene import ClearanceModel, Scene, load_scene
 
-Assemble = Callable[[list[Segment]], tuple[Demonstration, Any]]
+
+class FinalCheck(NamedTuple):
+    """What :meth:`RobotStage.finalize` ends with.
+
+    Attributes:
+        segments: The final segments (merges taken back where the arm could not execute).
+        demo: The lifted demonstration, its joints (and, with a scene, clearance) filled in.
+        report: Its feasibility report.
+        log: Records of the merges taken back.
+        vetoed: The boundaries those created, with their reasons, by segment-pair identity.
+    """
+
+    segments: list[Segment]
+    demo: Demonstration
+    report: FeasibilityReport
+    log: list[MergeRecord]
+    vetoed: dict[tuple[int, int], tuple[Segment, Segment, str]]
 
 
 class RobotStage:
@@ -90,9 +106,7 @@ class RobotStage:
         return check_feasibility(demo, self.robot, q0=q0, frame=self.frame, solver=self.solver,
                                  tolerances=self.tol, settings=self.settings)
 
-    def finalize(self, segments: list[Segment], assemble: Assemble, repair: bool = True
-                 ) -> tuple[list[Segment], Demonstration, FeasibilityReport, list[MergeRecord],
-                            dict[tuple[int, int], tuple[Segment, Segment, str]]]:
+    def finalize(self, segments: list[Segment], repair: bool = True) -> FinalCheck:
         """Give the assembled output its joints and take merges apart until it executes.
 
         Segments are walked in time order from the raw start configuration. A segment whose
@@ -104,14 +118,8 @@ class RobotStage:
 
         Args:
             segments: The segments after Algorithm 2.
-            assemble: Builds the lifted demonstration and its sample → segment map.
             repair: False to only judge the output (no merge is taken back): how the arm
                 fares with a lift that was not checked, e.g. the paper's.
-
-        Returns:
-            The final segments, the lifted demonstration (joints and, with a scene, clearance
-            filled in), its feasibility report, log records of merges taken back, and the
-            boundaries those created with their reasons.
         """
         segments = list(segments)
         log: list[MergeRecord] = []
@@ -120,7 +128,7 @@ class RobotStage:
         margin = ik.settings.limit_margin
         raw_fail = self.raw_report.first_failure
         while True:
-            lifted, seg_of = assemble(segments)
+            lifted, seg_of, _ = assemble(self.prepared, segments)
             joints = np.empty((len(lifted), self.robot.nv))
             state = np.array(self.raw_report.joints[0])
             joints[0] = state
@@ -181,33 +189,4 @@ class RobotStage:
                              clearance=dist if dist is not None else lifted.clearance)
         report = check_feasibility(final, self.robot, frame=self.frame, solver=self.solver,
                                    tolerances=self.tol, settings=self.settings)
-        return segments, final, report, log, vetoed
-
-
-def unchecked_lift_feasibility(demo: Demonstration, robot: str | Robot,
-                               frame: str | None = None) -> FeasibilityReport:
-    """How the arm fares with the paper's lift of ``demo``: every merge accepted unchecked.
-
-    The joints come from the same walk as the kinematics-aware output (raw segments keep the
-    raw joints, composed ones are tracked from the state they start in), so the two differ
-    only in whether merges were checked on the arm.
-    """
-    from ifrecon.constraints import ShortConstraint
-    from ifrecon.merge import PaperMerger, apply_constraints
-    from ifrecon.params import ReconstructionParams
-    from ifrecon.reconstruction import _assemble, default_constraints
-    from ifrecon.segment import segment_by_mode
-
-    params = ReconstructionParams()
-    stage = RobotStage(robot, demo, frame=frame, delta=params.delta,
-                       rotation_frame=demo.interface.frame)
-    prepared = stage.prepared
-    seg = segment_by_mode(prepared, params)
-    checks = (ShortConstraint(), *default_constraints(params))
-    result = apply_constraints(seg.segments, checks, PaperMerger(prepared.interface.frame))
-
-    def assemble(segs: list[Segment]) -> tuple[Demonstration, Any]:
-        d, of, _ = _assemble(prepared, segs)
-        return d, of
-
-    return stage.finalize(result.segments, assemble, repair=False)[2]
+        return FinalCheck(segments, final, report, log, vetoed)

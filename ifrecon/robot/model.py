@@ -30,7 +30,7 @@ from ifrecon.exceptions import (
     RobotNotFound,
     plain,
 )
-from ifrecon.kinematics.config import JointConfig, RobotConfig, read_config
+from ifrecon.robot.config import JointConfig, RobotConfig, read_config
 
 try:
     import pinocchio as pin

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon.kinematics.step_kernels import jparse, singular_values
+from ifrecon.ik.kernels import jparse, singular_values
 
 F64 = NDArray[np.float64]
 
@@ -49,7 +49,7 @@ def singular_task(J: F64, e: F64, gamma: float, s: F64 | None = None) -> Singula
     """Apply the JParse treatment to a scaled Jacobian ``J`` (6, nv) and task motion ``e``.
 
     ``s`` may pass J's singular values (largest first) when the caller has them. The IK step
-    runs the same compiled kernel (:func:`ifrecon.kinematics.step_kernels.jparse`) on its
+    runs the same compiled kernel (:func:`ifrecon.ik.kernels.jparse`) on its
     own buffers.
     """
     J = np.ascontiguousarray(J, dtype=float)

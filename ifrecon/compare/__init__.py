@@ -1,0 +1,1 @@
+"""Comparing demonstrations: the paper's metrics and the smoothing baselines."""
