@@ -9,7 +9,7 @@ pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed
 
 from ifrecon import save
 from ifrecon.cli import main
-from ifrecon.learn.dataset import (
+from ifrecon.core.dataset import (
     ACTION_NAMES,
     GRIPPER_HORIZON,
     HORIZON,
@@ -17,9 +17,9 @@ from ifrecon.learn.dataset import (
     actions_of,
     gripper_command,
     lookahead,
-    prepare_dataset,
     states_of,
 )
+from ifrecon.learn.dataset import prepare_dataset
 from ifrecon.sim.simulate import run_protocol
 
 
@@ -94,7 +94,7 @@ def test_prepare_dataset_lifts_and_gives_verdicts(dataset, demos):
 
 def test_lerobot_export_round_trips(dataset, tmp_path):
     pq = pytest.importorskip("pyarrow.parquet")
-    from ifrecon.learn.export import to_lerobot
+    from ifrecon.io.lerobot import to_lerobot
 
     out = to_lerobot(dataset, tmp_path / "lerobot", robot_type="xarm7")
     info = json.loads((out / "meta" / "info.json").read_text())
@@ -111,7 +111,7 @@ def test_lerobot_export_round_trips(dataset, tmp_path):
 
 def test_robomimic_export_round_trips(dataset, tmp_path):
     h5py = pytest.importorskip("h5py")
-    from ifrecon.learn.export import to_robomimic
+    from ifrecon.io.robomimic import to_robomimic
 
     out = to_robomimic(dataset, tmp_path / "rm.hdf5")
     with h5py.File(out, "r") as f:

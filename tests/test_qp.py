@@ -38,3 +38,10 @@ def test_quadprog_gives_none_for_an_indefinite_hessian():
     pytest.importorskip("quadprog")
     qp = make_qp("quadprog", 3)
     assert qp.solve(-np.eye(3), np.ones(3), -np.ones(3), np.ones(3)) is None
+
+
+def test_the_cli_offers_exactly_the_registered_solvers():
+    from ifrecon.cli.common import SOLVER_NAMES
+    from ifrecon.ik.solvers import DEFAULT_SOLVER, SOLVERS
+
+    assert tuple(SOLVERS) == SOLVER_NAMES and SOLVER_NAMES[0] == DEFAULT_SOLVER

@@ -8,7 +8,14 @@ from pathlib import Path
 from typing import Any
 
 from ifrecon.cli.batch import Batch
-from ifrecon.cli.common import add_fail_fast_arg, add_force_arg, add_json_arg, claim, input_files
+from ifrecon.cli.common import (
+    add_fail_fast_arg,
+    add_force_arg,
+    add_json_arg,
+    add_solver_arg,
+    claim,
+    input_files,
+)
 from ifrecon.core.table import format_table
 from ifrecon.exceptions import BadInput
 from ifrecon.io import file_format, load_trajectory, save
@@ -35,8 +42,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--interface", metavar="NAME|FILE.toml",
                    help="interface of files that do not record one (only needed to keep "
                    "their gripper and mode columns in --write-joints: a check needs poses only)")
-    p.add_argument("--solver", default="osqp",
-                   help="QP backend: osqp (default) or a qpsolvers name (daqp, proxqp, quadprog)")
+    add_solver_arg(p)
     p.add_argument("--write-joints", "-o", "--output", dest="write_joints", metavar="OUT",
                    help="write each demonstration with its tracked joints (a file for one "
                    "input, else a directory)")

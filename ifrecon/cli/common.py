@@ -60,6 +60,17 @@ def add_output_arg(parser: argparse.ArgumentParser, help: str, *, required: bool
                         required=required and default is None, default=default)
 
 
+# The registry's names and default, without importing the solvers (numba) for --help.
+SOLVER_NAMES = ("osqp", "active-set", "daqp", "quadprog", "proxqp")
+
+
+def add_solver_arg(parser: argparse.ArgumentParser, prefix: str = "") -> None:
+    """``--solver``: the IK's QP backend, from :data:`ifrecon.ik.solvers.SOLVERS`."""
+    parser.add_argument("--solver", default=SOLVER_NAMES[0], metavar="NAME",
+                        help=f"{prefix}QP backend of the IK step: {', '.join(SOLVER_NAMES)}, "
+                        "or any installed qpsolvers backend by name")
+
+
 def add_json_arg(parser: argparse.ArgumentParser, what: str = "the results") -> None:
     """``--json``: print the results as JSON on stdout instead of text."""
     parser.add_argument("--json", action="store_true",

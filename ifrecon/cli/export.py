@@ -28,8 +28,10 @@ def add_parser(sub: Any) -> None:
         "HDF5 file of (state, action) pairs with per-demo feasibility.",
     )
     p.add_argument("inputs", nargs="+", metavar="IN", help="demonstration files or directories")
-    p.add_argument("--format", required=True, choices=("lerobot", "robomimic"),
-                   help="lerobot: a LeRobot v3 dataset folder; robomimic: an HDF5 file")
+    from ifrecon.io.exports import EXPORTERS
+
+    p.add_argument("--format", required=True, choices=tuple(EXPORTERS),
+                   help="; ".join(f"{k}: {e.description}" for k, e in EXPORTERS.items()))
     add_output_arg(p, "the dataset folder (lerobot) or HDF5 file (robomimic)")
     p.add_argument("--lift", choices=("raw", "paper", "kinematic"), default=None,
                    help="default: kinematic with --robot, else paper")
@@ -47,14 +49,14 @@ def run(args: argparse.Namespace) -> int:
     """Execute the command."""
     from ifrecon.exceptions import BadInput
     from ifrecon.io import load
+    from ifrecon.io.exports import EXPORTERS
     from ifrecon.learn.dataset import prepare_dataset
-    from ifrecon.learn.export import to_lerobot, to_robomimic
 
     params = params_from(args)
     files = input_files(args.inputs)
     inputs = [*args.inputs, args.interface]
-    claim(args.output, args, inputs, folder=args.format == "lerobot",
-          kind=None if args.format == "lerobot" else ".hdf5")
+    exporter = EXPORTERS[args.format]
+    claim(args.output, args, inputs, folder=exporter.folder, kind=exporter.kind)
     batch = Batch(files, "load", args.fail_fast, args.debug)
     demos = batch.collect(lambda path: load(path, args.interface))
     if not demos:
@@ -65,10 +67,8 @@ def run(args: argparse.Namespace) -> int:
         ds = prepare_dataset(demos, robot=args.robot, lift=lift,  # type: ignore[arg-type]
                              task=args.task, params=params, progress=step)
     given = [p for p in inputs if p]
-    out = (to_lerobot(ds, args.output, robot_type=args.robot or "", overwrite=args.force,
-                      inputs=given)
-           if args.format == "lerobot"
-           else to_robomimic(ds, args.output, overwrite=args.force, inputs=given))
+    out = EXPORTERS[args.format].write(ds, args.output, overwrite=args.force, inputs=given,
+                                       robot_type=args.robot or "")
     feasible = sum(1 for e in ds.episodes if e.feasible)
     if args.json:
         import json

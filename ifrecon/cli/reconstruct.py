@@ -14,6 +14,7 @@ from ifrecon.cli.common import (
     add_json_arg,
     add_output_arg,
     add_reconstruction_args,
+    add_solver_arg,
     claim,
     input_files,
     params_from,
@@ -41,7 +42,7 @@ def add_parser(sub: Any) -> None:
                    help="with --robot: frame the demonstration poses are of (default: tool)")
     p.add_argument("--scene", metavar="FILE",
                    help="with --robot: obstacles (TOML or JSON); merges must keep clearance δ")
-    p.add_argument("--solver", default="osqp", help="with --robot: the IK's QP backend")
+    add_solver_arg(p, "with --robot: ")
     add_json_arg(p, "the summaries")
     add_force_arg(p)
     add_fail_fast_arg(p)

@@ -14,8 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ifrecon.core import quaternion as quat
-from ifrecon.exceptions import BadParameter
-from ifrecon.learn.dataset import (
+from ifrecon.core.dataset import (
     GRIPPER_HORIZON,
     Dataset,
     actions_of,
@@ -23,6 +22,7 @@ from ifrecon.learn.dataset import (
     lookahead,
     states_of,
 )
+from ifrecon.exceptions import BadParameter
 
 F64 = NDArray[np.float64]
 

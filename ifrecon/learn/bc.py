@@ -20,8 +20,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ifrecon.core import quaternion as quat
+from ifrecon.core.dataset import Dataset
 from ifrecon.exceptions import BadParameter, MissingDependency
-from ifrecon.learn.dataset import Dataset
 
 F64 = NDArray[np.float64]
 

@@ -67,7 +67,7 @@ class Replay:
     """
 
     def __init__(self, demo: Demonstration, horizon: int = 10) -> None:
-        from ifrecon.learn.dataset import actions_toward, gripper_command, lookahead
+        from ifrecon.core.dataset import actions_toward, gripper_command, lookahead
 
         self._toward = actions_toward
         self.demo = demo

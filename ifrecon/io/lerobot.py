@@ -1,17 +1,12 @@
-"""Export a :class:`~ifrecon.learn.dataset.Dataset` to the formats policies train from.
+"""LeRobot v3-layout export of a training dataset (:class:`~ifrecon.core.dataset.Dataset`).
 
-* **LeRobot** (v3 layout): ``data/chunk-000/file-000.parquet`` (one row per frame:
-  ``observation.state``, ``action``, ``timestamp``, ``frame_index``, ``episode_index``,
-  ``index``, ``task_index``), ``meta/info.json`` (codebase version, fps, features with dtype,
-  shape and names, totals, splits, path templates), ``meta/episodes/chunk-000/file-000.parquet``
-  (per episode: index, length, tasks, first and last frame index) and ``meta/tasks.parquet``.
-* **robomimic** HDF5: ``data/demo_<i>/obs/{eef_pos, eef_rotvec, gripper, phase}``,
-  ``data/demo_<i>/actions``, attribute ``num_samples`` per demo, ``total`` and ``env_args``
-  (JSON) on ``data``, and a ``mask/all`` list of demo names.
-
-Both are written to a temporary path and renamed into place. An existing output is replaced
-only with ``overwrite=True`` and only when ifrecon wrote it (the folder's marker, the HDF5
-file's ``generator`` attribute); never onto an input (:func:`ifrecon.io.claim_output`).
+``data/chunk-000/file-000.parquet`` (one row per frame: ``observation.state``, ``action``,
+``timestamp``, ``frame_index``, ``episode_index``, ``index``, ``task_index``),
+``meta/info.json`` (codebase version, fps, features with dtype, shape and names, totals,
+splits, path templates), ``meta/episodes/chunk-000/file-000.parquet`` (per episode: index,
+length, tasks, first and last frame index) and ``meta/tasks.parquet``. Written in a
+temporary folder and swapped into place; an existing output is replaced only with
+``overwrite=True`` and only when ifrecon wrote it, never onto an input.
 """
 
 from __future__ import annotations
@@ -23,16 +18,17 @@ from typing import Any
 
 import numpy as np
 
+from ifrecon.core.dataset import ACTION_NAMES, STATE_NAMES, Dataset
 from ifrecon.exceptions import MissingDependency
-from ifrecon.io.atomic import atomic_directory, atomic_write
+from ifrecon.io.atomic import atomic_directory
 from ifrecon.io.ownership import claim_output
-from ifrecon.learn.dataset import ACTION_NAMES, STATE_NAMES, Dataset
 from ifrecon.version import GENERATOR
 
 CODEBASE_VERSION = "v3.0"
 
 
-def _sources(ds: Dataset) -> list[str]:
+def episode_sources(ds: Dataset) -> list[str]:
+    """The files the dataset's episodes were read from (an export may not land on them)."""
     return [str(e.source) for e in ds.episodes if e.source and Path(str(e.source)).exists()]
 
 
@@ -53,8 +49,8 @@ def to_lerobot(ds: Dataset, out: str | Path, robot_type: str = "", *, overwrite:
         import pyarrow.parquet as pq
     except ImportError as err:
         raise MissingDependency("LeRobot export", "learn") from err
-    out = claim_output(out, inputs=[*_sources(ds), *inputs], folder=True, overwrite=overwrite,
-                       flag="overwrite=True")
+    out = claim_output(out, inputs=[*episode_sources(ds), *inputs], folder=True,
+                       overwrite=overwrite, flag="overwrite=True")
     with atomic_directory(out, "lerobot dataset") as tmp:
         _write_lerobot(ds, tmp, robot_type, pa, pq)
     return out
@@ -129,46 +125,3 @@ def _write_lerobot(ds: Dataset, tmp: Path, robot_type: str, pa: Any, pq: Any) ->
                     "the gripper command there"},
     }
     (tmp / "meta" / "info.json").write_text(json.dumps(info, indent=2), encoding="utf-8")
-
-
-def to_robomimic(ds: Dataset, out: str | Path, env_name: str = "ifrecon", *,
-                 overwrite: bool = False, inputs: Iterable[str | Path] = ()) -> Path:
-    """Write a robomimic-style HDF5 file (see the module docstring).
-
-    Args:
-        ds: The dataset.
-        out: The file to write.
-        env_name: robomimic's ``env_name``.
-        overwrite: Replace ``out`` if it is a file ifrecon wrote.
-        inputs: Further inputs ``out`` must not be (the episodes' sources always count).
-    """
-    try:
-        import h5py
-    except ImportError as err:
-        raise MissingDependency("robomimic export", "learn") from err
-    out = claim_output(out, inputs=[*_sources(ds), *inputs], overwrite=overwrite,
-                       flag="overwrite=True", kind=".hdf5")
-    with atomic_write(out, "wb") as handle, h5py.File(handle, "w") as f:
-        f.attrs["generator"] = GENERATOR
-        data = f.create_group("data")
-        names = []
-        for k in range(len(ds.episodes)):
-            s, a = ds.episode(k)
-            g = data.create_group(f"demo_{k}")
-            obs = g.create_group("obs")
-            obs["eef_pos"] = s[:, 0:3]
-            obs["eef_rotvec"] = s[:, 3:6]
-            obs["gripper"] = s[:, 6:7]
-            obs["phase"] = s[:, 7:8]
-            g["actions"] = a
-            g.attrs["num_samples"] = len(a)
-            g.attrs["source"] = str(ds.episodes[k].source)
-            feas = ds.episodes[k].feasible
-            g.attrs["feasible"] = -1 if feas is None else int(feas)
-            names.append(f"demo_{k}")
-        data.attrs["total"] = len(ds.states)
-        data.attrs["env_args"] = json.dumps({"env_name": env_name, "type": 0,
-                                             "env_kwargs": {"lift": ds.lift, "fps": ds.fps,
-                                                            "horizon": ds.horizon}})
-        f.create_group("mask")["all"] = np.array(names, dtype="S")
-    return out

@@ -1,0 +1,45 @@
+"""ProxQP (proxsuite, dense) through its own API, set up once and warm-started."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ifrecon.exceptions import MissingDependency
+
+F64 = NDArray[np.float64]
+
+
+class ProxqpBoxQP:
+    """ProxQP (proxsuite, dense) set up once with box constraints, warm-started each step."""
+
+    name = "proxqp"
+
+    def __init__(self, n: int) -> None:
+        try:
+            from proxsuite import proxqp
+        except ImportError as err:
+            raise MissingDependency("the proxqp IK solver", "solvers") from err
+        self._qp = proxqp.dense.QP(n, 0, 0, True)
+        st = self._qp.settings
+        st.eps_abs, st.eps_rel, st.verbose = 1e-7, 0.0, False
+        st.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        self._qp.init(np.eye(n), np.zeros(n), None, None, None, None, None,
+                      -np.ones(n), np.ones(n))
+        self._ok = proxqp.QPSolverOutput.PROXQP_SOLVED
+        # live views of the solver's results, which every solve() updates in place
+        self._info, self._x = self._qp.results.info, self._qp.results.x
+        self._update, self._solve = self._qp.update, self._qp.solve
+
+    def solve(self, H: F64, g: F64, lo: F64, hi: F64) -> F64 | None:
+        """Update the problem's numbers and solve it.
+
+        The answer is a view of the solver's result (its next warm start): read, don't write.
+        """
+        # The preconditioner must follow H: kept from the first problem, proxqp reported
+        # "solved" for answers 0.09 off the exact minimiser (tests/test_qp.py).
+        self._update(H=H, g=g, l_box=lo, u_box=hi, update_preconditioner=True)
+        self._solve()
+        if self._info.status != self._ok:
+            return None
+        return self._x

@@ -1,0 +1,49 @@
+"""The registry of dataset exports: one name, one writer, what it writes.
+
+To add a format: a module in ``ifrecon/io/`` with a writer ``(dataset, out, *, overwrite,
+inputs, robot_type) -> Path`` and one entry here; ``ifrecon export --format`` reads its
+choices from :data:`EXPORTERS`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+from ifrecon.core.dataset import Dataset
+from ifrecon.io.lerobot import to_lerobot
+from ifrecon.io.robomimic import to_robomimic
+
+
+@dataclass(frozen=True)
+class Exporter:
+    """One export format.
+
+    Attributes:
+        write: Writes the dataset; returns the output path.
+        folder: True when the output is a folder (else a file).
+        kind: The file format an existing output must be ifrecon's of (files only).
+        description: One line for ``--help``.
+    """
+
+    write: Callable[..., Path]
+    folder: bool
+    kind: str | None
+    description: str
+
+
+def _lerobot(ds: Dataset, out: str | Path, *, overwrite: bool, inputs: Iterable[str | Path],
+             robot_type: str = "") -> Path:
+    return to_lerobot(ds, out, robot_type, overwrite=overwrite, inputs=inputs)
+
+
+def _robomimic(ds: Dataset, out: str | Path, *, overwrite: bool,
+               inputs: Iterable[str | Path], robot_type: str = "") -> Path:
+    return to_robomimic(ds, out, overwrite=overwrite, inputs=inputs)
+
+
+EXPORTERS: dict[str, Exporter] = {
+    "lerobot": Exporter(_lerobot, True, None, "a LeRobot v3 dataset folder"),
+    "robomimic": Exporter(_robomimic, False, ".hdf5", "a robomimic HDF5 file"),
+}
