@@ -18,7 +18,6 @@ from collections.abc import Sequence
 from types import FrameType
 from typing import Any
 
-from ifrecon import __version__
 from ifrecon.cli import (
     check,
     demo,
@@ -32,6 +31,7 @@ from ifrecon.cli import (
 )
 from ifrecon.cli.common import set_quiet
 from ifrecon.exceptions import BadInput
+from ifrecon.version import __version__
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT = 0, 1, 2
 EXIT_SIGINT, EXIT_SIGPIPE, EXIT_SIGTERM = 130, 141, 143

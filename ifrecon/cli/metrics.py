@@ -13,12 +13,9 @@ from ifrecon.cli.common import (
     input_files,
     params_from,
 )
-from ifrecon.compare.baselines import BASELINES, smooth
-from ifrecon.compare.metrics import Comparison, DemoMetrics, compare, demo_metrics
-from ifrecon.core.demonstration import Demonstration
-from ifrecon.core.params import ReconstructionParams
+from ifrecon.compare.baselines import BASELINES
+from ifrecon.compare.metrics import compare_with_baseline
 from ifrecon.io import load
-from ifrecon.lift.reconstruction import reconstruct
 
 
 def add_parser(sub: Any) -> None:
@@ -37,18 +34,6 @@ def add_parser(sub: Any) -> None:
     p.set_defaults(run=run)
 
 
-def evaluate(demos: list[Demonstration], params: ReconstructionParams,
-             baseline: str = "butterworth") -> Comparison:
-    """Metrics of each demonstration raw, smoothed with ``baseline`` and reconstructed."""
-    data: dict[str, list[DemoMetrics]] = {"raw": [], "smoothed": [], "reconstructed": []}
-    for demo in demos:
-        rec = reconstruct(demo, params=params)
-        data["raw"].append(demo_metrics(demo, params, rec))
-        data["smoothed"].append(demo_metrics(smooth(demo, baseline), params))
-        data["reconstructed"].append(demo_metrics(rec.demo, params))
-    return compare(data)
-
-
 def run(args: argparse.Namespace) -> int:
     """Execute the command."""
     params = params_from(args)
@@ -58,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
     if not demos:
         batch.report()
         return batch.status()
-    result = evaluate(demos, params, args.baseline)
+    result = compare_with_baseline(demos, params, args.baseline)
     if args.json:
         print(result.to_json())
     else:

@@ -7,8 +7,6 @@ import sys
 import time
 from typing import Any
 
-import numpy as np
-
 
 def add_parser(sub: Any) -> None:
     """Register the command."""
@@ -39,32 +37,13 @@ def add_parser(sub: Any) -> None:
     p.set_defaults(run=run)
 
 
-def boundaries_of(demo: Any, delta: float) -> list[tuple[int, tuple[str, ...]]]:
-    """Segment boundaries of a (lifted) demonstration, read back from its mask.
-
-    Reasons are inferred from the data: task where the gripper changes next to it,
-    environment where the clearance is below ``delta``, else interface-preserved.
-    """
-    change = np.flatnonzero((demo.mask[1:] != demo.mask[:-1]).any(axis=1)) + 1
-    edges = [0, *change.tolist(), len(demo)]
-    out = []
-    for a, b, c in zip(edges, edges[1:], edges[2:]):
-        reasons: list[str] = []
-        g = demo.gripper[max(a - 1, 0):c]
-        if (np.abs(np.diff(g)) > 1e-3).any():
-            reasons.append("task")
-        if demo.clearance is not None and (demo.clearance[a:c] < delta).any():
-            reasons.append("environment")
-        out.append((b, tuple(reasons) or ("interface-preserved",)))
-    return out
-
-
 def run(args: argparse.Namespace) -> int:
     """Execute the command."""
     from ifrecon.cli.common import claim
     from ifrecon.core.demonstration import Demonstration
     from ifrecon.core.params import ReconstructionParams
     from ifrecon.io import load_trajectory
+    from ifrecon.lift.boundaries import read_boundaries
     from ifrecon.viz.show import show
 
     inputs = (args.input, args.compare, args.scene, args.interface)
@@ -72,11 +51,11 @@ def run(args: argparse.Namespace) -> int:
         claim(args.html, args, inputs, kind=".html")
     demo = load_trajectory(args.input, args.interface)
     raw = load_trajectory(args.compare, args.interface) if args.compare else None
-    marks = isinstance(demo, Demonstration) and raw is not None
+    boundaries = None
+    if isinstance(demo, Demonstration) and raw is not None:
+        boundaries = read_boundaries(demo, ReconstructionParams().updated(delta=args.delta))
     view = show(demo, args.robot, compare=raw, scene=args.scene, frame=args.frame,
-                serve=not args.html,
-                boundaries=boundaries_of(demo, args.delta or ReconstructionParams().delta)
-                if marks else None)
+                serve=not args.html, boundaries=boundaries)
     if args.html:
         path = view.save_html(args.html, title=f"ifrecon: {args.input}", overwrite=args.force,
                               inputs=tuple(p for p in inputs if p))

@@ -17,13 +17,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ifrecon.compare.baselines import smooth
 from ifrecon.core import quaternion as quat
 from ifrecon.core.demonstration import Demonstration, require_demonstration
 from ifrecon.core.interface import POSE_DIMENSIONS
 from ifrecon.core.params import ReconstructionParams
 from ifrecon.core.table import format_table
 from ifrecon.exceptions import BadParameter
-from ifrecon.lift.reconstruction import Reconstruction
+from ifrecon.lift.reconstruction import Reconstruction, reconstruct
 
 
 def _params(params: ReconstructionParams | None) -> ReconstructionParams:
@@ -257,3 +258,23 @@ def compare(datasets: Mapping[str, Sequence[DemoMetrics]]) -> Comparison:
         raise BadParameter("datasets", lengths, "the same, non-zero number of demonstrations "
                            "in every dataset (dataset name: demos)")
     return Comparison(out)
+
+
+def compare_with_baseline(demos: list[Demonstration],
+                          params: ReconstructionParams | None = None,
+                          baseline: str = "butterworth") -> Comparison:
+    """The paper's comparison: each demonstration raw, smoothed with ``baseline`` and lifted.
+
+    Args:
+        demos: Raw demonstrations.
+        params: Reconstruction parameters (defaults).
+        baseline: A smoothing baseline of :data:`~ifrecon.compare.baselines.BASELINES`.
+    """
+    params = params or ReconstructionParams()
+    data: dict[str, list[DemoMetrics]] = {"raw": [], "smoothed": [], "reconstructed": []}
+    for demo in demos:
+        rec = reconstruct(demo, params=params)
+        data["raw"].append(demo_metrics(demo, params, rec))
+        data["smoothed"].append(demo_metrics(smooth(demo, baseline), params))
+        data["reconstructed"].append(demo_metrics(rec.demo, params))
+    return compare(data)
