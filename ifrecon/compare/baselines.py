@@ -23,7 +23,7 @@ from scipy.interpolate import make_smoothing_spline
 from ifrecon.core import quaternion as quat
 from ifrecon.core.demonstration import Demonstration, require_demonstration
 from ifrecon.core.params import integer_parameter, number_parameter
-from ifrecon.exceptions import BadParameter
+from ifrecon.exceptions import BadParameter, plain
 
 F64 = NDArray[np.float64]
 
@@ -32,7 +32,12 @@ def _apply(demo: Demonstration, fn: Callable[[F64], F64]) -> Demonstration:
     q0 = demo.orientation[0]
     rel = quat.continuous(quat.multiply(quat.conjugate(q0)[None, :], demo.orientation))
     x = np.concatenate((demo.position, quat.log_unwrapped(rel)), axis=1)
-    y = fn(x)
+    with np.errstate(over="ignore", invalid="ignore"):
+        y = fn(x)
+    if not np.isfinite(y).all():
+        raise BadParameter("demonstration", demo.source or "(in memory)",
+                           "poses the filter keeps finite (the smoothing overflowed: positions "
+                           f"up to {plain(np.abs(demo.position).max())} m)")
     q = quat.multiply(q0[None, :], quat.exp(y[:, 3:]))
     return demo.with_(position=y[:, :3], orientation=quat.normalize(q), joints=None)
 
@@ -50,7 +55,12 @@ def butterworth(demo: Demonstration, order: int = 4, cutoff_hz: float = 2.0) -> 
     """
     demo = require_demonstration(demo)
     order = integer_parameter("order", order, "an integer ≥ 1", 1)
-    fs = 1.0 / float(np.median(np.diff(demo.time)))
+    with np.errstate(divide="ignore", over="ignore"):
+        fs = 1.0 / float(np.median(np.diff(demo.time)))
+    if not np.isfinite(fs):
+        raise BadParameter("time", demo.source or "(in memory)",
+                           f"sample intervals a filter can use (the median is "
+                           f"{plain(float(np.median(np.diff(demo.time))))} s)")
     band = f"a frequency in (0, {fs / 2:g}) Hz (half the sampling rate of {fs:g} Hz)"
     cutoff_hz = number_parameter("cutoff_hz", cutoff_hz, band, above=0.0)
     if cutoff_hz >= fs / 2:

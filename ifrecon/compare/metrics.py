@@ -17,13 +17,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon.compare.baselines import smooth
+from ifrecon.compare.baselines import BASELINES, smooth
 from ifrecon.core import quaternion as quat
 from ifrecon.core.demonstration import Demonstration, require_demonstration
 from ifrecon.core.interface import POSE_DIMENSIONS
 from ifrecon.core.params import ReconstructionParams
 from ifrecon.core.table import format_table
-from ifrecon.exceptions import BadParameter
+from ifrecon.exceptions import BadInput, BadParameter
 from ifrecon.lift.reconstruction import Reconstruction, reconstruct
 
 
@@ -275,6 +275,12 @@ def compare_with_baseline(demos: list[Demonstration],
     for demo in demos:
         rec = reconstruct(demo, params=params)
         data["raw"].append(demo_metrics(demo, params, rec))
-        data["smoothed"].append(demo_metrics(smooth(demo, baseline), params))
+        try:
+            smoothed = smooth(demo, baseline)
+        except BadParameter as err:
+            raise BadInput(f"{demo.source or 'a demonstration'}: the {baseline} baseline "
+                           f"cannot smooth it: {err}; choose another --baseline "
+                           f"({', '.join(b for b in BASELINES if b != baseline)})") from err
+        data["smoothed"].append(demo_metrics(smoothed, params))
         data["reconstructed"].append(demo_metrics(rec.demo, params))
     return compare(data)

@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ifrecon.core.untrusted import PARSE_ERRORS, PATH_ERRORS, READ_ERRORS, is_file
 from ifrecon.exceptions import BadInterfaceFile, UnknownInterface
 
 DIMENSIONS: tuple[str, ...] = ("vx", "vy", "vz", "wx", "wy", "wz", "g")
@@ -156,12 +157,12 @@ def load_interface(spec: str | Path | Interface) -> Interface:
     if name in BUILTIN:
         return BUILTIN[name]
     path = Path(name)
-    if not path.is_file():
-        raise UnknownInterface(name, sorted(BUILTIN))
+    if not is_file(path):
+        raise UnknownInterface(_clip(name), sorted(BUILTIN))
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
-        raise BadInterfaceFile(str(path), f"cannot read TOML: {err}") from err
+    except READ_ERRORS as err:
+        raise BadInterfaceFile(str(path), f"cannot read TOML: {_clip(str(err))}") from err
     return interface_from_dict(data, str(path), default_name=path.stem)
 
 
@@ -223,18 +224,26 @@ def interface_from_metadata(value: str, data_file: str | Path) -> Interface:
     if text.startswith("{"):
         try:
             data = json.loads(text)
-        except json.JSONDecodeError as err:
+        except PARSE_ERRORS as err:
             raise BadInterfaceFile(str(data_file), f"inline interface definition is not "
-                                   f"valid JSON ({err})") from err
+                                   f"valid JSON ({_clip(str(err))})") from err
         return interface_from_dict(data, f"{data_file} (inline interface)")
     folder = Path(data_file).resolve().parent
-    candidate = Path(text)
-    if text and not candidate.is_absolute():
-        resolved = (folder / candidate).resolve()
-        inside = os.path.commonpath([resolved, folder]) == str(folder)
-        if inside and resolved.is_file():
-            return load_interface(resolved)
+    try:
+        candidate = Path(text)
+        if text and not candidate.is_absolute():
+            resolved = (folder / candidate).resolve()
+            inside = os.path.commonpath([resolved, folder]) == str(folder)
+            if inside and resolved.is_file():
+                return load_interface(resolved)
+    except PATH_ERRORS:
+        pass  # no file can have such a name: an unknown interface
     raise UnknownInterface(
-        text, sorted(BUILTIN),
+        _clip(text), sorted(BUILTIN),
         where=f"named by {data_file}; a TOML file must lie in that file's folder "
         "(relative path), or be given with interface= / --interface")
+
+
+def _clip(text: str, at: int = 80) -> str:
+    """``text`` cut for a message (a hostile name can be megabytes long)."""
+    return text if len(text) <= at else text[:at] + f"… ({len(text)} characters)"

@@ -62,7 +62,8 @@ REQUIRED = (*POSE, "gripper", "mode")
 MASK_COLUMNS = tuple(f"mask_{d}" for d in DIMENSIONS)
 META_KEYS = ("interface", "robot", "source", "generator")
 _META_LINE = re.compile(r"#\s*(?P<key>[A-Za-z][A-Za-z0-9_-]*)\s*:(?P<value>.*)$")
-_JOINT = re.compile(r"joint_(\d+)$")
+_JOINT = re.compile(r"joint_([1-9]\d*)$")
+_JOINT_LIKE = re.compile(r"joint_\d+$")  # joint_0, joint_01: meant as joints, misnumbered
 _LIST_AT_MOST = 8
 _WRITE_CHUNK = 8192
 
@@ -175,6 +176,12 @@ def _check_header(header: list[str], source: str, line: int, required: tuple[str
             missing[0], None, f"no column '{missing[0]}' (missing: {', '.join(missing)})",
             f"the columns {', '.join(required)}", source, line,
         )
+    misnumbered = [h for h in header if _JOINT_LIKE.match(h) and not _JOINT.match(h)]
+    if misnumbered:
+        raise BadDemonstration(
+            misnumbered[0], None, f"the column {misnumbered[0]!r}",
+            "joint columns joint_1 … joint_n, numbered from 1 without leading zeros", source,
+            line)
     joint_ids = sorted(int(m.group(1)) for h in header if (m := _JOINT.match(h)))
     if joint_ids and joint_ids != list(range(1, len(joint_ids) + 1)):
         raise BadDemonstration(

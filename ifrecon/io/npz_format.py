@@ -15,8 +15,11 @@ neither run code nor make ifrecon allocate more than the file holds.
 from __future__ import annotations
 
 import json
+import lzma
+import math
 import warnings
 import zipfile
+import zlib
 from pathlib import Path
 from typing import IO, Any
 
@@ -31,6 +34,7 @@ from ifrecon.core.interface import (
     load_interface,
 )
 from ifrecon.core.trajectory import PoseTrajectory
+from ifrecon.core.untrusted import PARSE_ERRORS
 from ifrecon.exceptions import BadDemonstration, BadInput, BadInterfaceFile, UnknownInterface
 from ifrecon.io.atomic import atomic_write
 from ifrecon.io.csv_format import IgnoredColumnsWarning, MetadataWarning, interface_metadata
@@ -72,7 +76,10 @@ def _read_member(z: zipfile.ZipFile, info: zipfile.ZipInfo, key: str, source: st
         elif dtype.kind not in _NUMERIC_KINDS:
             raise _bad(source, key, f"an array of dtype {dtype}",
                        "booleans, integers or floating-point numbers")
-        count = int(np.prod(shape, dtype=np.int64)) if shape else 1
+        if any(d < 0 for d in shape):
+            raise _bad(source, key, f"a header declaring shape {shape}",
+                       "dimensions ≥ 0")
+        count = math.prod(shape)  # Python integers: a lying header cannot overflow them
         need = count * dtype.itemsize
         have = info.file_size - offset
         if need != have:
@@ -141,8 +148,8 @@ def read_arrays(path: str | Path, only: tuple[str, ...] | None = None
                 if key in arrays:
                     raise _bad(source, key, "the array twice", "one array per name")
                 arrays[key] = _read_member(z, info, key, source)
-    except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, OSError,
-            NotImplementedError) as err:
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, OSError, NotImplementedError,
+            UnicodeDecodeError, zlib.error, lzma.LZMAError) as err:
         raise _bad(source, "file", f"a damaged or foreign archive ({err})",
                    "an NPZ archive") from err
     except RuntimeError as err:  # an encrypted member
@@ -157,8 +164,8 @@ def read_meta(arrays: dict[str, NDArray[Any]], source: str) -> dict[str, Any]:
         return {}
     try:
         meta = json.loads(str(arrays["meta"][()]))
-    except json.JSONDecodeError as err:
-        raise _bad(source, "meta", f"invalid JSON ({err})", "a JSON object") from err
+    except PARSE_ERRORS as err:
+        raise _bad(source, "meta", f"invalid JSON ({str(err)[:200]})", "a JSON object") from err
     if not isinstance(meta, dict):
         raise _bad(source, "meta", f"JSON {type(meta).__name__}", "a JSON object")
     unknown = sorted(set(meta) - set(META_KEYS))

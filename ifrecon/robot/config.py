@@ -38,6 +38,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ifrecon.core.untrusted import READ_ERRORS
 from ifrecon.exceptions import BadRobotConfig
 
 
@@ -170,6 +171,6 @@ def read_config(path: str | Path) -> RobotConfig:
     """Read and validate a robot TOML file."""
     try:
         data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
-        raise BadRobotConfig(str(path), f"cannot read TOML: {err}") from err
+    except READ_ERRORS as err:
+        raise BadRobotConfig(str(path), f"cannot read TOML: {str(err)[:200]}") from err
     return parse_config(data, str(path))

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ifrecon.core.untrusted import is_file
 from ifrecon.exceptions import (
     BadInput,
     BadRobotConfig,
@@ -429,7 +430,7 @@ def load_robot(spec: str | Path | Robot) -> Robot:
         return spec
     text = str(spec)
     if text.endswith(".toml"):
-        if not Path(text).is_file():
+        if not is_file(text):
             raise BadRobotConfig(text, "no such robot configuration file")
         return Robot.from_config(read_config(text))
     shipped = shipped_robots()

@@ -53,6 +53,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ifrecon.core.untrusted import READ_ERRORS
 from ifrecon.exceptions import BadInput, BadRobotConfig, plain
 from ifrecon.robot.model import Robot, pin
 
@@ -292,8 +293,8 @@ def load_scene(path: str | Path | Scene) -> Scene:
     try:
         text = p.read_text(encoding="utf-8")
         data = json.loads(text) if p.suffix.lower() == ".json" else tomllib.loads(text)
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError, tomllib.TOMLDecodeError) as err:
-        raise BadScene(str(p), f"cannot read scene: {err}") from err
+    except READ_ERRORS as err:
+        raise BadScene(str(p), f"cannot read scene: {str(err)[:200]}") from err
     return parse_scene(data, str(p))
 
 
