@@ -25,7 +25,7 @@ lint: $(STAMP)
 	$(BIN)/mypy
 
 test: lint
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q -m "slow or not slow"
 
 clean:
 	rm -rf $(VENV) build dist *.egg-info

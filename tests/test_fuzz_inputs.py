@@ -45,6 +45,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
@@ -53,6 +54,8 @@ from ifrecon.cli import main
 from ifrecon.core.interface import DIMENSIONS, SIP_PUFF, Interface
 from ifrecon.exceptions import BadInput
 from tests.conftest import simple_demo
+
+pytestmark = pytest.mark.slow  # hundreds of generated files through the CLI
 
 BAD, GOOD, MAYBE = "bad", "good", "maybe"
 ROOT = "{ROOT}"

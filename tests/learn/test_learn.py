@@ -173,6 +173,7 @@ def test_a_file_that_is_not_a_policy_is_named_in_the_error(tmp_path):
         load_policy(tmp_path / "missing.pt")
 
 
+@pytest.mark.slow
 def test_train_cli_scores_trains_saves_and_rolls_out(tmp_path, demo_folder, capsys):
     pytest.importorskip("torch")
     out = tmp_path / "policies"

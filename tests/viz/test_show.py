@@ -145,6 +145,7 @@ def _foreground(img: np.ndarray) -> np.ndarray:
 
 @pytest.mark.skipif(CHROMIUM is None, reason="Chromium is not installed (apt-get install "
                     "chromium); CI installs it")
+@pytest.mark.slow
 def test_real_browser_renders_the_robot_and_the_animation_moves(page, tmp_path):
     pytest.importorskip("PIL")
     early = _screenshot(page, 1500, tmp_path / "early.png")
