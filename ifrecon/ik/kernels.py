@@ -433,6 +433,11 @@ def measure(J_raw: F64, p: F64, R: F64, tp: F64, tR: F64, inv_length: float,
     out[3] = prod
 
 
+# log6_body and log_jacobian are Pinocchio's log6 and Jlog6 (of the inverse; both tested
+# against pin.log6 / pin.Jlog6 in tests/ik/test_kernels.py) compiled into the step, because
+# calling Pinocchio from the step costs more than the mathematics: measured on this machine,
+# 1.6 µs for both compiled against 3.8 µs for pin.SE3 × 2, actInv, log6 and Jlog6 from
+# Python — 2.2 µs of a 13 µs active-set step (17 %), 0.8 s of an hour's `ifrecon check`.
 @njit(cache=True, nogil=True)
 def log6_body(p: F64, R: F64, tp: F64, tR: F64, xi: F64, work: F64) -> None:
     """Twist ξ = log(T⁻¹ T_target) = [v [m]; ω [rad]] in the frame's own axes, into ``xi``.

@@ -49,6 +49,16 @@ def test_log_jacobian_is_the_derivative_of_the_twist():
         np.testing.assert_allclose(P, fd, atol=tolerance)
 
 
+def test_log_jacobian_is_pinocchios_jlog6_of_the_inverse():
+    rng = np.random.default_rng(3)
+    P, A, A2 = np.zeros((6, 6)), np.zeros((6, 6)), np.zeros((6, 6))
+    for norm, tolerance in ((0.01, 1e-10), (0.2, 1e-8)):  # step-sized twists
+        xi = rng.normal(size=6)
+        xi *= norm / np.linalg.norm(xi)
+        K.log_jacobian(xi, P, A, A2)
+        np.testing.assert_allclose(P, pin.Jlog6(pin.exp6(-xi)), atol=tolerance)
+
+
 def test_singular_values_cold_and_warm_match_svd():
     rng = np.random.default_rng(2)
     V, M, B, out = np.eye(6), np.zeros((6, 6)), np.zeros((6, 6)), np.zeros(6)
