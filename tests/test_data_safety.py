@@ -91,9 +91,9 @@ def test_an_earlier_output_is_replaced_only_with_force(tmp_path, demos, capsys):
     assert main(["export", str(demos), "--format", "lerobot", "-o", str(out)]) == 2
     assert "pass --force" in capsys.readouterr().err
     assert snapshot(out) == first
-    (out / "stale.parquet").write_bytes(b"x")
+    (out / "meta" / "tasks.parquet").unlink()  # a file of ifrecon's, gone: nothing to destroy
     assert main(["export", str(demos), "--format", "lerobot", "-o", str(out), "--force"]) == 0
-    assert not (out / "stale.parquet").exists()  # replaced as a whole, not merged into
+    assert snapshot(out).keys() == first.keys()  # replaced as a whole, not merged into
     assert not temporaries(tmp_path)
     h5 = tmp_path / "d.hdf5"
     assert main(["export", str(demos), "--format", "robomimic", "-o", str(h5)]) == 0
@@ -562,3 +562,27 @@ def test_no_readme_command_writes_onto_its_input_or_a_user_folder(tmp_path, demo
             assert "Traceback" not in err and str(out) in err, (command, err)
             assert snapshot(tmp_path) == before, command
     assert not temporaries(tmp_path)
+
+
+def test_force_never_destroys_a_file_the_user_added_to_an_earlier_output(tmp_path, demos,
+                                                                          capsys):
+    out = tmp_path / "lifted"
+    assert main(["reconstruct", str(demos), "-o", str(out)]) == 0
+    (out / "my_notes.txt").write_text("the only copy")
+    assert main(["reconstruct", str(demos), "-o", str(out), "--force"]) == 2
+    err = capsys.readouterr().err
+    assert "my_notes.txt" in err and "did not write" in err
+    assert (out / "my_notes.txt").read_text() == "the only copy"
+
+
+def test_force_never_destroys_a_users_edit_of_an_earlier_output(tmp_path, demos, capsys):
+    out = tmp_path / "lifted"
+    assert main(["reconstruct", str(demos), "-o", str(out)]) == 0
+    edited = out / "a.csv"
+    edited.write_text(edited.read_text() + "\n")  # hand-corrected since
+    before = snapshot(out)
+    assert main(["reconstruct", str(demos), "-o", str(out), "--force"]) == 2
+    assert "a.csv" in capsys.readouterr().err
+    assert snapshot(out) == before
+    edited.unlink()  # with the edit gone, what is left is ifrecon's again
+    assert main(["reconstruct", str(demos), "-o", str(out), "--force"]) == 0

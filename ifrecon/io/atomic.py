@@ -160,15 +160,49 @@ def atomic_write(path: str | Path, mode: str = "w") -> Iterator[IO[Any]]:
         raise
 
 
-def write_marker(folder: Path, what: str) -> None:
-    """Mark ``folder`` as ifrecon's output (``what``: e.g. ``"lerobot dataset"``)."""
-    (folder / MARKER).write_text(json.dumps({"generator": GENERATOR, "content": what}) + "\n",
-                                 encoding="utf-8")
+def _listing(folder: Path) -> dict[str, list[int]]:
+    """Every file under ``folder`` but the marker: relative path → [size [bytes], mtime [ns]]."""
+    out: dict[str, list[int]] = {}
+    for p in sorted(folder.rglob("*")):
+        if p.is_file() and not p.is_symlink() and p.name != MARKER:
+            st = p.stat()
+            out[p.relative_to(folder).as_posix()] = [st.st_size, st.st_mtime_ns]
+    return out
+
+
+def write_marker(folder: Path, what: str, files: dict[str, list[int]] | None = None) -> None:
+    """Mark ``folder`` as ifrecon's output (``what``: e.g. ``"lerobot dataset"``).
+
+    ``files`` is the manifest of what ifrecon wrote there (size and modification time of
+    each), so that a later replacement can tell a user's own file or edit from its own.
+    """
+    data = {"generator": GENERATOR, "content": what, "files": files or {}}
+    (folder / MARKER).write_text(json.dumps(data) + "\n", encoding="utf-8")
 
 
 def has_marker(folder: Path) -> bool:
-    """True when ``folder`` is a folder that ifrecon wrote (it holds the marker file)."""
+    """True when ``folder`` holds ifrecon's marker file."""
     return (folder / MARKER).is_file() and not (folder / MARKER).is_symlink()
+
+
+def foreign_entries(folder: Path) -> list[str]:
+    """What in ifrecon's output ``folder`` ifrecon did not write as it is now.
+
+    Files the manifest does not list (a user's own, added later), files changed since
+    (another size or modification time: a user's edit), and everything when there is no
+    readable marker. Replacing the folder would destroy these.
+    """
+    try:
+        manifest = json.loads((folder / MARKER).read_text(encoding="utf-8"))["files"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return ["(no readable ifrecon marker)"]
+    if not isinstance(manifest, dict):
+        return ["(no readable ifrecon marker)"]
+    now = _listing(folder)
+    out = [name for name, stat in now.items() if manifest.get(name) != stat]
+    out += [p.relative_to(folder).as_posix() + "/" for p in folder.rglob("*")
+            if p.is_symlink()]
+    return sorted(out)
 
 
 @contextlib.contextmanager
@@ -194,6 +228,7 @@ def atomic_directory(path: str | Path, what: str) -> Iterator[Path]:
             write_marker(stage, what)
         yield stage
         with _place_errors(path):
+            write_marker(stage, what, _listing(stage))
             _swap(stage, path)
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
@@ -210,9 +245,10 @@ def _swap(stage: Path, path: Path) -> None:
         os.rmdir(path)  # only ever succeeds on an empty folder
         os.rename(stage, path)
         return
-    if not has_marker(path):
-        raise OutputRefused(path, "is a folder that ifrecon did not write; refusing to "
-                            "replace it")
+    foreign = foreign_entries(path) if has_marker(path) else ["(no ifrecon marker)"]
+    if foreign:
+        raise OutputRefused(path, f"holds what ifrecon did not write ({', '.join(foreign[:5])}"
+                            f"{' …' if len(foreign) > 5 else ''}); refusing to replace it")
     old = Path(tempfile.mkdtemp(prefix=_temp_prefix(path) + "old-", suffix=".tmpdir",
                                 dir=path.parent))
     os.rmdir(old)

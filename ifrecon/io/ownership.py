@@ -7,7 +7,8 @@ The rules, checked by :func:`claim_output` before any work starts:
 * An output that does not exist, or an empty folder where a folder is wanted, is free.
 * An existing output is replaced only with ``overwrite=True`` (``--force`` on the command
   line), and only when ifrecon wrote it: a folder carrying the marker
-  (:data:`~ifrecon.io.atomic.MARKER`), or a file whose own header names ifrecon as its
+  (:data:`~ifrecon.io.atomic.MARKER`) whose manifest lists every file in it as ifrecon wrote
+  it (no file added, none edited since), or a file whose own header names ifrecon as its
   generator (CSV ``# generator:`` line, NPZ ``meta``, HTML ``<meta name="generator">``, JSON
   ``"generator"`` key, HDF5 ``generator`` attribute, policy ``meta``).
 """
@@ -22,7 +23,7 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from ifrecon.exceptions import OutputRefused
-from ifrecon.io.atomic import MARKER, has_marker
+from ifrecon.io.atomic import MARKER, foreign_entries, has_marker
 
 GENERATOR_PREFIX = "ifrecon"
 _HEAD = 4096
@@ -99,7 +100,7 @@ def written_by_ifrecon(path: str | Path, kind: str | None = None) -> bool:
     if path.is_symlink():
         return False
     if path.is_dir():
-        return has_marker(path)
+        return has_marker(path) and not foreign_entries(path)
     sniff = _SNIFFERS.get((kind or path.suffix).lower())
     if sniff is None or not path.is_file():
         return False
@@ -172,6 +173,12 @@ def claim_output(
         raise OutputRefused(path, "is an existing folder; expected a file path")
     if folder and not path.is_symlink() and not any(path.iterdir()):
         return path
+    if path.is_dir() and has_marker(path) and (foreign := foreign_entries(path)):
+        shown = ", ".join(foreign[:5]) + (f" … and {len(foreign) - 5} more" if len(foreign) > 5
+                                           else "")
+        raise OutputRefused(path, f"is an earlier ifrecon output that now holds what ifrecon "
+                            f"did not write ({shown}); replacing it would destroy them: move "
+                            "them out or choose another path")
     if not written_by_ifrecon(path, kind):
         what = (f"has no {MARKER} marker" if path.is_dir()
                 else f"not an ifrecon {(kind or path.suffix or 'output').lstrip('.')} file")
