@@ -25,6 +25,16 @@ __all__ = ["IgnoredColumnsWarning", "MetadataWarning", "claim_output", "demo_fil
            "file_format", "load", "load_trajectory", "save", "written_by_ifrecon"]
 
 
+def _require_file(path: Path) -> None:
+    """A regular file to read, or a message that says what the path is instead."""
+    if path.is_file():
+        return
+    if path.exists():
+        what = "a folder" if path.is_dir() else "not a regular file (a FIFO, socket or device)"
+        raise BadInput(f"{path}: is {what}; expected a .csv or .npz demonstration file")
+    raise BadInput(f"{path}: no such file")
+
+
 def file_format(path: str | Path) -> str:
     """The demonstration format a path's extension names (``.csv`` or ``.npz``)."""
     path = Path(path)
@@ -42,8 +52,7 @@ def load(path: str | Path, interface: str | Interface | None = None) -> Demonstr
         interface: Interface name, TOML path or object; overrides the one the file records.
     """
     path = Path(path)
-    if not path.is_file():
-        raise BadInput(f"{path}: no such file")
+    _require_file(path)
     return FORMATS[file_format(path)][0](path, interface)
 
 
@@ -62,8 +71,7 @@ def load_trajectory(path: str | Path, interface: str | Interface | None = None, 
             interface (for a caller that writes the trajectory back).
     """
     path = Path(path)
-    if not path.is_file():
-        raise BadInput(f"{path}: no such file")
+    _require_file(path)
     return TRAJECTORY_READERS[file_format(path)](path, interface, keep_all)
 
 

@@ -243,6 +243,8 @@ def _parse_slow(path: str, header: list[str], header_line: int, wanted: list[int
                                        f"{len(header)} fields as in the header", path, lineno)
             for arr, j in zip(out, wanted):
                 try:
+                    if "_" in fields[j]:  # Python's float() takes 1_000; a CSV number does not
+                        raise ValueError(fields[j])
                     arr.append(float(fields[j]))
                 except ValueError:
                     raise BadDemonstration(header[j], row, repr(fields[j]), "a number", path,
@@ -279,7 +281,8 @@ def read_table(path: str | Path, required: tuple[str, ...] = REQUIRED) -> CsvTab
     known = _known_columns(header, joint_ids)
     ignored = [h for h in header if h not in known]
     if ignored:
-        warnings.warn(f"{source}: ignoring unknown columns {_listed(ignored)}",
+        names = [h if h.strip() and h == h.strip() else repr(h) for h in ignored]
+        warnings.warn(f"{source}: ignoring unknown columns {_listed(names)}",
                       IgnoredColumnsWarning, stacklevel=3)
     wanted = [j for j, h in enumerate(header) if h in known]
     if data is None:
