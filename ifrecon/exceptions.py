@@ -23,8 +23,22 @@ def plain(value: Any) -> str:
     return repr(value)
 
 
+def _rebuild(cls: type[IfreconError], args: tuple[Any, ...], state: dict[str, Any]
+             ) -> IfreconError:
+    err = Exception.__new__(cls)
+    err.args = args
+    err.__dict__.update(state)
+    return err
+
+
 class IfreconError(Exception):
     """Root of every error raised by ifrecon."""
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # Subclasses take their data as constructor arguments but pass Exception only the
+        # message, so the default pickling (cls(*args)) fails: an error raised in a worker
+        # process would then break the pool instead of reaching the user as its message.
+        return _rebuild, (type(self), self.args, self.__dict__)
 
 
 class BadInput(IfreconError):

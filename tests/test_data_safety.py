@@ -2,6 +2,7 @@
 
 import json
 import os
+import signal
 import subprocess
 import sys
 import textwrap
@@ -586,3 +587,121 @@ def test_force_never_destroys_a_users_edit_of_an_earlier_output(tmp_path, demos,
     assert snapshot(out) == before
     edited.unlink()  # with the edit gone, what is left is ifrecon's again
     assert main(["reconstruct", str(demos), "-o", str(out), "--force"]) == 0
+
+
+# ------------------------------------------------------------- found by the hostile pass
+def test_names_of_built_ins_are_not_inputs(tmp_path, monkeypatch, demos):
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "joystick"
+    assert main(["reconstruct", str(demos), "-o", str(out), "--interface", "sip-puff"]) == 0
+    claim_output(tmp_path / "sip-puff", inputs=[], folder=True)  # no file of that name
+
+
+def test_a_read_only_place_is_refused_before_any_work(tmp_path, demos, capsys):
+    place = tmp_path / "ro"
+    place.mkdir()
+    place.chmod(0o500)
+    try:
+        if os.access(place, os.W_OK):
+            pytest.skip("running as a user who may write anywhere (root)")
+        assert main(["reconstruct", str(demos), "-o", str(place / "out")]) == 2
+        assert "no permission to write" in capsys.readouterr().err
+    finally:
+        place.chmod(0o700)
+
+
+def test_an_unwritable_place_is_refused_before_the_work_even_for_root(tmp_path, demos, capsys,
+                                                                     monkeypatch):
+    import ifrecon.io.ownership as ownership
+
+    calls = []
+
+    def no_write(path, mode):  # what a user without write permission there sees
+        calls.append(path)
+        return False
+
+    monkeypatch.setattr(ownership.os, "access", no_write)
+    assert main(["reconstruct", str(demos), "-o", str(tmp_path / "new" / "out")]) == 2
+    assert "no permission to write in" in capsys.readouterr().err
+    assert calls == [tmp_path] and not (tmp_path / "new").exists()
+
+
+def test_a_closed_pipe_during_a_folder_batch_is_quiet_and_leaves_nothing(tmp_path, demos):
+    out = tmp_path / "out"
+    read, write = os.pipe()
+    os.close(read)
+    r = subprocess.run([sys.executable, "-c", "from ifrecon.cli import entry_point; "
+                        "entry_point()", "reconstruct", str(demos), "-o", str(out)],
+                       stdout=write, stderr=subprocess.PIPE, timeout=120, check=False)
+    os.close(write)
+    assert r.returncode == 141 and b"internal error" not in r.stderr
+    assert not out.exists() and not temporaries(tmp_path)
+
+
+def test_errors_raised_in_worker_processes_reach_the_user(capsys):
+    assert main(["evaluate", "--tasks", "pour", "--robot", "nope", "--epochs", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown robot 'nope'" in err and "Traceback" not in err
+
+
+def test_library_errors_survive_pickling():
+    import pickle
+
+    from ifrecon.exceptions import BadDemonstration, RobotNotFound
+
+    for err in (RobotNotFound("x", ["xarm7"]), BadDemonstration("time", 3, "a", "b", "f.csv", 5)):
+        back = pickle.loads(pickle.dumps(err))
+        assert type(back) is type(err) and str(back) == str(err)
+
+
+def test_sigterm_stops_a_pool_of_workers_at_once(tmp_path):
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-c", "from ifrecon.cli import entry_point; "
+                             "entry_point()", "demo", "--tasks", "pour", "stir", "-o",
+                             str(tmp_path / "d"), "--no-figures"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    time.sleep(8)  # the workers are simulating by now
+    proc.send_signal(signal.SIGTERM)
+    started = time.monotonic()
+    assert proc.wait(timeout=30) == 143
+    assert time.monotonic() - started < 10
+    assert not (tmp_path / "d").exists() and not temporaries(tmp_path)
+
+
+def test_a_kill_during_the_old_folders_removal_is_finished_by_the_next_write(tmp_path):
+    out = tmp_path / "out"
+    with atomic_directory(out, "test") as stage:  # the new output is in place ...
+        (stage / "new.txt").write_text("new")
+    with atomic_directory(tmp_path / "old", "test") as stage:
+        for k in range(40):
+            (stage / f"f{k}.txt").write_text(str(k))
+    dead = int(subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                              capture_output=True, text=True, check=True).stdout)
+    tag = next(iter(temporaries_tag(tmp_path)))
+    aside = tmp_path / f".out.ifrecon-{tag}-{dead}-old-q.tmpdir"
+    (tmp_path / "old").rename(aside)
+    for k in range(25):  # ... and the old one was half removed when the process died
+        (aside / f"f{k}.txt").unlink()
+    remove_stale(out)
+    assert not aside.exists() and (out / "new.txt").exists()
+
+
+def test_npz_decompression_bomb_is_refused_before_it_is_allocated(tmp_path, capsys):
+    import tracemalloc
+    import zipfile
+
+    f = _npz(tmp_path / "x.npz")
+    with zipfile.ZipFile(f, "a", compression=zipfile.ZIP_DEFLATED) as z, \
+            z.open("joints.npy", "w", force_zip64=True) as member:
+        np.lib.format.write_array_header_1_0(
+            member, {"descr": "<f8", "fortran_order": False, "shape": (10, 26_214_400)})
+        block = bytes(1 << 20)
+        for _ in range(2000):  # 2 GB of zeros, a couple of MB compressed
+            member.write(block)
+    assert f.stat().st_size < 10_000_000
+    tracemalloc.start()
+    assert main(["metrics", str(f)]) == 2
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert "decompression bomb" in capsys.readouterr().err and peak < 200_000_000

@@ -384,6 +384,11 @@ def sec(r: Result) -> str:
     return failed(r) or f"{r.seconds:.3f}"
 
 
+def cpu_s(r: Result) -> str:
+    """User + system CPU time of a run."""
+    return "-" if r.cpu is None else f"{r.cpu:.2f}"
+
+
 def mb(r: Result) -> str:
     """Peak RSS of a run in MB."""
     return "-" if r.rss is None else f"{r.rss / 1e6:.0f}"
@@ -546,7 +551,7 @@ def run_all(args: argparse.Namespace, sizes: list[int], scratch: Path, out: Path
                          (f"warm: cache filled, {s0} s demo (median of {STARTUP_REPEAT})",
                           warm_med)):
             ratio, ok = judge(None if failed(r) else r.seconds, FIRST_IK_S, at_most=True)
-            rows.append([label, sec(r), "-" if r.cpu is None else f"{r.cpu:.2f}",
+            rows.append([label, sec(r), cpu_s(r),
                          f"≤ {FIRST_IK_S:g}", ratio, ok, check_verdict(r), f"{r.load1:.2f}"])
         if not failed(first) and not failed(warm_med):
             rows.append(["compile + cache write (cold − warm)",
@@ -596,7 +601,7 @@ def run_all(args: argparse.Namespace, sizes: list[int], scratch: Path, out: Path
             ratio, ok = judge(rate, CHECK_RATE, at_most=False)
             rows.append([f"{s} s", str(n_of[s]), sec(r),
                          "-" if rate is None else f"{rate:,.0f}",
-                         "-" if r.cpu is None else f"{r.cpu:.2f}", f"≥ {CHECK_RATE:,.0f}",
+                         cpu_s(r), f"≥ {CHECK_RATE:,.0f}",
                          ratio, ok, check_verdict(r), f"{r.load1:.2f}"])
         tables.append(fmt_table(
             "ifrecon check DEMO.csv --robot xarm7 (no joints in the file: IK tracking; "
@@ -609,12 +614,15 @@ def run_all(args: argparse.Namespace, sizes: list[int], scratch: Path, out: Path
             c, r = long_runs[("check", s)], long_runs[("reconstruct --robot", s)]
             ratio_v = None if failed(c) or failed(r) else r.seconds / c.seconds
             ratio, ok = judge(ratio_v, ROBOT_RATIO, at_most=True)
+            cpu_ratio = "-" if failed(c) or failed(r) or not c.cpu or r.cpu is None else \
+                f"{r.cpu / c.cpu:.2f}"
             rows.append([f"{s} s", sec(c), sec(r), "-" if ratio_v is None else f"{ratio_v:.2f}",
-                         f"≤ {ROBOT_RATIO:g}", ratio, ok, lift_verdict(r), f"{r.load1:.2f}"])
+                         f"≤ {ROBOT_RATIO:g}", ratio, ok, cpu_ratio, lift_verdict(r),
+                         f"{r.load1:.2f}"])
         tables.append(fmt_table(
             "ifrecon reconstruct DEMO.csv -o OUT.csv --robot xarm7, against check",
             ["demo", "check s", "reconstruct --robot s", "ratio", "goal", "measured/goal",
-             "meets", "verdicts", "load 1 min"], rows))
+             "meets", "CPU-time ratio", "verdicts", "load 1 min"], rows))
 
     rows = []
     for s in sizes:
@@ -624,7 +632,7 @@ def run_all(args: argparse.Namespace, sizes: list[int], scratch: Path, out: Path
         rate = "-" if failed(r) else f"{n_of[s] / r.seconds:,.0f}"
         rows.append([f"{s} s", str(n_of[s]), sec(r), rate,
                      f"≤ {PAPER_1H_S:g}" if one_hour else "(1 h only)", ratio, ok,
-                     "-" if r.cpu is None else f"{r.cpu:.2f}", f"{r.load1:.2f}"])
+                     cpu_s(r), f"{r.load1:.2f}"])
     tables.append(fmt_table(
         "ifrecon reconstruct DEMO.csv -o OUT.csv (paper-faithful, no robot): whole command",
         ["demo", "samples", "s", "samples/s", "goal s", "measured/goal", "meets", "CPU s",
@@ -659,14 +667,16 @@ def run_all(args: argparse.Namespace, sizes: list[int], scratch: Path, out: Path
             w = long_runs[("check --write-joints", s)]
             j = long_runs.get(("check (recorded joints)", s))
             speed = "-" if j is None or failed(j) or failed(c) else f"{c.seconds / j.seconds:.1f}×"
-            rows.append([f"{s} s", sec(c), sec(w), "-" if j is None else sec(j),
+            rows.append([f"{s} s", sec(c), cpu_s(c), sec(w), cpu_s(w),
+                         "-" if j is None else sec(j), "-" if j is None else cpu_s(j),
                          "-" if j is None or failed(j) else f"{n_of[s] / j.seconds:,.0f}",
                          speed, "-" if j is None else check_verdict(j)])
         tables.append(fmt_table(
             "The recorded-joints path: check of a file with joints (written by "
             "check --write-joints) is judged as recorded, no IK tracking",
-            ["demo", "check s (IK)", "check --write-joints s", "check joints file s",
-             "samples/s", "faster than IK check", "verdict"], rows))
+            ["demo", "check s (IK)", "CPU s", "check --write-joints s", "CPU s",
+             "check joints file s", "CPU s", "samples/s", "faster than IK check", "verdict"],
+            rows))
 
     rows = []
     names = ["reconstruct (paper)", "check", "reconstruct --robot", "check --write-joints",

@@ -2,8 +2,8 @@
 """The ``ifrecon`` command line: one module per command, no library logic here.
 
 Exit status: 0 success, 2 bad input (the message names the file, field and row), 1 internal
-error. ``check`` exits 3 when some demonstration is infeasible. SIGTERM and SIGINT unwind
-like errors, so every temporary output is removed (exit 143 and 130); a closed output pipe
+error. ``check`` exits 3 when some demonstration is infeasible. SIGTERM, SIGHUP and SIGINT
+unwind like errors, so every temporary output is removed (exit 143, 129, 130); a closed pipe
 (``ifrecon metrics x.csv | head -1``) ends the command quietly with 141, as for other tools.
 """
 
@@ -34,15 +34,19 @@ from ifrecon.exceptions import BadInput
 from ifrecon.version import __version__
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT = 0, 1, 2
-EXIT_SIGINT, EXIT_SIGPIPE, EXIT_SIGTERM = 130, 141, 143
+EXIT_SIGINT, EXIT_SIGPIPE = 130, 141
 
 
 class Terminated(BaseException):
-    """SIGTERM arrived: unwind (removing temporaries) and exit 143."""
+    """SIGTERM or SIGHUP arrived: unwind (removing temporaries) and exit 128 + the signal."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
 
 
-def _on_sigterm(signum: int, frame: FrameType | None) -> None:
-    raise Terminated
+def _on_signal(signum: int, frame: FrameType | None) -> None:
+    raise Terminated(signum)
 
 
 def _show_warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,
@@ -119,7 +123,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     _complete(parser)
     args = parser.parse_args(argv)
     set_quiet(args.quiet)
-    previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    # SIGHUP too: an SSH session that drops must not leave a partial output behind
+    previous = {s: signal.signal(s, _on_signal) for s in (signal.SIGTERM, signal.SIGHUP)}
     shown = warnings.showwarning
     warnings.showwarning = _show_warning
     try:
@@ -134,8 +139,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("ifrecon: interrupted; no partial output was left", file=sys.stderr)
         return EXIT_SIGINT
-    except Terminated:
-        return EXIT_SIGTERM
+    except Terminated as stop:
+        return 128 + stop.signum
     except BrokenPipeError:
         # The reader went away (``| head``): nothing more to say. Point stdout at /dev/null
         # so the interpreter's final flush does not fail again.
@@ -151,7 +156,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_INTERNAL
     finally:
         warnings.showwarning = shown
-        signal.signal(signal.SIGTERM, previous)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 def _complete(parser: argparse.ArgumentParser) -> None:

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from ifrecon.cli.common import progress
-from ifrecon.exceptions import BadInput
+from ifrecon.exceptions import BadInput, OutputFailed
 
 EXIT_INTERNAL, EXIT_BAD_INPUT = 1, 2
 T = TypeVar("T")
@@ -69,6 +69,8 @@ class Batch:
         """Run one file's work; a failure is recorded (or re-raised with ``fail_fast``)."""
         try:
             yield
+        except (OutputFailed, BrokenPipeError):
+            raise  # the output's place or the reader of our output is gone: not this file's
         except BadInput as err:
             if self.fail_fast or len(self.files) == 1:
                 raise

@@ -38,6 +38,37 @@ def params_from(args: argparse.Namespace) -> ReconstructionParams:
     )
 
 
+def count(text: str) -> int:
+    """An argparse type: an integer ≥ 0 (seeds, copies)."""
+    return _integer(text, 0)
+
+
+def positive(text: str) -> int:
+    """An argparse type: an integer ≥ 1 (epochs, workers, demonstrations)."""
+    return _integer(text, 1)
+
+
+def _integer(text: str, lowest: int) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < lowest:
+        raise argparse.ArgumentTypeError(f"{value} is below {lowest}")
+    return value
+
+
+def seconds(text: str) -> float:
+    """An argparse type: a finite duration > 0 [s]."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not (value > 0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"{text} is not a duration > 0 [s]")
+    return value
+
+
 def add_force_arg(parser: argparse.ArgumentParser) -> None:
     """``--force``: replace an existing output that ifrecon wrote."""
     parser.add_argument("--force", action="store_true",
@@ -114,12 +145,19 @@ def input_folders(paths: Iterable[str]) -> list[str]:
     return [p for p in paths if Path(p).is_dir()]
 
 
+def _exists(path: str | Path) -> bool:
+    try:
+        return Path(path).exists()
+    except (OSError, ValueError):
+        return False
+
+
 def claim(out: str | Path, args: argparse.Namespace, inputs: Iterable[str | None],
           folder: bool = False, kind: str | None = None) -> Path:
     """Check before any work that ``out`` may be written (:func:`ifrecon.io.claim_output`)."""
     from ifrecon.io.ownership import claim_output
 
-    given = [p for p in inputs if p]
+    given = [p for p in inputs if p and _exists(p)]  # "sip-puff", "xarm7" name no file
     return claim_output(out, inputs=given, read_folders=input_folders(given), folder=folder,
                         overwrite=bool(getattr(args, "force", False)), kind=kind)
 

@@ -7,7 +7,7 @@ import sys
 import time
 from typing import Any
 
-from ifrecon.cli.common import add_json_arg, add_output_arg, note, progress_bar
+from ifrecon.cli.common import add_json_arg, add_output_arg, count, note, positive, progress_bar
 
 DEFAULT_OUT = "demo-results"
 
@@ -28,10 +28,10 @@ def add_parser(sub: Any) -> None:
                    help="a subset of: pick-and-place pour peg-in-hole stir cut-food brush-hair")
     add_output_arg(p, "folder for results, demos and figures", default=DEFAULT_OUT,
                    metavar="DIR")
-    p.add_argument("--seed", type=int, default=0, help="random seed")
-    p.add_argument("--successes", type=int, default=5,
+    p.add_argument("--seed", type=count, default=0, help="random seed")
+    p.add_argument("--successes", type=positive, default=5,
                    help="successful demonstrations per task and interface")
-    p.add_argument("--workers", type=int, default=None,
+    p.add_argument("--workers", type=positive, default=None,
                    help="processes (default: one per core)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     add_json_arg(p, "the results")

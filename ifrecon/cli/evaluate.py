@@ -7,7 +7,7 @@ import json
 import sys
 from typing import Any
 
-from ifrecon.cli.common import add_json_arg, add_output_arg, note, progress_bar
+from ifrecon.cli.common import add_json_arg, add_output_arg, count, note, positive, progress_bar
 
 
 def add_parser(sub: Any) -> None:
@@ -24,9 +24,9 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--tasks", nargs="+", metavar="TASK",
                    help="a subset of: pick-and-place pour peg-in-hole stir cut-food brush-hair "
                    "(default: all six)")
-    p.add_argument("--epochs", type=int, default=20, help="training epochs (paper: 20-100)")
-    p.add_argument("--seed", type=int, default=0, help="random seed")
-    p.add_argument("--workers", type=int, default=None,
+    p.add_argument("--epochs", type=positive, default=20, help="training epochs (paper: 20-100)")
+    p.add_argument("--seed", type=count, default=0, help="random seed")
+    p.add_argument("--workers", type=positive, default=None,
                    help="processes (default: one per core, at most one per pair)")
     add_output_arg(p, "also write the results to this JSON file", required=False,
                    metavar="FILE.json")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 from typing import Any
 
 from ifrecon.cli.batch import Batch
@@ -45,7 +46,10 @@ def run(args: argparse.Namespace) -> int:
         return batch.status()
     result = compare_with_baseline(demos, params, args.baseline)
     if args.json:
-        print(result.to_json())
+        data = result.to_dict()
+        data["inputs"] = [d.source for d in demos]  # the order of the per-demo entries
+        data["errors"] = [f.to_dict() for f in batch.failures]
+        print(json.dumps(data, indent=2))
     else:
         print(f"{len(demos)} demonstration(s); smoothed = {args.baseline}\n")
         print(result)

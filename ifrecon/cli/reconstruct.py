@@ -91,11 +91,13 @@ def run(args: argparse.Namespace) -> int:
                                      | {"output": str(target)})
                 else:
                     print(rec)
-                    print(f"wrote {target}\n")
+                    print(f"lifted {path}\n" if folder is not None else f"wrote {target}\n")
 
     if many:
         with atomic_directory(out, "lifted demonstrations") as stage:
             lift_all(stage)
+        if not args.json:  # only now is anything written
+            print(f"wrote {out} ({len(batch.files) - len(batch.failures)} files)")
     else:
         lift_all(None)
     if args.json:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ifrecon.cli.common import add_json_arg, add_output_arg, progress_bar
+from ifrecon.cli.common import add_json_arg, add_output_arg, count, positive, progress_bar
 from ifrecon.core.table import format_table
 
 
@@ -22,10 +22,10 @@ def add_parser(sub: Any) -> None:
                    help="the interface the simulated operator uses")
     p.add_argument("--robot", default="xarm7", metavar="xarm7|jaco2|NAME|FILE.toml",
                    help="the arm")
-    p.add_argument("-n", type=int, default=5, help="successful demonstrations")
+    p.add_argument("-n", type=positive, default=5, help="successful demonstrations")
     add_output_arg(p, "folder to write the demonstrations to (created; replaced only with "
                    "--force when ifrecon wrote it)", metavar="DIR")
-    p.add_argument("--seed", type=int, default=0, help="random seed")
+    p.add_argument("--seed", type=count, default=0, help="random seed")
     p.add_argument("--force", action="store_true",
                    help="replace an existing output folder that ifrecon wrote")
     p.add_argument("--keep-failures", action="store_true",

@@ -13,9 +13,11 @@ from ifrecon.cli.common import (
     add_output_arg,
     add_reconstruction_args,
     claim,
+    count,
     input_files,
     note,
     params_from,
+    positive,
 )
 
 LIFT_CHOICES = ("raw", "paper", "kinematic")
@@ -39,10 +41,10 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--task", default="", help="task label; a simulator task name "
                    "(pick-and-place, pour, peg-in-hole, stir, brush-hair, cut-food) also "
                    "rolls the policies out")
-    p.add_argument("--epochs", type=int, default=20, help="training epochs (paper: 20-100)")
-    p.add_argument("--augment", type=int, default=4,
+    p.add_argument("--epochs", type=positive, default=20, help="training epochs (paper: 20-100)")
+    p.add_argument("--augment", type=count, default=4,
                    help="noise-perturbed copies per sample (0: plain cloning as the paper)")
-    p.add_argument("--seed", type=int, default=0, help="random seed")
+    p.add_argument("--seed", type=count, default=0, help="random seed")
     p.add_argument("--no-holdout", action="store_true",
                    help="skip the leave-one-out scores (train the final policies only)")
     add_output_arg(p, "write the policies to DIR/<interface>_<lift>.pt", required=False,

@@ -7,6 +7,8 @@ import sys
 import time
 from typing import Any
 
+from ifrecon.cli.common import seconds
+
 
 def add_parser(sub: Any) -> None:
     """Register the command."""
@@ -28,7 +30,7 @@ def add_parser(sub: Any) -> None:
                    help="interface of files that do not record one")
     p.add_argument("--html", "-o", "--output", dest="html", metavar="OUT.html",
                    help="write a self-contained page instead of serving")
-    p.add_argument("--seconds", type=float, default=None,
+    p.add_argument("--seconds", type=seconds, default=None,
                    help="serve for this long, then exit (default: until Ctrl-C)")
     p.add_argument("--delta", type=float, default=None,
                    help="clearance [m] below which a boundary counts as environmental")

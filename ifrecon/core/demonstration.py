@@ -210,11 +210,13 @@ class Demonstration:
         mode_f = rows("mode", self.mode, ())
         _reject(mode_f != np.round(mode_f), "mode", lambda r: plain(mode_f[r]),
                 "an integer mode index")
-        mode = mode_f.astype(np.int64)
         lo = LIFTED_MODE if self.mask is not None else 1
         lifted = " (0 only with an explicit mask)" if lo == 1 else ""
-        _reject((mode < lo) | (mode > interface.n_modes), "mode", lambda r: f"{mode[r]}",
+        # the range is checked on the numbers as given: 1e20 cast to int64 would wrap
+        _reject((mode_f < lo) | (mode_f > interface.n_modes), "mode",
+                lambda r: plain(int(mode_f[r]) if abs(mode_f[r]) < 2**53 else mode_f[r]),
                 f"a mode of interface '{interface.name}' in {lo} … {interface.n_modes}{lifted}")
+        mode = mode_f.astype(np.int64)
         self._set("mode", mode)
 
         if self.mask is None:

@@ -7,6 +7,7 @@ from pathlib import Path
 from ifrecon.core.demonstration import Demonstration
 from ifrecon.core.interface import Interface
 from ifrecon.core.trajectory import PoseTrajectory
+from ifrecon.core.untrusted import PATH_ERRORS
 from ifrecon.exceptions import BadInput
 from ifrecon.io.csv_format import (
     IgnoredColumnsWarning,
@@ -27,6 +28,13 @@ __all__ = ["IgnoredColumnsWarning", "MetadataWarning", "claim_output", "demo_fil
 
 def _require_file(path: Path) -> None:
     """A regular file to read, or a message that says what the path is instead."""
+    try:
+        _what_is(path)
+    except PATH_ERRORS as err:
+        raise BadInput(f"{str(path)[:200]}: cannot be read ({err})") from err
+
+
+def _what_is(path: Path) -> None:
     if path.is_file():
         return
     if path.exists():
@@ -107,7 +115,13 @@ def demo_files(path: str | Path) -> list[Path]:
     A directory contributes its ``.csv`` and ``.npz`` files (not recursively), sorted by name;
     hidden files (``.name``: editors' and file systems' droppings) are skipped.
     """
-    path = Path(path)
+    try:
+        return _demo_files(Path(path))
+    except PATH_ERRORS as err:  # a name too long, a NUL byte, a folder we may not list
+        raise BadInput(f"{str(path)[:200]}: cannot be read ({err})") from err
+
+
+def _demo_files(path: Path) -> list[Path]:
     if path.is_dir():
         found = sorted(p for p in path.iterdir() if p.suffix.lower() in FORMATS
                        and not p.name.startswith(".") and p.is_file())

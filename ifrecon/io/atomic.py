@@ -18,6 +18,7 @@ import json
 import os
 import re
 import shutil
+import signal
 import socket
 import tempfile
 import time
@@ -96,7 +97,7 @@ def remove_stale(target: Path) -> list[Path]:
                     if m.group("old") and not target.exists():
                         entry.rename(target)  # the swap was cut short: put the old one back
                     else:
-                        shutil.rmtree(entry)
+                        _remove_marked(entry)
                 else:
                     continue
                 done.append(entry)
@@ -113,7 +114,11 @@ def _place_errors(path: Path) -> Iterator[None]:
     try:
         yield
     except OSError as err:
-        if err.errno in _PLACE_ERRORS:
+        code = err.errno
+        if code is None:  # pyarrow's errors carry the errno in their message only
+            m = re.search(r"\[Errno (\d+)\]", str(err))
+            code = int(m.group(1)) if m else None
+        if code in _PLACE_ERRORS:
             raise _failed(path, err) from err
         raise
 
@@ -200,9 +205,15 @@ def foreign_entries(folder: Path) -> list[str]:
         return ["(no readable ifrecon marker)"]
     now = _listing(folder)
     out = [name for name, stat in now.items() if manifest.get(name) != stat]
-    out += [p.relative_to(folder).as_posix() + "/" for p in folder.rglob("*")
-            if p.is_symlink()]
-    return sorted(out)
+    # anything else — a symlink, a FIFO, a folder holding none of ifrecon's files — is foreign
+    parents = {parent.as_posix() for name in manifest for parent in Path(name).parents}
+    for p in folder.rglob("*"):
+        name = p.relative_to(folder).as_posix()
+        if p.is_symlink() or not (p.is_file() or p.is_dir()):
+            out.append(name)
+        elif p.is_dir() and name not in parents:
+            out.append(name + "/")
+    return sorted(set(out))
 
 
 @contextlib.contextmanager
@@ -226,8 +237,12 @@ def atomic_directory(path: str | Path, what: str) -> Iterator[Path]:
         with _place_errors(path):
             os.chmod(stage, 0o777 & ~_umask())
             write_marker(stage, what)
-        yield stage
-        with _place_errors(path):
+        try:
+            with _place_errors(path):
+                yield stage
+        except OutputFailed as err:  # name the output, not its hidden temporary
+            raise OutputFailed(path, err.reason) from err
+        with _place_errors(path), deferred_signals():
             write_marker(stage, what, _listing(stage))
             _swap(stage, path)
     except BaseException:
@@ -254,4 +269,43 @@ def _swap(stage: Path, path: Path) -> None:
     os.rmdir(old)
     os.rename(path, old)
     os.rename(stage, path)
-    shutil.rmtree(old, ignore_errors=True)
+    _remove_marked(old)
+
+
+def _remove_marked(folder: Path) -> None:
+    """Remove an ifrecon folder, its marker last.
+
+    Until the end it is recognisably ifrecon's, so a removal cut short is finished by the
+    next write's :func:`remove_stale`.
+    """
+    for entry in folder.iterdir():
+        if entry.name == MARKER:
+            continue
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(entry, ignore_errors=True)
+        else:
+            with contextlib.suppress(FileNotFoundError):
+                entry.unlink()
+    with contextlib.suppress(FileNotFoundError):
+        (folder / MARKER).unlink()
+    with contextlib.suppress(OSError):
+        folder.rmdir()
+
+
+@contextlib.contextmanager
+def deferred_signals() -> Iterator[None]:
+    """Hold SIGINT, SIGTERM and SIGHUP while a folder is swapped into place.
+
+    The swap and the old folder's removal then finish once started, and the signal takes
+    effect right after (an interrupted removal would otherwise leave a hidden folder behind).
+    """
+    held = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
+    try:
+        previous = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    except (AttributeError, ValueError, OSError):  # not the main thread, or no such call
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)

@@ -53,8 +53,8 @@ def _bad(source: str, field: str, found: str, expected: str) -> BadDemonstration
     return BadDemonstration(field, None, found, expected, source)
 
 
-def _read_member(z: zipfile.ZipFile, info: zipfile.ZipInfo, key: str, source: str
-                 ) -> NDArray[Any]:
+def _read_member(z: zipfile.ZipFile, info: zipfile.ZipInfo, key: str, source: str,
+                 budget: list[int]) -> NDArray[Any]:
     with z.open(info) as f:
         try:
             version = np.lib.format.read_magic(f)
@@ -81,17 +81,26 @@ def _read_member(z: zipfile.ZipFile, info: zipfile.ZipInfo, key: str, source: st
                        "dimensions ≥ 0")
         count = math.prod(shape)  # Python integers: a lying header cannot overflow them
         need = count * dtype.itemsize
+        if need > budget[0]:
+            raise _bad(source, key, f"a header declaring shape {shape} of {dtype} ({need} "
+                       f"bytes), more than {_MAX_EXPANSION}× the archive's size in all",
+                       "an archive whose data is not a decompression bomb")
         have = info.file_size - offset
         if need != have:
             raise _bad(source, key, f"a header declaring shape {shape} of {dtype} "
                        f"({need} bytes) over {have} bytes of data",
                        "an array whose data fills its member exactly")
+        budget[0] -= need
         raw = _read_exactly(f, need, source, key)
     arr = np.frombuffer(raw, dtype=dtype, count=count)
     return arr.reshape(shape, order="F" if fortran else "C")
 
 
 _MAX_DEFLATE_RATIO = 1100  # deflate cannot expand data more than ~1032 times
+# A recording's poses and times barely compress, so a real archive holds a few times its size
+# on disk; more than this in all is refused before it is allocated.
+_MAX_EXPANSION = 64
+_SMALL = 16 << 20  # [bytes] always allowed, for tiny archives of constant arrays
 
 
 def _check_sizes(info: zipfile.ZipInfo, source: str, key: str) -> None:
@@ -136,6 +145,7 @@ def read_arrays(path: str | Path, only: tuple[str, ...] | None = None
         raise _bad(source, "file", "a single .npy array", "an NPZ archive of named arrays "
                    "(numpy.savez), as ifrecon.save writes")
     arrays: dict[str, NDArray[Any]] = {}
+    budget = [_MAX_EXPANSION * Path(path).stat().st_size + _SMALL]  # [bytes] left to load
     try:
         with zipfile.ZipFile(path) as z:
             for info in z.infolist():
@@ -147,7 +157,7 @@ def read_arrays(path: str | Path, only: tuple[str, ...] | None = None
                 _check_sizes(info, source, key)
                 if key in arrays:
                     raise _bad(source, key, "the array twice", "one array per name")
-                arrays[key] = _read_member(z, info, key, source)
+                arrays[key] = _read_member(z, info, key, source, budget)
     except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, OSError, NotImplementedError,
             UnicodeDecodeError, zlib.error, lzma.LZMAError) as err:
         raise _bad(source, "file", f"a damaged or foreign archive ({err})",

@@ -22,7 +22,7 @@ import warnings
 from collections.abc import Iterable
 from pathlib import Path
 
-from ifrecon.exceptions import OutputRefused
+from ifrecon.exceptions import OutputFailed, OutputRefused
 from ifrecon.io.atomic import MARKER, foreign_entries, has_marker
 
 GENERATOR_PREFIX = "ifrecon"
@@ -151,6 +151,16 @@ def claim_output(
         OutputRefused: naming the path, what it collides with and how to proceed.
     """
     path = Path(path)
+    try:
+        return _claim(path, inputs, read_folders, folder, overwrite, flag, kind)
+    except (OSError, ValueError) as err:  # a name too long, a NUL byte
+        if isinstance(err, OutputRefused | OutputFailed):
+            raise
+        raise OutputFailed(path, str(err)[:200]) from err
+
+
+def _claim(path: Path, inputs: Iterable[str | Path], read_folders: Iterable[str | Path],
+           folder: bool, overwrite: bool, flag: str, kind: str | None) -> Path:
     real = _real(path)
     for src in inputs:
         src_real = _real(Path(src))
@@ -166,6 +176,7 @@ def claim_output(
             raise OutputRefused(path, f"lies inside the input folder {src}; choose an output "
                                 "outside it")
     if not path.exists() and not path.is_symlink():
+        _check_writable(path)
         return path
     if folder and not path.is_dir():
         raise OutputRefused(path, "is an existing file; expected a folder path")
@@ -188,6 +199,24 @@ def claim_output(
         raise OutputRefused(path, f"exists (an earlier ifrecon output); pass {flag} to "
                             "replace it")
     return path
+
+
+def _check_writable(path: Path) -> None:
+    """Refuse, before any work, an output whose place cannot take it (read-only, no access).
+
+    The nearest existing ancestor must be a folder this process may write in; missing
+    folders below it are created when the output is written.
+    """
+    place = path.parent
+    while not place.exists() and place != place.parent:
+        place = place.parent
+    if not place.is_dir():
+        raise OutputFailed(path, f"{place} is not a folder")
+    if not os.access(place, os.W_OK | os.X_OK):
+        raise OutputFailed(path, f"no permission to write in {place}")
+    with contextlib.suppress(OSError):
+        if os.statvfs(place).f_flag & os.ST_RDONLY:
+            raise OutputFailed(path, f"{place} is on a read-only file system")
 
 
 def _samefile(a: Path, b: Path) -> bool:

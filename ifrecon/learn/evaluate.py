@@ -8,12 +8,12 @@ all demonstrations and roll it out on the simulated arm with the sub-goal checks
 from __future__ import annotations
 
 import os
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from ifrecon.core.parallel import run_jobs
 from ifrecon.core.table import format_table
 from ifrecon.learn.bc import leave_one_out, train_dataset
 from ifrecon.learn.dataset import prepare_dataset
@@ -75,13 +75,9 @@ def run_all(robot: str, tasks: list[str], seed: int = 0, epochs: int = 20,
     """Evaluate every (task, interface) pair in ``workers`` processes."""
     jobs = [(t, i) for t in tasks for i in INTERFACES]
     workers = workers or min(len(jobs), os.cpu_count() or 1)
-    results: list[LearnResult] = []
-    with ProcessPoolExecutor(workers) as pool:
-        futures = [pool.submit(evaluate_pair, t, i, robot, seed, epochs) for t, i in jobs]
-        for f in as_completed(futures):
-            results += f.result()
-            if progress:
-                progress(1)
+    results = [r for rs in run_jobs(evaluate_pair, [(t, i, robot, seed, epochs)
+                                                    for t, i in jobs], workers, progress)
+               for r in rs]
     order = {(t, i, lift): k for k, (t, i, lift) in enumerate(
         (t, i, lift) for t in tasks for i in INTERFACES for lift in LIFTS)}
     return sorted(results, key=lambda r: order[(r.task, r.interface, r.lift)])

@@ -12,7 +12,6 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -21,6 +20,7 @@ import numpy as np
 
 from ifrecon.compare.baselines import butterworth
 from ifrecon.compare.metrics import active_dimensions, block_dimensions, demo_metrics
+from ifrecon.core.parallel import run_jobs
 from ifrecon.core.params import ReconstructionParams
 from ifrecon.core.table import format_table
 from ifrecon.io import save
@@ -130,23 +130,8 @@ def run_all(robot: str, tasks: list[str], seed: int, out: str | None = None,
     """Evaluate every (task, interface) pair, in ``workers`` processes."""
     jobs = [(t, i) for t in tasks for i in INTERFACES]
     workers = workers or min(len(jobs), os.cpu_count() or 1)
-    results: dict[tuple[str, str], PairResult] = {}
-    if workers <= 1:
-        for t, i in jobs:
-            results[(t, i)] = evaluate_pair(t, i, robot, seed, out, successes)
-            if progress:
-                progress(1)
-    else:
-        with ProcessPoolExecutor(workers) as pool:
-            futures = {pool.submit(evaluate_pair, t, i, robot, seed, out, successes): (t, i)
-                       for t, i in jobs}
-            from concurrent.futures import as_completed
-
-            for f in as_completed(futures):
-                results[futures[f]] = f.result()
-                if progress:
-                    progress(1)
-    return [results[j] for j in jobs]
+    return run_jobs(evaluate_pair, [(t, i, robot, seed, out, successes) for t, i in jobs],
+                    workers, progress)
 
 
 def _ms(values: Sequence[float]) -> str:
