@@ -89,6 +89,17 @@ class Batch:
                 out.append(fn(path))
         return out
 
+    def require_some(self) -> None:
+        """Stop before anything is written when every file failed.
+
+        An earlier output the command would replace (``--force``) is then left as it was,
+        not swapped for an empty folder.
+        """
+        if self.files and len(self.failures) == len(self.files):
+            self.report()
+            raise BadInput(f"{self.label}: none of the {len(self.files)} files could be "
+                           "processed; nothing was written")
+
     @property
     def failed(self) -> set[str]:
         """The inputs that failed."""

@@ -15,6 +15,7 @@ from ifrecon.cli.common import (
     add_solver_arg,
     claim,
     input_files,
+    require_distinct_names,
 )
 from ifrecon.core.table import format_table
 from ifrecon.exceptions import BadInput
@@ -66,6 +67,8 @@ def run(args: argparse.Namespace) -> int:
     if out is not None:
         if many and out.suffix.lower() in (".csv", ".npz"):
             raise BadInput(f"{out}: several inputs, so --write-joints must name a directory")
+        if many:
+            require_distinct_names(files, "--write-joints DIR")
         if not many:
             file_format(out)
         claim(out, args, [*args.inputs, args.interface], folder=many)
@@ -83,8 +86,10 @@ def run(args: argparse.Namespace) -> int:
                 reports.append(report)
 
     if out is not None and many:
-        with atomic_directory(out, "demonstrations with tracked joints") as stage:
+        with atomic_directory(out, "demonstrations with tracked joints",
+                              overwrite=args.force) as stage:
             check_all(stage)
+            batch.require_some()
     else:
         check_all(None)
     if args.json:

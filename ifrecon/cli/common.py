@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import TypeVar
 
 from ifrecon.core.params import ReconstructionParams
+from ifrecon.exceptions import BadInput
 from ifrecon.io import demo_files
 
 T = TypeVar("T")
@@ -157,9 +158,33 @@ def claim(out: str | Path, args: argparse.Namespace, inputs: Iterable[str | None
     """Check before any work that ``out`` may be written (:func:`ifrecon.io.claim_output`)."""
     from ifrecon.io.ownership import claim_output
 
-    given = [p for p in inputs if p and _exists(p)]  # "sip-puff", "xarm7" name no file
-    return claim_output(out, inputs=given, read_folders=input_folders(given), folder=folder,
-                        overwrite=bool(getattr(args, "force", False)), kind=kind)
+    given = existing(inputs)
+    # a folder's files count one by one: one may be a symlink into the output
+    files = [str(f) for p in input_folders(given) for f in _listed_files(p)]
+    return claim_output(out, inputs=[*given, *files], read_folders=input_folders(given),
+                        folder=folder, overwrite=bool(getattr(args, "force", False)), kind=kind)
+
+
+def require_distinct_names(files: list[Path], where: str) -> None:
+    """Files written into one folder under their own names must not share one."""
+    seen: dict[str, Path] = {}
+    for f in files:
+        if f.name in seen:
+            raise BadInput(f"{where}: two inputs are named {f.name} ({seen[f.name]} and {f}); "
+                           "rename one or write them to separate folders")
+        seen[f.name] = f
+
+
+def existing(paths: Iterable[str | None]) -> list[str]:
+    """The arguments that name something on disk ("sip-puff", "xarm7" name no file)."""
+    return [str(p) for p in paths if p and _exists(p)]
+
+
+def _listed_files(folder: str) -> list[Path]:
+    try:
+        return demo_files(folder)
+    except BadInput:
+        return []
 
 
 def progress(items: list[T], label: str) -> Iterator[T]:

@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     if not sys.stderr.isatty():
         note(f"simulating {jobs} task/interface pairs on {robot.name} ...")
-    with atomic_directory(final, "ifrecon demo results") as stage:
+    with atomic_directory(final, "ifrecon demo results", overwrite=args.force) as stage:
         with progress_bar(jobs, "simulate + reconstruct + check", "pair") as step:
             results = run_all(robot.name, tasks, args.seed, str(stage), args.workers, step,
                               args.successes)

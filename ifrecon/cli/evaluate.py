@@ -7,7 +7,15 @@ import json
 import sys
 from typing import Any
 
-from ifrecon.cli.common import add_json_arg, add_output_arg, count, note, positive, progress_bar
+from ifrecon.cli.common import (
+    add_json_arg,
+    add_output_arg,
+    claim,
+    count,
+    note,
+    positive,
+    progress_bar,
+)
 
 
 def add_parser(sub: Any) -> None:
@@ -48,8 +56,6 @@ def run(args: argparse.Namespace) -> int:
 
     tasks = [task(t).name for t in (args.tasks or TASK_ORDER)]
     if args.output:
-        from ifrecon.cli.common import claim
-
         claim(args.output, args, [args.robot], kind=".json")
     jobs = len(tasks) * len(INTERFACES)
     if not sys.stderr.isatty():
@@ -61,6 +67,7 @@ def run(args: argparse.Namespace) -> int:
     if args.output:
         from ifrecon.io.atomic import atomic_write
 
+        claim(args.output, args, [args.robot], kind=".json")  # again: hours may have passed
         with atomic_write(args.output) as f:
             json.dump(data, f, indent=1)
     if args.json:

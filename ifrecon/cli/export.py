@@ -13,6 +13,7 @@ from ifrecon.cli.common import (
     add_output_arg,
     add_reconstruction_args,
     claim,
+    existing,
     input_files,
     params_from,
     progress_bar,
@@ -66,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     with progress_bar(len(demos), f"{lift} lift", "demo") as step:
         ds = prepare_dataset(demos, robot=args.robot, lift=lift,  # type: ignore[arg-type]
                              task=args.task, params=params, progress=step)
-    given = [p for p in inputs if p]
+    given = existing(inputs)
     out = EXPORTERS[args.format].write(ds, args.output, overwrite=args.force, inputs=given,
                                        robot_type=args.robot or "")
     feasible = sum(1 for e in ds.episodes if e.feasible)

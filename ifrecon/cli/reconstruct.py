@@ -94,8 +94,9 @@ def run(args: argparse.Namespace) -> int:
                     print(f"lifted {path}\n" if folder is not None else f"wrote {target}\n")
 
     if many:
-        with atomic_directory(out, "lifted demonstrations") as stage:
+        with atomic_directory(out, "lifted demonstrations", overwrite=args.force) as stage:
             lift_all(stage)
+            batch.require_some()
         if not args.json:  # only now is anything written
             print(f"wrote {out} ({len(batch.files) - len(batch.failures)} files)")
     else:

@@ -61,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
         rows.append([str(k), "yes" if a.success else "no", f"{a.demo.duration:.1f}",
                      ", ".join(f"{q} {'✓' if v else '✗'}" for q, v in a.subgoals.items()),
                      a.fumble or "-", name])
-    with atomic_directory(final, "simulated demonstrations") as stage:
+    with atomic_directory(final, "simulated demonstrations", overwrite=args.force) as stage:
         for name, demo in files.items():
             save(demo, stage / name)
     ok = sum(1 for a in result.attempts if a.success)

@@ -111,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
     if args.output:
         from ifrecon.io.atomic import atomic_directory
 
-        with atomic_directory(Path(args.output), "policies") as stage:
+        with atomic_directory(Path(args.output), "policies", overwrite=args.force) as stage:
             for name, policy in policies.items():
                 save_policy(policy, stage / name)
     written = [str(Path(args.output) / name) for name in policies] if args.output else []

@@ -20,6 +20,7 @@ import re
 import shutil
 import signal
 import socket
+import stat
 import tempfile
 import time
 from collections.abc import Iterator
@@ -58,7 +59,7 @@ def _alive(pid: int) -> bool:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
-    except PermissionError:
+    except (PermissionError, OverflowError, ValueError):  # alive, or no pid at all: leave it
         return True
     return True
 
@@ -123,6 +124,20 @@ def _place_errors(path: Path) -> Iterator[None]:
         raise
 
 
+def _mode_of(path: Path, default: int) -> int:
+    """The permission bits (setgid included) of ``path`` if it exists, else ``default``."""
+    try:
+        return stat.S_IMODE(path.stat().st_mode)
+    except OSError:
+        return default
+
+
+def _keep_owner(src: Path, dst: Path) -> None:
+    """Give ``dst`` the group of the ``src`` it replaces, where allowed (shared folders)."""
+    with contextlib.suppress(OSError):
+        os.chown(dst, -1, src.stat().st_gid)
+
+
 def _umask() -> int:
     umask = os.umask(0)
     os.umask(umask)
@@ -148,8 +163,9 @@ def atomic_write(path: str | Path, mode: str = "w") -> Iterator[IO[Any]]:
         fd, tmp = tempfile.mkstemp(prefix=_temp_prefix(path), suffix=".tmp", dir=path.parent)
     try:
         with _place_errors(path):
-            # mkstemp makes the file private (0600); give it the permissions open() would.
-            os.chmod(tmp, 0o666 & ~_umask())
+            # mkstemp makes the file private (0600); give it the file's own permissions when
+            # it replaces one (a private recording stays private), else what open() would.
+            os.chmod(tmp, _mode_of(path, 0o666 & ~_umask()))
             handle: IO[Any] = (
                 os.fdopen(fd, mode) if "b" in mode
                 else os.fdopen(fd, mode, encoding="utf-8", newline="")
@@ -217,12 +233,15 @@ def foreign_entries(folder: Path) -> list[str]:
 
 
 @contextlib.contextmanager
-def atomic_directory(path: str | Path, what: str) -> Iterator[Path]:
+def atomic_directory(path: str | Path, what: str, *, overwrite: bool = False
+                     ) -> Iterator[Path]:
     """Build a folder in a temporary beside ``path``; on success it takes ``path``'s place.
 
-    ``path`` may not exist, be an empty folder, or be a folder ifrecon wrote (it carries the
-    marker); anything else is refused (the caller has checked this before doing any work;
-    this is the last line of defence). The new folder carries the marker.
+    ``path`` may not exist, be an empty folder, or — with ``overwrite`` — be a folder ifrecon
+    wrote whose manifest still holds; anything else is refused (the caller has checked this
+    before doing any work; this is the last line of defence, also against another run that
+    wrote the same path meanwhile). The new folder carries the marker and the permissions and
+    group of the folder it replaces.
 
     Yields:
         The temporary folder to fill.
@@ -235,7 +254,8 @@ def atomic_directory(path: str | Path, what: str) -> Iterator[Path]:
                                       dir=path.parent))
     try:
         with _place_errors(path):
-            os.chmod(stage, 0o777 & ~_umask())
+            os.chmod(stage, _mode_of(path, 0o777 & ~_umask()))
+            _keep_owner(path, stage)
             write_marker(stage, what)
         try:
             with _place_errors(path):
@@ -244,13 +264,13 @@ def atomic_directory(path: str | Path, what: str) -> Iterator[Path]:
             raise OutputFailed(path, err.reason) from err
         with _place_errors(path), deferred_signals():
             write_marker(stage, what, _listing(stage))
-            _swap(stage, path)
+            _swap(stage, path, overwrite)
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
 
 
-def _swap(stage: Path, path: Path) -> None:
+def _swap(stage: Path, path: Path, overwrite: bool) -> None:
     if not path.exists() and not path.is_symlink():
         os.rename(stage, path)
         return
@@ -260,6 +280,9 @@ def _swap(stage: Path, path: Path) -> None:
         os.rmdir(path)  # only ever succeeds on an empty folder
         os.rename(stage, path)
         return
+    if not overwrite:
+        raise OutputRefused(path, "appeared while this output was being made (another run?); "
+                            "pass --force to replace it")
     foreign = foreign_entries(path) if has_marker(path) else ["(no ifrecon marker)"]
     if foreign:
         raise OutputRefused(path, f"holds what ifrecon did not write ({', '.join(foreign[:5])}"
@@ -268,7 +291,11 @@ def _swap(stage: Path, path: Path) -> None:
                                 dir=path.parent))
     os.rmdir(old)
     os.rename(path, old)
-    os.rename(stage, path)
+    try:
+        os.rename(stage, path)
+    except BaseException:
+        os.rename(old, path)  # put the earlier output back
+        raise
     _remove_marked(old)
 
 

@@ -212,8 +212,9 @@ def _parse_fast(f: IO[str], n_fields: int) -> NDArray[np.float64] | None:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)  # "input contained no data"
-            data = np.loadtxt(f, delimiter=",", dtype=np.float64, ndmin=2, comments="#",
-                              quotechar='"')
+            # no comments and no quotes here: numpy would cut a row at an inline '#' and join
+            # lines inside quotes, which the row-by-row reader does not; such files go there
+            data = np.loadtxt(f, delimiter=",", dtype=np.float64, ndmin=2, comments=None)
     except ValueError:
         return None
     if data.shape[0] and data.shape[1] != n_fields:

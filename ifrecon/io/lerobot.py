@@ -51,7 +51,7 @@ def to_lerobot(ds: Dataset, out: str | Path, robot_type: str = "", *, overwrite:
         raise MissingDependency("LeRobot export", "learn") from err
     out = claim_output(out, inputs=[*episode_sources(ds), *inputs], folder=True,
                        overwrite=overwrite, flag="overwrite=True")
-    with atomic_directory(out, "lerobot dataset") as tmp:
+    with atomic_directory(out, "lerobot dataset", overwrite=overwrite) as tmp:
         _write_lerobot(ds, tmp, robot_type, pa, pq)
     return out
 

@@ -23,7 +23,7 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from ifrecon.exceptions import OutputFailed, OutputRefused
-from ifrecon.io.atomic import MARKER, foreign_entries, has_marker
+from ifrecon.io.atomic import MARKER, foreign_entries, has_marker, remove_stale
 
 GENERATOR_PREFIX = "ifrecon"
 _HEAD = 4096
@@ -117,7 +117,22 @@ def _real(path: Path) -> Path:
 
 
 def _inside(child: Path, parent: Path) -> bool:
-    return child == parent or parent in child.parents
+    """``child`` is ``parent`` or below it.
+
+    By path, or by the identity of a folder on the way (a bind mount, a second name).
+    """
+    if child == parent or parent in child.parents:
+        return True
+    try:
+        target = parent.stat()
+    except OSError:
+        return False
+    for up in (child, *child.parents):
+        with contextlib.suppress(OSError):
+            st = up.stat()
+            if (st.st_dev, st.st_ino) == (target.st_dev, target.st_ino):
+                return True
+    return False
 
 
 def claim_output(
@@ -161,6 +176,7 @@ def claim_output(
 
 def _claim(path: Path, inputs: Iterable[str | Path], read_folders: Iterable[str | Path],
            folder: bool, overwrite: bool, flag: str, kind: str | None) -> Path:
+    remove_stale(path)  # an interrupted swap is undone first, so the rules below see it
     real = _real(path)
     for src in inputs:
         src_real = _real(Path(src))
