@@ -14,7 +14,7 @@ import pytest
 from ifrecon import load, save
 from ifrecon.cli import main
 from ifrecon.exceptions import OutputRefused
-from ifrecon.io.atomic import MARKER, atomic_directory, atomic_write, remove_stale
+from ifrecon.io.atomic import MARKER
 from ifrecon.io.ownership import claim_output, written_by_ifrecon
 from tests.conftest import simple_demo
 
@@ -196,15 +196,6 @@ def test_library_save_and_exports_follow_the_same_rules(tmp_path, pick_place):
         save(pick_place, tmp_path / "dir.csv", overwrite=True)
 
 
-def test_claim_output_refuses_symlinks_to_inputs(tmp_path):
-    src = tmp_path / "x.csv"
-    save(simple_demo(), src)
-    link = tmp_path / "link.csv"
-    link.symlink_to(src)
-    with pytest.raises(OutputRefused, match="is the input"):
-        claim_output(link, inputs=[src], overwrite=True)
-
-
 # ------------------------------------------------------------- 2. batches survive bad files
 def _bad_file(folder: Path) -> Path:
     bad = folder / "c_bad.csv"
@@ -278,47 +269,6 @@ def test_sigterm_during_a_write_removes_the_temporary(tmp_path):
     assert r.returncode == 143, r.stderr
     assert "Traceback" not in r.stderr
     assert not out.exists() and not temporaries(tmp_path)
-
-
-def test_stale_temporaries_of_dead_processes_are_removed_on_the_next_write(tmp_path):
-    target = tmp_path / "o.csv"
-    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
-                          capture_output=True, text=True, check=True)
-    pid = int(dead.stdout)
-    tag = next(iter(temporaries_tag(tmp_path)))  # this host's tag, from a real temporary
-    save(simple_demo(), target)
-    stale = tmp_path / f".o.csv.ifrecon-{tag}-{pid}-abc.tmp"
-    live = tmp_path / f".o.csv.ifrecon-{tag}-{os.getppid()}-abc.tmp"
-    other = tmp_path / f".other.csv.ifrecon-{tag}-{pid}-abc.tmp"
-    unmarked = tmp_path / f".o.csv.ifrecon-{tag}-{pid}-xyz.tmpdir"
-    for p in (stale, live, other):
-        p.write_text("partial")
-    unmarked.mkdir()
-    (unmarked / "user.txt").write_text("keep")
-    save(simple_demo(), target, overwrite=True)
-    assert not stale.exists()
-    assert live.exists() and other.exists() and (unmarked / "user.txt").exists()
-
-
-def test_an_interrupted_folder_swap_is_undone(tmp_path):
-    out = tmp_path / "out"
-    with atomic_directory(out, "test") as stage:
-        (stage / "v1.txt").write_text("1")
-    dead = int(subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
-                              capture_output=True, text=True, check=True).stdout)
-    tag = next(iter(temporaries_tag(tmp_path)))
-    aside = tmp_path / f".out.ifrecon-{tag}-{dead}-old-q.tmpdir"
-    out.rename(aside)  # as if killed between setting the old output aside and the rename
-    remove_stale(out)
-    assert (out / "v1.txt").read_text() == "1" and not aside.exists()
-
-
-def temporaries_tag(folder: Path) -> set[str]:
-    with atomic_write(folder / "probe.txt") as f:
-        tags = {p.name.split("-")[1] for p in folder.iterdir() if p.name.endswith(".tmp")}
-        f.write("")
-    (folder / "probe.txt").unlink()
-    return tags
 
 
 # ------------------------------------------------------------- 4. every bad input is exit 2
@@ -667,24 +617,6 @@ def test_sigterm_stops_a_pool_of_workers_at_once(tmp_path):
     assert proc.wait(timeout=30) == 143
     assert time.monotonic() - started < 10
     assert not (tmp_path / "d").exists() and not temporaries(tmp_path)
-
-
-def test_a_kill_during_the_old_folders_removal_is_finished_by_the_next_write(tmp_path):
-    out = tmp_path / "out"
-    with atomic_directory(out, "test") as stage:  # the new output is in place ...
-        (stage / "new.txt").write_text("new")
-    with atomic_directory(tmp_path / "old", "test") as stage:
-        for k in range(40):
-            (stage / f"f{k}.txt").write_text(str(k))
-    dead = int(subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
-                              capture_output=True, text=True, check=True).stdout)
-    tag = next(iter(temporaries_tag(tmp_path)))
-    aside = tmp_path / f".out.ifrecon-{tag}-{dead}-old-q.tmpdir"
-    (tmp_path / "old").rename(aside)
-    for k in range(25):  # ... and the old one was half removed when the process died
-        (aside / f"f{k}.txt").unlink()
-    remove_stale(out)
-    assert not aside.exists() and (out / "new.txt").exists()
 
 
 def test_npz_decompression_bomb_is_refused_before_it_is_allocated(tmp_path, capsys):

@@ -22,6 +22,7 @@ import signal
 import socket
 import stat
 import tempfile
+import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -325,14 +326,24 @@ def deferred_signals() -> Iterator[None]:
 
     The swap and the old folder's removal then finish once started, and the signal takes
     effect right after (an interrupted removal would otherwise leave a hidden folder behind).
+    The Python handlers are swapped for one that only notes the signal — blocking it in this
+    thread would not do: a signal to the process may land in any thread (numpy's are always
+    there), and Python runs its handler in the main thread regardless.
     """
-    held = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
-    try:
-        previous = signal.pthread_sigmask(signal.SIG_BLOCK, held)
-    except (AttributeError, ValueError, OSError):  # not the main thread, or no such call
-        yield
+    if threading.current_thread() is not threading.main_thread():
+        yield  # only the main thread runs (and may change) signal handlers
         return
+    caught: list[int] = []
+
+    def note(signum: int, frame: object) -> None:
+        caught.append(signum)
+
+    previous = {s: signal.signal(s, note) for s in (signal.SIGINT, signal.SIGTERM,
+                                                    signal.SIGHUP)}
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        if caught:
+            os.kill(os.getpid(), caught[0])  # delivered again, now to the usual handler

@@ -90,7 +90,7 @@ def _write_lerobot(ds: Dataset, tmp: Path, robot_type: str, pa: Any, pq: Any) ->
         "dataset_from_index": pa.array(starts.astype(np.int64)),
         "dataset_to_index": pa.array((starts + lengths).astype(np.int64)),
         "feasible": pa.array([e.feasible for e in ds.episodes], pa.bool_()),
-        "source": pa.array([str(e.source) for e in ds.episodes]),
+        "source": pa.array([str(e.source or "") for e in ds.episodes]),
     }), tmp / "meta" / "episodes" / "chunk-000" / "file-000.parquet")
     pq.write_table(pa.table({"task_index": pa.array(np.arange(len(tasks), dtype=np.int64)),
                              "task": pa.array(tasks)}), tmp / "meta" / "tasks.parquet")

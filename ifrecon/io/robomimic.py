@@ -53,7 +53,7 @@ def to_robomimic(ds: Dataset, out: str | Path, env_name: str = "ifrecon", *,
             obs["phase"] = s[:, 7:8]
             g["actions"] = a
             g.attrs["num_samples"] = len(a)
-            g.attrs["source"] = str(ds.episodes[k].source)
+            g.attrs["source"] = str(ds.episodes[k].source or "")
             feas = ds.episodes[k].feasible
             g.attrs["feasible"] = -1 if feas is None else int(feas)
             names.append(f"demo_{k}")

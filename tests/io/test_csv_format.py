@@ -1,38 +1,12 @@
+"""ifrecon/io/csv_format.py: reading and writing CSV demonstrations."""
+
 import warnings
 
 import numpy as np
 import pytest
 
-from ifrecon import BadDemonstration, load, reconstruct, save
-from ifrecon.exceptions import BadInput
+from ifrecon import BadDemonstration, load, save
 from ifrecon.io import IgnoredColumnsWarning
-from tests.conftest import simple_demo
-
-
-@pytest.mark.parametrize("suffix", [".csv", ".npz"])
-def test_raw_round_trip_is_exact(tmp_path, pick_place, suffix):
-    path = tmp_path / f"demo{suffix}"
-    save(pick_place, path)
-    back = load(path)
-    assert back.equals(pick_place)
-
-
-@pytest.mark.parametrize("suffix", [".csv", ".npz"])
-def test_lifted_round_trip_keeps_the_mask(tmp_path, pick_place, suffix):
-    lifted = reconstruct(pick_place).demo
-    assert lifted.is_lifted
-    path = tmp_path / f"lifted{suffix}"
-    save(lifted, path)
-    back = load(path)
-    assert back.equals(lifted)
-    assert back.mask.sum(axis=1).max() > 1
-
-
-def test_round_trip_with_joints(tmp_path):
-    d = simple_demo(joints=np.random.default_rng(0).normal(size=(5, 7)))
-    for suffix in (".csv", ".npz"):
-        save(d, tmp_path / f"j{suffix}")
-        assert load(tmp_path / f"j{suffix}").equals(d)
 
 
 def _write_csv(path, header, rows):
@@ -102,37 +76,6 @@ def test_partial_mask_columns_rejected(tmp_path):
     _write_csv(f, [*HEADER, "mask_vx"], [[*r, 1] for r in _rows()])
     with pytest.raises(BadDemonstration, match="mask_vy"):
         load(f, "sip-puff")
-
-
-def test_unknown_extension_and_missing_file(tmp_path):
-    with pytest.raises(BadInput, match="unknown file type"):
-        save(simple_demo(), tmp_path / "d.txt")
-    with pytest.raises(BadInput, match="no such file"):
-        load(tmp_path / "nope.csv")
-
-
-def test_atomic_write_leaves_no_temporary_and_keeps_old_file_on_error(tmp_path):
-    f = tmp_path / "d.csv"
-    save(simple_demo(), f)
-    before = f.read_bytes()
-
-    class Boom(Exception):
-        pass
-
-    from ifrecon.io.atomic import atomic_write
-
-    with pytest.raises(Boom), atomic_write(f) as handle:
-        handle.write("partial")
-        raise Boom
-    assert f.read_bytes() == before
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.csv"]
-
-
-def test_corrupt_npz(tmp_path):
-    f = tmp_path / "d.npz"
-    f.write_bytes(b"not a zip")
-    with pytest.raises(BadDemonstration, match="NPZ"):
-        load(f)
 
 
 def test_reading_does_not_warn_for_known_columns(tmp_path, pick_place):

@@ -1,0 +1,84 @@
+"""ifrecon/io/exports.py: the registry of dataset exports, and ``ifrecon export`` over it."""
+
+import json
+import re
+
+import pytest
+
+from ifrecon.cli import command_parsers, main
+from ifrecon.core.dataset import Episode, build
+from ifrecon.exceptions import MissingDependency, OutputRefused
+from ifrecon.io.exports import EXPORTERS
+from ifrecon.io.ownership import written_by_ifrecon
+from tests.conftest import simple_demo
+
+
+def test_export_cli(tmp_path, demo_folder, capsys):
+    pytest.importorskip("h5py")
+    out = tmp_path / "x.hdf5"
+    assert main(["export", str(demo_folder), "--format", "robomimic", "-o", str(out)]) == 0
+    assert "3 episodes" in capsys.readouterr().out and out.is_file()
+
+
+@pytest.fixture(scope="module")
+def small():
+    return build([Episode(simple_demo(20), None, None), Episode(simple_demo(30), None, None)],
+                 "raw")
+
+
+def _output(tmp_path, name):
+    e = EXPORTERS[name]
+    return tmp_path / ("out" if e.folder else f"out{e.kind}")
+
+
+def _write(name, ds, out, **kwargs):
+    try:
+        return EXPORTERS[name].write(ds, out, **{"overwrite": False, "inputs": [], **kwargs})
+    except MissingDependency as err:
+        pytest.skip(f"the learn extra is not installed ({err})")
+
+
+def test_export_format_choices_are_the_registry_keys():
+    fmt = next(a for a in command_parsers()["export"]._actions if a.dest == "format")
+    assert tuple(fmt.choices) == tuple(EXPORTERS)
+
+
+def test_the_export_help_describes_every_format():
+    text = " ".join(command_parsers()["export"].format_help().split())
+    for name, e in EXPORTERS.items():
+        assert f"{name}: {e.description}" in text
+
+
+def test_only_file_exporters_name_the_kind_of_their_file():
+    for name, e in EXPORTERS.items():
+        assert (e.kind is None) == e.folder, name
+        assert e.kind is None or re.fullmatch(r"\.[a-z0-9]+", e.kind), name
+
+
+@pytest.mark.parametrize("name", list(EXPORTERS))
+def test_an_exporter_writes_a_folder_exactly_when_its_entry_says_so(small, tmp_path, name):
+    out = _write(name, small, _output(tmp_path, name))
+    assert out == _output(tmp_path, name)
+    assert out.is_dir() == EXPORTERS[name].folder and out.exists()
+
+
+@pytest.mark.parametrize("name", list(EXPORTERS))
+def test_an_exporters_output_is_ifrecon_s_of_the_kind_its_entry_names(small, tmp_path, name):
+    out = _write(name, small, _output(tmp_path, name))
+    assert written_by_ifrecon(out, EXPORTERS[name].kind)
+
+
+@pytest.mark.parametrize("name", list(EXPORTERS))
+def test_an_exporter_passes_the_inputs_on_and_never_writes_onto_one(small, tmp_path, name):
+    out = _output(tmp_path, name)
+    given = out if not EXPORTERS[name].folder else out / "in.csv"
+    given.parent.mkdir(parents=True, exist_ok=True)
+    given.write_text("the user's input")
+    with pytest.raises(OutputRefused, match="the input"):
+        _write(name, small, out, overwrite=True, inputs=[given])
+    assert given.read_text() == "the user's input"
+
+
+def test_the_lerobot_entry_passes_the_robot_type_on(small, tmp_path):
+    out = _write("lerobot", small, tmp_path / "lr", robot_type="jaco2")
+    assert json.loads((out / "meta" / "info.json").read_text())["robot_type"] == "jaco2"

@@ -1,0 +1,78 @@
+"""ifrecon/io/robomimic.py: the robomimic HDF5 export."""
+
+import json
+
+import numpy as np
+import pytest
+
+from ifrecon.core.dataset import Episode, build
+from tests.conftest import simple_demo
+
+
+def test_robomimic_export_round_trips(dataset, tmp_path):
+    h5py = pytest.importorskip("h5py")
+    from ifrecon.io.robomimic import to_robomimic
+
+    out = to_robomimic(dataset, tmp_path / "rm.hdf5")
+    with h5py.File(out, "r") as f:
+        assert f["data"].attrs["total"] == len(dataset.states)
+        assert json.loads(f["data"].attrs["env_args"])["env_kwargs"]["lift"] == "kinematic"
+        for k in range(3):
+            s, a = dataset.episode(k)
+            g = f[f"data/demo_{k}"]
+            np.testing.assert_array_equal(g["obs/eef_pos"][()], s[:, :3])
+            np.testing.assert_array_equal(g["actions"][()], a)
+            assert g.attrs["num_samples"] == len(a) and g.attrs["feasible"] == 1
+        assert [n.decode() for n in f["mask/all"][()]] == ["demo_0", "demo_1", "demo_2"]
+
+
+@pytest.fixture(scope="module")
+def checked():
+    """Three episodes: feasible, infeasible, and never checked."""
+    return build([Episode(simple_demo(20), "a.csv", True), Episode(simple_demo(25), "b.csv", False),
+                  Episode(simple_demo(30), None, None)], "paper", horizon=4)
+
+
+def test_each_demo_records_its_verdict_and_source(checked, tmp_path):
+    h5py = pytest.importorskip("h5py")
+    from ifrecon.io.robomimic import to_robomimic
+
+    out = to_robomimic(checked, tmp_path / "rm.hdf5")
+    with h5py.File(out, "r") as f:
+        assert [f[f"data/demo_{k}"].attrs["feasible"] for k in range(3)] == [1, 0, -1]
+        assert [f[f"data/demo_{k}"].attrs["source"] for k in range(2)] == ["a.csv", "b.csv"]
+
+
+def test_the_observations_split_the_state_into_its_named_parts(checked, tmp_path):
+    h5py = pytest.importorskip("h5py")
+    from ifrecon.io.robomimic import to_robomimic
+
+    out = to_robomimic(checked, tmp_path / "rm.hdf5")
+    s, _ = checked.episode(1)
+    with h5py.File(out, "r") as f:
+        obs = f["data/demo_1/obs"]
+        joined = np.hstack([obs[k][()] for k in ("eef_pos", "eef_rotvec", "gripper", "phase")])
+    np.testing.assert_array_equal(joined, s)
+
+
+def test_env_args_name_the_environment_and_the_dataset_settings(checked, tmp_path):
+    h5py = pytest.importorskip("h5py")
+    from ifrecon.io.robomimic import to_robomimic
+
+    out = to_robomimic(checked, tmp_path / "rm.hdf5", env_name="kitchen")
+    with h5py.File(out, "r") as f:
+        env = json.loads(f["data"].attrs["env_args"])
+        assert f.attrs["generator"].startswith("ifrecon")
+    assert env == {"env_name": "kitchen", "type": 0,
+                   "env_kwargs": {"lift": "paper", "fps": checked.fps, "horizon": 4}}
+
+
+def test_an_earlier_export_is_replaced_only_with_overwrite(checked, tmp_path):
+    pytest.importorskip("h5py")
+    from ifrecon.exceptions import OutputRefused
+    from ifrecon.io.robomimic import to_robomimic
+
+    out = to_robomimic(checked, tmp_path / "rm.hdf5")
+    with pytest.raises(OutputRefused, match="overwrite=True"):
+        to_robomimic(checked, out)
+    assert to_robomimic(checked, out, overwrite=True) == out
