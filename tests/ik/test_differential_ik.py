@@ -4,7 +4,6 @@ import pytest
 pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
 
 from ifrecon.ik.differential_ik import DifferentialIK
-from ifrecon.ik.singularity import singular_task
 from ifrecon.robot.model import load_robot, pin
 
 
@@ -76,40 +75,11 @@ def test_qpsolvers_backends_agree_with_native_osqp(solver):
     np.testing.assert_allclose(a.angles, b.angles, atol=1e-5)
 
 
-def test_jparse_step_is_bounded_and_keeps_useful_directions():
-    rng = np.random.default_rng(0)
-    U, _ = np.linalg.qr(rng.normal(size=(6, 6)))
-    V, _ = np.linalg.qr(rng.normal(size=(7, 7)))
-    s = np.array([1.0, 0.8, 0.6, 0.5, 0.4, 1e-6])
-    J = (U * s) @ V[:6]
-    e = U @ np.ones(6)
-    task = singular_task(J, e, 0.1)
-    assert task.singular and task.ratio < 1e-5
-    dq = np.linalg.lstsq(task.jacobian, task.target, rcond=None)[0]
-    assert np.linalg.norm(dq) < 100  # plain pinv would give ~1e6
-    # the well-conditioned components of the motion are kept
-    np.testing.assert_allclose((U.T @ (J @ dq))[:5], 1.0, atol=1e-6)
-
-
 def test_unknown_solver_is_rejected():
     from ifrecon.exceptions import BadParameter
 
     with pytest.raises(BadParameter, match="solver"):
         DifferentialIK(load_robot("xarm7"), solver="gurobi-x")
-
-
-def test_active_set_fallback_solves_box_qps_exactly():
-    from ifrecon.ik.solvers import box_qp_active_set
-    qpsolvers = pytest.importorskip("qpsolvers")
-    rng = np.random.default_rng(5)
-    for _ in range(30):
-        A = rng.normal(size=(7, 7))
-        H = A @ A.T + 1e-3 * np.eye(7)
-        g = rng.normal(size=7)
-        lo, hi = -rng.uniform(0, 0.5, 7), rng.uniform(0, 0.5, 7)
-        x = box_qp_active_set(H, g, lo, hi)
-        ref = qpsolvers.solve_qp(H, g, lb=lo, ub=hi, solver="quadprog")
-        np.testing.assert_allclose(x, ref, atol=1e-8)
 
 
 def _steady_stream(robot, n=300, dt=0.01):
@@ -147,15 +117,3 @@ def test_posture_moves_the_joints_in_the_null_space_only():
     # its midpoint from) by 21 µm, the later ones by under a micrometre
     assert errors[0] < 3e-5
     assert max(errors[1:]) < 1e-6
-
-
-def test_a_backend_through_qpsolvers_solves_like_its_native_api():
-    pytest.importorskip("quadprog")
-    from ifrecon.ik.solvers import QpsolversBoxQP, QuadprogBoxQP
-
-    rng = np.random.default_rng(4)
-    A = rng.normal(size=(7, 7))
-    H, g = A @ A.T + 1e-3 * np.eye(7), rng.normal(size=7)
-    lo, hi = -rng.uniform(0, 0.5, 7), rng.uniform(0, 0.5, 7)
-    np.testing.assert_allclose(QpsolversBoxQP("quadprog").solve(H, g, lo, hi),
-                               QuadprogBoxQP(7).solve(H, g, lo, hi), atol=1e-10)

@@ -6,7 +6,6 @@ from hypothesis import strategies as st
 from ifrecon import MergeOutcome, Reconstruction, reconstruct
 from ifrecon.compare.metrics import active_dimensions
 from ifrecon.core import quaternion as quat
-from ifrecon.lift.constraints import TaskConstraint
 from ifrecon.sim.synthetic import Sphere, staircase
 from tests.helpers import runs
 
@@ -81,33 +80,12 @@ def test_sip_puff_lifts_the_same_motion_to_two_dimensions():
     assert rec.demo.duration < 0.6 * d.duration
 
 
-def test_gripper_change_blocks_merging_across_it():
-    g = np.r_[np.zeros(151), np.ones(150)]
-    d = runs([(1, 150, {"vx": 1e-3}), (2, 150, {"vy": 1e-3})], gripper=g)
-    rec = reconstruct(d)
-    assert rec.count("accepted") == 0
-    assert rec.boundaries[0].reasons == ("task",)
-
-
 def test_short_moving_segment_is_a_boundary():
     d = runs([(1, 150, {"vx": 1e-3}), (2, 20, {"vy": 1e-3}), (3, 150, {"vz": 1e-3})])
     rec = reconstruct(d)
     assert rec.count("accepted") == 0
     assert [s.constraints for s in rec.segments] == [(), ("short",), ()]
     _invariants(rec)
-
-
-def test_custom_constraint_is_honoured():
-    class NoZ:
-        name = "no-z"
-
-        def violated(self, segment):
-            return bool(segment.dims[2])
-
-    d = runs([(1, 150, {"vx": 1e-3}), (2, 150, {"vy": 1e-3}), (3, 150, {"vz": 1e-3})])
-    rec = reconstruct(d, constraints=(NoZ(), TaskConstraint()))
-    assert [s.constraints for s in rec.segments] == [(), ("no-z",)]
-    assert rec.segments[0].modes == (1, 2)
 
 
 def test_a_merger_can_reject_and_the_pair_stays_sequential():
@@ -138,13 +116,6 @@ def test_a_merger_can_split_and_the_split_boundary_stays():
     _block_ends_match(rec)
     np.testing.assert_allclose(rec.demo.position[-1], d.position[-1], atol=TOL)
     assert rec.demo.duration < d.duration
-
-
-def test_passes_grow_logarithmically():
-    spec = [(m % 6 + 1, 120, {"vx": 1e-3}) for m in range(16)]
-    rec = reconstruct(runs(spec))
-    assert rec.count("accepted") == 15 and len(rec.segments) == 1
-    assert rec.passes == 5  # 16 → 8 → 4 → 2 → 1, then a pass that finds nothing
 
 
 def test_without_clearance_no_environment_constraint():

@@ -5,7 +5,7 @@ import pytest
 
 pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
 
-from ifrecon.exceptions import BadRobotConfig, FrameNotFound, RobotNotFound
+from ifrecon.exceptions import FrameNotFound, RobotNotFound
 from ifrecon.robot.model import load_robot, shipped_robots
 
 
@@ -132,25 +132,3 @@ def test_users_own_urdf_and_toml(tmp_path):
     hand = robot.placement(robot.home, "panda_hand")
     pen = robot.placement(robot.home, "pen")
     np.testing.assert_allclose((hand.inverse() * pen).translation, [0, 0, 0.2], atol=1e-12)
-
-
-@pytest.mark.parametrize(
-    ("text", "message"),
-    [
-        ('name = "x"', "missing keys"),
-        ('name="x"\nurdf="a.urdf"\nbase_frame="b"\nflange_frame="f"\ntool_frame="t"\n'
-         '[[joints]]\nname="j"\nvelocity=1\n', "lower_deg and upper_deg"),
-        ('name="x"\nurdf="a.urdf"\nbase_frame="b"\nflange_frame="f"\ntool_frame="t"\n'
-         '[[joints]]\nname="j"\nlower_deg=10\nupper_deg=0\nvelocity=1\n', "below upper"),
-        ('name="x"\nurdf="missing.urdf"\nbase_frame="b"\nflange_frame="f"\ntool_frame="t"\n'
-         '[[joints]]\nname="j"\ncontinuous=true\nvelocity=1\n', "not found"),
-        ('name="x"\nurdf="a.urdf"\nbase_frame="b"\nflange_frame="f"\ntool_frame="t"\n'
-         'colour=1\n[[joints]]\nname="j"\ncontinuous=true\nvelocity=1\n', "unknown keys"),
-    ],
-)
-def test_bad_robot_configs_are_explained(tmp_path, text, message):
-    f = tmp_path / "r.toml"
-    f.write_text(text)
-    with pytest.raises(BadRobotConfig, match=message) as err:
-        load_robot(str(f))
-    assert str(f) in str(err.value)

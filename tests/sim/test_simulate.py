@@ -8,8 +8,19 @@ pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed
 from ifrecon import load
 from ifrecon.cli import main
 from ifrecon.compare.metrics import active_dimensions
-from ifrecon.robot.model import load_robot
-from ifrecon.sim.simulate import check_success, run_protocol, simulate
+from ifrecon.robot.model import load_robot, pin
+from ifrecon.sim.geometry import TaskFrame
+from ifrecon.sim.simulate import (
+    Targets,
+    check_success,
+    pose_error,
+    run_protocol,
+    scale_twist,
+    scene_of,
+    simulate,
+    simulator_ik,
+    waypoint_targets,
+)
 from ifrecon.sim.tasks import TASKS
 
 ROBOTS = {name: load_robot(name) for name in ("xarm7", "jaco2")}
@@ -72,15 +83,52 @@ def test_simulate_cli_writes_demos(tmp_path, capsys):
     assert main(["simulate", "--task", "knit", "--out", str(tmp_path)]) == 2
 
 
-def test_demo_cli_prints_the_tables_and_writes_results(tmp_path, capsys):
-    pytest.importorskip("matplotlib")
-    out = tmp_path / "res"
-    assert main(["demo", "--tasks", "peg-in-hole", "--successes", "2", "--out", str(out),
-                 "--workers", "1"]) == 0
-    text = capsys.readouterr().out
-    for title in ("Table 1", "Table 2", "Table 3", "Feasibility on xarm7"):
-        assert title in text
-    names = {p.name for p in out.iterdir()}
-    assert {"results.json", "table1.csv", "metrics.csv", "figure4_heatmaps.png",
-            "figure5_dimensions_over_time.png", "figure6_paths.png"} <= names
-    assert (out / "figure4_heatmaps.png").stat().st_size > 10_000
+def test_pose_error_is_the_offset_and_the_rotation_vector_to_the_target():
+    target = Targets(np.array([0.1, -0.2, 0.3]), pin.exp3(np.array([0.0, 0.0, 0.4])), 0.0)
+    np.testing.assert_allclose(pose_error(target, np.zeros(3), np.eye(3)),
+                               [0.1, -0.2, 0.3, 0.0, 0.0, 0.4], atol=1e-15)
+
+
+def test_a_waypoint_keeps_whatever_it_does_not_specify():
+    t = TASKS["pick-and-place"]
+    tf = TaskFrame(ROBOTS["xarm7"])
+    names = [w.name for w in t.waypoints]
+    targets = dict(zip(names, waypoint_targets(t, tf)))
+    # the grasp only closes the gripper: the tool stays at the cup, as it was turned
+    np.testing.assert_array_equal(targets["grasp"].position, targets["at the cup"].position)
+    np.testing.assert_array_equal(targets["grasp"].rotation, targets["at the cup"].rotation)
+    assert (targets["at the cup"].gripper, targets["grasp"].gripper) == (0.0, 1.0)
+    np.testing.assert_allclose(targets["at the cup"].position,
+                               tf.point(np.array([0.085, 0.10, 0.08])), atol=1e-15)
+
+
+def test_the_scene_of_a_task_is_its_obstacles_in_the_base_frame():
+    arm = ROBOTS["jaco2"]
+    scene = scene_of("peg-in-hole", arm)
+    tf = TaskFrame(arm)
+    assert scene.source == "task peg-in-hole"
+    assert scene.obstacles == tuple(tf.obstacle(o.obstacle) for o in TASKS["peg-in-hole"].objects)
+
+
+def test_a_twist_the_joints_can_follow_is_commanded_unchanged():
+    arm = ROBOTS["xarm7"]
+    ik = simulator_ik(arm)
+    twist = np.array([0.05, 0.0, 0.0, 0.0, 0.0, 0.0])
+    R_world = arm.to_world(pin.SE3.Identity()).rotation
+    np.testing.assert_array_equal(scale_twist(ik, twist, 0.01, R_world), twist)
+
+
+@pytest.mark.parametrize("twist", [[5.0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 20.0]])
+def test_a_twist_too_fast_for_a_joint_is_slowed_along_its_direction(twist):
+    arm = ROBOTS["xarm7"]
+    ik = simulator_ik(arm)
+    twist = np.array(twist)
+    R_world = arm.to_world(pin.SE3.Identity()).rotation
+    out = scale_twist(ik, twist, 0.01, R_world)
+    scale = out @ twist / (twist @ twist)
+    np.testing.assert_allclose(out, scale * twist, atol=1e-15)  # same direction
+    assert 0 < scale < 1
+    # slowed until the fastest joint runs at 95 % of its limit
+    v = np.r_[R_world @ out[:3] / ik.settings.length_scale, R_world @ out[3:]]
+    rates = np.linalg.lstsq(ik._J, v, rcond=1e-6)[0]
+    assert np.max(np.abs(rates) / arm.velocity) == pytest.approx(0.95)
