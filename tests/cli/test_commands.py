@@ -1,46 +1,16 @@
-import json
+"""ifrecon.cli (main): exit status 2 for bad input, 1 for internal errors; the console script.
+
+The commands' own tests are in tests/cli/test_<command>.py.
+"""
+
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 
-from ifrecon import load, save
+from ifrecon import save
 from ifrecon.cli import main
 from tests.conftest import simple_demo
-
-
-@pytest.fixture
-def demo_csv(tmp_path, pick_place):
-    f = tmp_path / "in" / "pp.csv"
-    save(pick_place, f)
-    return f
-
-
-def test_reconstruct_writes_a_lifted_file(tmp_path, demo_csv, capsys):
-    out = tmp_path / "out.csv"
-    assert main(["reconstruct", str(demo_csv), "-o", str(out), "--epsilon", "50"]) == 0
-    lifted = load(out)
-    assert lifted.is_lifted and len(lifted) < len(load(demo_csv))
-    assert "Algorithm 2" in capsys.readouterr().out
-
-
-def test_reconstruct_a_directory_as_json(tmp_path, demo_csv, capsys):
-    save(simple_demo(300), demo_csv.parent / "b.npz")
-    out = tmp_path / "out"
-    assert main(["reconstruct", str(demo_csv.parent), "-o", str(out), "--json"]) == 0
-    data = json.loads(capsys.readouterr().out)
-    assert len(data) == 2
-    assert sorted(p.name for p in out.iterdir()) == [".ifrecon-output", "b.npz", "pp.csv"]
-
-
-def test_metrics_table_and_json(demo_csv, capsys):
-    assert main(["metrics", str(demo_csv), "--interface", "sip-puff"]) == 0
-    text = capsys.readouterr().out
-    assert "reconstructed" in text and "Table 1" in text
-    assert main(["metrics", str(demo_csv), "--json", "--baseline", "savgol"]) == 0
-    data = json.loads(capsys.readouterr().out)
-    assert data["summary"]["reconstructed"]["duration_s"]["change_pct"] < 0
 
 
 def _write(path, text):
@@ -96,24 +66,9 @@ def test_internal_errors_exit_1(monkeypatch, tmp_path, capsys):
     assert "internal error" in capsys.readouterr().err
 
 
-def test_metrics_on_the_shipped_examples(capsys):
-    from ifrecon.examples import example_paths
-
-    assert main(["metrics", *map(str, example_paths())]) == 0
-    out = capsys.readouterr().out
-    assert "2 demonstration(s)" in out and "Table 1" in out
-
-
 def test_console_script_is_installed():
     exe = __import__("shutil").which("ifrecon", path=str(__import__("pathlib").Path(
         sys.executable).parent))
     assert exe is not None
     r = subprocess.run([exe, "--version"], capture_output=True, text=True, check=False)
     assert r.returncode == 0 and "ifrecon" in r.stdout
-
-
-def test_input_files_are_not_modified(tmp_path, demo_csv):
-    before = demo_csv.read_bytes()
-    main(["reconstruct", str(demo_csv), "-o", str(tmp_path / "o.npz")])
-    assert demo_csv.read_bytes() == before
-    assert np.isfinite(load(tmp_path / "o.npz").position).all()

@@ -1,7 +1,6 @@
-"""meshcat visual inspection (issue 6): scene, static page, server, and a real browser."""
+"""ifrecon.viz.show: the scene of a reconstruction or report, its page, and a real browser."""
 
 import shutil
-import socket
 import subprocess
 import tempfile
 from pathlib import Path
@@ -12,12 +11,10 @@ import pytest
 pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
 pytest.importorskip("meshcat", reason="the viz extra (meshcat) is not installed")
 
-from ifrecon import reconstruct, save
-from ifrecon.cli import main
+from ifrecon import reconstruct
 from ifrecon.robot.model import load_robot
 from ifrecon.sim.simulate import simulate
 from ifrecon.viz import show
-from ifrecon.viz.server import MeshcatServer
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
@@ -77,37 +74,77 @@ def test_infeasible_samples_are_marked(tmp_path):
                for c in view.window.commands)
 
 
-def test_server_runs_apart_logs_to_a_file_and_survives_disconnects(reconstruction):
-    with MeshcatServer() as server:
-        assert server.web_url.startswith("http://127.0.0.1:")
-        port = int(server.web_url.split(":")[2].split("/")[0])
-        for _ in range(30):  # clients that connect to the websocket and vanish
-            with socket.create_connection(("127.0.0.1", port), timeout=5) as s:
-                s.sendall(b"GET /websocket HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\n"
-                          b"Connection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZQ==\r\n"
-                          b"Sec-WebSocket-Version: 13\r\n\r\n")
-        import meshcat
-        import meshcat.geometry as g
-        from meshcat.visualizer import ViewerWindow
+@pytest.fixture(scope="module")
+def swept():
+    """A feasible 50-sample joint-0 sweep of the xArm7 that carries its joints."""
+    from tests.kinematics_helpers import demo_from_joints
 
-        vis = meshcat.Visualizer(window=ViewerWindow(zmq_url=server.zmq_url,
-                                                     start_server=False, server_args=[]))
-        vis["box"].set_object(g.Box([0.1, 0.1, 0.1]))  # still answers
-        assert "<html" in vis.static_html().lower()
-        assert server.log.is_file()
-    assert server.proc.poll() is not None  # stopped
+    robot = load_robot("xarm7")
+    path = np.tile(robot.home, (50, 1))
+    path[:, 0] = np.linspace(0, 0.2, 50)
+    return demo_from_joints(robot, path, with_joints=True)
 
 
-def test_view_cli_html_and_bad_input(tmp_path, reconstruction, capsys):
-    raw, lifted = tmp_path / "raw.csv", tmp_path / "lifted.csv"
-    save(reconstruction.raw, raw)
-    save(reconstruction.demo, lifted)
-    out = tmp_path / "v.html"
-    assert main(["view", str(lifted), "--compare", str(raw), "--robot", "xarm7",
-                 "--html", str(out)]) == 0
-    assert out.stat().st_size > 100_000
-    assert main(["view", str(tmp_path / "none.csv"), "--robot", "xarm7", "--html",
-                 str(out)]) == 2
+@pytest.fixture(scope="module")
+def alone(swept):
+    """The sweep shown alone, with three boundaries, as unpacked commands."""
+    import umsgpack
+
+    view = show(swept, "xarm7", boundaries=[(0, ("task: gripper",)), (5, ("environment: x",)),
+                                            (9, ())])
+    return [umsgpack.unpackb(c) for c in view.window.commands]
+
+
+def test_a_demonstration_alone_is_one_black_path_and_no_ghost(alone):
+    paths = {c.get("path", "") for c in alone}
+    assert not any(p.startswith("/meshcat/ghost/") for p in paths)
+    lines = {c["path"]: c["object"]["materials"][0]["color"] for c in alone
+             if c["type"] == "set_object" and c["path"].startswith("/meshcat/paths/")}
+    assert lines == {"/meshcat/paths/demonstration": 0x000000}
+
+
+def test_boundaries_are_coloured_by_their_first_reason(alone):
+    colours = {c["path"]: c["object"]["materials"][0]["color"] for c in alone
+               if c["type"] == "set_object" and c["path"].startswith("/meshcat/boundaries/")}
+    assert colours == {"/meshcat/boundaries/0": 0x1f77b4, "/meshcat/boundaries/1": 0xff7f0e,
+                       "/meshcat/boundaries/2": 0x888888}  # task, environment, short
+
+
+def test_boundaries_sit_at_their_samples(alone, swept):
+    import numpy.testing as npt
+
+    placed = {c["path"]: c["matrix"] for c in alone
+              if c["type"] == "set_transform" and c["path"].startswith("/meshcat/boundaries/")}
+    npt.assert_allclose(np.asarray(placed["/meshcat/boundaries/1"]).reshape(4, 4).T[:3, 3],
+                        swept.position[5], atol=1e-6)
+
+
+def test_recorded_joints_are_shown_without_tracking(swept, monkeypatch):
+    import importlib
+
+    module = importlib.import_module("ifrecon.viz.show")  # ifrecon.viz.show is the function
+
+    def no_tracking(*args):
+        raise AssertionError("tracked although the demonstration has its joints")
+
+    monkeypatch.setattr(module, "_joints_for", no_tracking)
+    assert show(swept, "xarm7").window.commands
+
+
+def test_an_object_it_cannot_show_is_refused():
+    from ifrecon.exceptions import BadInput
+
+    with pytest.raises(BadInput, match="cannot show a int; give a Demonstration"):
+        show(5, "xarm7")
+
+
+def test_a_feasibility_report_needs_its_demonstration(swept):
+    from ifrecon.exceptions import BadInput
+    from ifrecon.feasibility.check import check_feasibility
+
+    report = check_feasibility(swept, load_robot("xarm7"))
+    with pytest.raises(BadInput, match="needs its demonstration as compare="):
+        show(report, "xarm7")
 
 
 def _screenshot(page: Path, budget_ms: int, out: Path) -> np.ndarray:

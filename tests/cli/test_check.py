@@ -1,0 +1,57 @@
+"""ifrecon.cli.check: ``ifrecon check IN… --robot R`` (verdicts are tested in tests/feasibility)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from ifrecon import load, save
+from ifrecon.cli import main
+from ifrecon.io.atomic import MARKER
+
+
+@pytest.fixture
+def reachable(tmp_path, xarm):
+    """Two feasible demonstrations, a.csv and b.csv (a joint-0 sweep and back)."""
+    from tests.kinematics_helpers import demo_from_joints
+
+    path = np.tile(xarm.home, (50, 1))
+    path[:, 0] = np.linspace(0, 0.2, 50)
+    folder = tmp_path / "in"
+    save(demo_from_joints(xarm, path), folder / "a.csv")
+    save(demo_from_joints(xarm, path[::-1].copy()), folder / "b.csv")
+    return folder
+
+
+def test_the_text_report_names_robot_frame_and_solver(reachable, capsys):
+    assert main(["check", str(reachable / "a.csv"), "--robot", "xarm7"]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert first == "robot xarm7, frame tcp, solver osqp"
+
+
+def test_one_input_as_json_is_one_report(reachable, capsys):
+    assert main(["check", str(reachable / "a.csv"), "--robot", "xarm7", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert isinstance(data, dict) and data["feasible"] is True
+
+
+def test_several_inputs_as_json_are_a_list_in_order(reachable, capsys):
+    assert main(["check", str(reachable), "--robot", "xarm7", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert [d["feasible"] for d in data] == [True, True]
+
+
+def test_several_inputs_refuse_a_file_for_the_joints(reachable, tmp_path, capsys):
+    out = tmp_path / "joints.csv"
+    assert main(["check", str(reachable), "--robot", "xarm7", "--write-joints", str(out)]) == 2
+    assert "several inputs, so --write-joints must name a directory" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_several_inputs_write_their_joints_into_a_folder(reachable, tmp_path, capsys):
+    out = tmp_path / "joints"
+    assert main(["check", str(reachable), "--robot", "xarm7", "-o", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == [MARKER, "a.csv", "b.csv"]
+    demo = load(out / "b.csv")
+    assert demo.joints is not None and demo.joints.shape == (50, 7)
+

@@ -1,0 +1,89 @@
+"""ifrecon.cli.simulate: which attempts become which files, the table and the JSON.
+
+The simulator is replaced by a fixed protocol result here; a real run is in
+tests/sim/test_simulate.py.
+"""
+
+import json
+
+import pytest
+
+import ifrecon.sim.simulate as sim
+from ifrecon import load
+from ifrecon.cli import main
+from ifrecon.io.atomic import MARKER
+from ifrecon.sim.simulate import Attempt, ProtocolResult
+from tests.conftest import simple_demo
+
+
+@pytest.fixture
+def protocol(monkeypatch):
+    """run_protocol gives: success, failure (drop), success, failure; records its arguments."""
+    calls = []
+
+    def fake(task, interface, robot, seed, *, successes, max_attempts, progress=None):
+        calls.append((task, interface, robot, seed, successes, max_attempts))
+        attempts = [Attempt(simple_demo(5 + k), k % 2 == 0,
+                            {"Grasped?": True, "Placed?": k % 2 == 0},
+                            "" if k % 2 == 0 else f"drop at waypoint {k}") for k in range(4)]
+        return ProtocolResult(task, interface, robot, attempts)
+
+    monkeypatch.setattr(sim, "run_protocol", fake)
+    return calls
+
+
+def test_successes_are_numbered_demo_files_in_order(tmp_path, protocol, capsys):
+    out = tmp_path / "demos"
+    assert main(["simulate", "--task", "pour", "-n", "2", "-o", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == [MARKER, "demo_0.csv", "demo_1.csv"]
+    assert len(load(out / "demo_0.csv")) == 5 and len(load(out / "demo_1.csv")) == 7
+
+
+def test_keep_failures_writes_them_named_by_attempt(tmp_path, protocol, capsys):
+    out = tmp_path / "demos"
+    assert main(["simulate", "--task", "pour", "-o", str(out), "--keep-failures"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == [MARKER, "demo_0.csv", "demo_1.csv",
+                                                     "failed_1.csv", "failed_3.csv"]
+    assert len(load(out / "failed_3.csv")) == 8
+
+
+def test_the_protocol_gets_four_attempts_per_demonstration(tmp_path, protocol, capsys):
+    main(["simulate", "--task", "stir", "--interface", "joystick", "--robot", "jaco2", "-n",
+          "3", "--seed", "9", "-o", str(tmp_path / "o")])
+    assert protocol == [("stir", "joystick", "jaco2", 9, 3, 12)]
+
+
+def test_the_table_lists_every_attempt(tmp_path, protocol, capsys):
+    out = tmp_path / "demos"
+    assert main(["simulate", "--task", "pour", "-o", str(out)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == "pour / sip-puff / xarm7: 2 of 4 attempts succeeded"
+    assert lines[3] == "0        yes      0.0       Grasped? ✓, Placed? ✓  -                   " \
+        "demo_0.csv"
+    assert lines[4] == "1        no       0.1       Grasped? ✓, Placed? ✗  drop at waypoint 1  -"
+    assert lines[-1] == f"wrote {out}"
+
+
+def test_json_gives_each_attempt_with_its_file(tmp_path, protocol, capsys):
+    out = tmp_path / "demos"
+    assert main(["simulate", "--task", "pour", "-o", str(out), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert (data["task"], data["output"]) == ("pour", str(out))
+    assert [(a["attempt"], a["success"], a["file"], a["mistake"]) for a in data["attempts"]] == [
+        (0, True, "demo_0.csv", None), (1, False, None, "drop at waypoint 1"),
+        (2, True, "demo_1.csv", None), (3, False, None, "drop at waypoint 3")]
+    assert data["attempts"][1]["subgoals"] == {"Grasped?": True, "Placed?": False}
+
+
+def test_zero_demonstrations_are_refused_by_the_parser(tmp_path, protocol, capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["simulate", "--task", "pour", "-n", "0", "-o", str(tmp_path / "o")])
+    assert stop.value.code == 2 and protocol == []
+
+
+def test_the_output_is_claimed_before_simulating(tmp_path, protocol, capsys):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    assert main(["simulate", "--task", "pour", "-o", str(out), "--force"]) == 2
+    assert protocol == [] and (out / "notes.txt").read_text() == "mine"
