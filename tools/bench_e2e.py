@@ -15,7 +15,7 @@ measure                                                   goal
 ``ifrecon.load`` / ``ifrecon.save`` of a CSV, in-process  ≥ 1 000 000 samples/s each
 ``python -c "import ifrecon"``                            ≤ 0.3 s
 ``ifrecon --help``                                        ≤ 0.4 s
-first IK use after install (numba compiles)               ≤ 10 s
+first IK use after install (C compiled at install)       ≤ 10 s
 peak RSS of each whole command                            ≤ 600 bytes per sample
 ========================================================  ==================================
 
@@ -33,8 +33,10 @@ once first, so ``__pycache__`` holds its bytecode (an editable install writes it
 sources, which git ignores). The cold start-up runs set ``PYTHONDONTWRITEBYTECODE=1`` and
 import a copy of the package without ``__pycache__`` (``PYTHONPATH``), so ifrecon's modules
 compile from source every time while the dependencies use their installed bytecode. The
-first IK use runs ``ifrecon check`` of the smallest demo with ``NUMBA_CACHE_DIR`` pointing to
-an empty directory; the warm figure and every later robot command reuse that directory.
+IK kernels are C, compiled when ifrecon is installed: the first IK use runs ``ifrecon check``
+of the smallest demo in the cold environment (nothing compiles at run time), and the build of
+the extension from a copy of ``setup.py`` and ``_ik.c`` is timed apart, as the one-time cost
+an install adds.
 Start-up runs are repeated 5 times (median); the long runs ``--repeat`` times (median).
 
 Run: ``python tools/bench_e2e.py [--sizes 60,600,3600] [--skip-robot] [--out DIR]
@@ -425,7 +427,7 @@ def main() -> None:
     parser.add_argument("--sizes", default="60,600,3600",
                         help="demo lengths [s] at 100 Hz, comma-separated")
     parser.add_argument("--skip-robot", action="store_true",
-                        help="skip the commands that need the robot (check, --robot, numba)")
+                        help="skip the commands that need the robot (check, --robot)")
     parser.add_argument("--out", type=Path,
                         help="directory for the demos and outputs (default: a temporary one, "
                         "removed at the end)")
@@ -466,19 +468,24 @@ def main() -> None:
     ]))
 
 
+def build_extension_argv(py: str, where: Path) -> list[str]:
+    """A command that builds ifrecon's C extension from a copy of its sources in ``where``."""
+    root = Path(__file__).resolve().parent.parent
+    (where / "ifrecon" / "ik").mkdir(parents=True, exist_ok=True)
+    shutil.copy(root / "setup.py", where / "setup.py")
+    shutil.copy(root / "ifrecon" / "ik" / "_ik.c", where / "ifrecon" / "ik" / "_ik.c")
+    code = ("import os, sys; os.chdir(sys.argv[1]); sys.argv = ['setup.py', 'build_ext', "
+            "'--inplace', '-q']; exec(open('setup.py').read())")
+    return [py, "-c", code, str(where)]
+
+
 def run_all(args: argparse.Namespace, sizes: list[int], scratch: Path, out: Path) -> str:
     """Run every measure; returns the report's tables."""
     runner = Runner(scratch, args.timeout)
     base = dict(os.environ)
-    numba_dir = scratch / "numba-cache"
-    numba_dir.mkdir()
     warm = {k: v for k, v in base.items() if k != "PYTHONDONTWRITEBYTECODE"}
-    warm["NUMBA_CACHE_DIR"] = str(numba_dir)
-    runner.add_env("warm", warm, f"PYTHONDONTWRITEBYTECODE unset, NUMBA_CACHE_DIR={numba_dir} "
-                   "(empty at first: its first robot command is the numba cold run)")
-    warmup = dict(warm, NUMBA_CACHE_DIR=str(scratch / "numba-warmup"))
-    runner.add_env("warm-up", warmup, "as warm, but its own NUMBA_CACHE_DIR (unused by the "
-                   "measures): only writes ifrecon's __pycache__")
+    runner.add_env("warm", warm, "PYTHONDONTWRITEBYTECODE unset")
+    runner.add_env("warm-up", warm, "as warm: writes ifrecon's __pycache__")
     pyc_before = pyc_count()
     src = copy_package(scratch / "cold-src")
     cold = dict(base, PYTHONDONTWRITEBYTECODE="1",
@@ -534,28 +541,29 @@ def run_all(args: argparse.Namespace, sizes: list[int], scratch: Path, out: Path
         long_runs[(name, size)] = r
         return r
 
-    # --- first IK use (numba) ---------------------------------------------------------------
+    # --- first IK use after install ------------------------------------------------------
+    # The IK kernels are C compiled at install (setup.py): nothing compiles at run time. The
+    # first use is a fresh process with no ifrecon bytecode; its one-time cost, the build of
+    # the extension, is timed apart (what `pip install` adds).
     if not args.skip_robot:
         s0 = sizes[0]
         first_argv = [exe, "check", str(files[s0][0]), "--robot", "xarm7"]
-        log(f"numba cold run (empty NUMBA_CACHE_DIR): {shlex.join(first_argv)}")
-        first = runner.run(first_argv, "warm")
+        log(f"first robot command, no ifrecon bytecode: {shlex.join(first_argv)}")
+        first = runner.run(first_argv, "cold")
         log(f"  → {sec(first)} s; warm runs ×{STARTUP_REPEAT}")
         again = runner.repeat(first_argv, "warm", STARTUP_REPEAT)
         warm_med = median_result(again)
-        # also compile whatever reconstruct --robot adds, so that no timed run compiles
-        runner.run([exe, "reconstruct", str(files[s0][0]), "-o", str(out / "warmup_robot.csv"),
-                    "--robot", "xarm7", "--force"], "warm")
+        build = runner.run(build_extension_argv(py, scratch / "build-ext"), "warm",
+                           display="setup.py build_ext (a copy of setup.py and _ik.c)")
         rows = []
-        for label, r in ((f"cold: empty NUMBA_CACHE_DIR (first use), {s0} s demo", first),
-                         (f"warm: cache filled, {s0} s demo (median of {STARTUP_REPEAT})",
+        for label, r in ((f"first use: no ifrecon bytecode, {s0} s demo", first),
+                         (f"warm: bytecode cached, {s0} s demo (median of {STARTUP_REPEAT})",
                           warm_med)):
             ratio, ok = judge(None if failed(r) else r.seconds, FIRST_IK_S, at_most=True)
             rows.append([label, sec(r), cpu_s(r),
                          f"≤ {FIRST_IK_S:g}", ratio, ok, check_verdict(r), f"{r.load1:.2f}"])
-        if not failed(first) and not failed(warm_med):
-            rows.append(["compile + cache write (cold − warm)",
-                         f"{first.seconds - warm_med.seconds:.3f}", "", "", "", "", "", ""])
+        rows.append(["once, at install: build of the C extension", sec(build), cpu_s(build),
+                     "", "", "", failed(build) or "built", f"{build.load1:.2f}"])
         tables.append(fmt_table("First IK use after install: ifrecon check --robot xarm7",
                                 ["run", "s", "CPU s", "goal s", "measured/goal", "meets",
                                  "verdict", "load 1 min"], rows))

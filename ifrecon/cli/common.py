@@ -92,8 +92,8 @@ def add_output_arg(parser: argparse.ArgumentParser, help: str, *, required: bool
                         required=required and default is None, default=default)
 
 
-# The registry's names and default, without importing the solvers (numba) for --help.
-SOLVER_NAMES = ("osqp", "active-set", "daqp", "quadprog", "proxqp")
+# The registry's names and default, without importing the solvers (osqp, scipy) for --help.
+SOLVER_NAMES = ("active-set", "osqp", "daqp", "quadprog", "proxqp")
 
 
 def add_solver_arg(parser: argparse.ArgumentParser, prefix: str = "") -> None:

@@ -7,6 +7,9 @@ exponential — every output orientation is a unit quaternion by construction. T
 mode, mask and clearance are left as recorded (a smoothed demonstration takes as long as the
 raw one, as in the paper's tables). Filters assume near-uniform sampling and use the median
 sample interval as the sampling period.
+
+SciPy's filters are imported by the function that uses them: ``scipy.signal`` alone takes
+≈ 1 s to import, and ``import ifrecon`` must not pay it (issue 14).
 """
 
 from __future__ import annotations
@@ -17,8 +20,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import signal
-from scipy.interpolate import make_smoothing_spline
 
 from ifrecon.core import quaternion as quat
 from ifrecon.core.demonstration import Demonstration, require_demonstration
@@ -65,6 +66,8 @@ def butterworth(demo: Demonstration, order: int = 4, cutoff_hz: float = 2.0) -> 
     cutoff_hz = number_parameter("cutoff_hz", cutoff_hz, band, above=0.0)
     if cutoff_hz >= fs / 2:
         raise BadParameter("cutoff_hz", cutoff_hz, band)
+    from scipy import signal
+
     sos = signal.butter(order, cutoff_hz, fs=fs, output="sos")
     padlen = min(3 * (2 * len(sos) + 1), len(demo) - 1)
     return _apply(demo, lambda x: signal.sosfiltfilt(sos, x, axis=0, padlen=padlen))
@@ -89,6 +92,8 @@ def savitzky_golay(demo: Demonstration, window: int = 11, polyorder: int = 3) ->
         raise BadParameter("window", window, f"an odd number of samples > polyorder={polyorder}")
     if window > len(demo):
         raise BadParameter("window", window, f"at most the demonstration's {len(demo)} samples")
+    from scipy import signal
+
     return _apply(demo, lambda x: signal.savgol_filter(x, window, polyorder, axis=0))
 
 
@@ -108,9 +113,12 @@ def bspline(demo: Demonstration, lam: float | None = None) -> Demonstration:
         lam = number_parameter("lam", lam, "a finite smoothing weight ≥ 0, or None", lowest=0.0)
     if len(demo) < 5:
         raise BadParameter("demo", len(demo), "at least 5 samples for a cubic smoothing spline")
+    from scipy import interpolate
+
     t = demo.time
     return _apply(demo, lambda x: np.stack(
-        [make_smoothing_spline(t, x[:, i], lam=lam)(t) for i in range(x.shape[1])], axis=1))
+        [interpolate.make_smoothing_spline(t, x[:, i], lam=lam)(t) for i in range(x.shape[1])],
+        axis=1))
 
 
 BASELINES: dict[str, Callable[..., Demonstration]] = {

@@ -31,6 +31,7 @@ from ifrecon.core.table import format_table
 from ifrecon.core.trajectory import PoseTrajectory
 from ifrecon.exceptions import BadDemonstration
 from ifrecon.ik.differential_ik import DifferentialIK, IKSettings
+from ifrecon.ik.path_tracking import Tracking, measure_path, track_path
 from ifrecon.robot.model import Robot, load_robot, pin
 
 F64 = NDArray[np.float64]
@@ -209,31 +210,6 @@ class Failure:
                 "measure": None if math.isnan(self.measure) else self.measure}
 
 
-@dataclass
-class Tracking:
-    """Per-sample record of one IK tracking run (arrays have one row per tracked sample).
-
-    Attributes:
-        joints: Joint angles [rad] (n, nv).
-        position_error: [m] (n,).
-        orientation_error: [rad] (n,).
-        ratio: σ_min/σ_max of the scaled Jacobian (n,).
-        manipulability: ∏σᵢ of the scaled Jacobian (n,).
-        velocity_ratio: |θ̇| / θ̇_max (n, nv).
-        failed_steps: Rows where the QP solver failed (a clipped fallback step was taken).
-        complete: False when tracking stopped early at a failure.
-    """
-
-    joints: F64
-    position_error: F64
-    orientation_error: F64
-    ratio: F64
-    manipulability: F64
-    velocity_ratio: F64
-    failed_steps: list[int]
-    complete: bool = True
-
-
 def track(ik: DifferentialIK, start: F64, position: F64, orientation: F64, time: F64,
           stop_at: Tolerances | None = None) -> Tracking:
     """Track poses (base frame) of ``ik.frame`` from joint angles ``start``.
@@ -245,8 +221,19 @@ def track(ik: DifferentialIK, start: F64, position: F64, orientation: F64, time:
         orientation: Target quaternions (x, y, z, w) (n, 4).
         time: Sample times [s] (n,).
         stop_at: When given, stop at the first sample that fails these tolerances.
+
+    With the exact solver on a chain of one-DoF joints (``ik.compiled``) the whole run is one
+    compiled loop (:func:`ifrecon.ik.path_tracking.track_path`); otherwise one Python call
+    of :meth:`DifferentialIK.step` a sample.
     """
     robot = ik.robot
+    if ik.chain is not None:
+        base = robot.to_world(pin.SE3.Identity())
+        stop = None if stop_at is None else (
+            stop_at.position, stop_at.orientation,
+            stop_at.singular if stop_at.fail_on_singular else -math.inf)
+        return track_path(ik, ik.chain, start, position, orientation, time, base.rotation,
+                          base.translation, stop)
     n, nv = len(position), robot.nv
     joints = np.zeros((n, nv))
     pos_err, rot_err = np.zeros(n), np.zeros(n)
@@ -347,12 +334,30 @@ def recorded(demo: Demonstration | PoseTrajectory, robot: Robot, frame: str | No
     """
     if demo.joints is None or demo.joints.shape[1] != robot.nv:
         return None
-    fid = robot.frame_id(frame)
+    n = len(demo)
+    base = robot.to_world(pin.SE3.Identity())
+    ik = DifferentialIK(robot, frame, solver="active-set")
+    if ik.chain is not None:  # every row in one compiled loop
+        pos_err, rot_err, ratio, manip = measure_path(
+            ik, ik.chain, demo.joints, demo.position, demo.orientation, base.rotation,
+            base.translation)
+    else:
+        pos_err, rot_err, ratio, manip = _measured_by_pinocchio(demo, robot, ik.fid, base)
+    if (pos_err > tol.position).any() or (rot_err > tol.orientation).any():
+        return None
+    vel = np.zeros((n, robot.nv))
+    vel[1:] = np.abs(np.diff(demo.joints, axis=0)) / (robot.velocity * np.diff(demo.time)[:, None])
+    return Tracking(np.array(demo.joints), pos_err, rot_err, ratio, manip, vel, [])
+
+
+def _measured_by_pinocchio(demo: Demonstration | PoseTrajectory, robot: Robot, fid: int,
+                           base: Any) -> tuple[F64, F64, F64, F64]:
+    """:func:`measure_path` through Pinocchio, one Python step a row, for any other model."""
+    assert demo.joints is not None
     model, data = robot.model, robot.model.createData()
     n = len(demo)
     pos_err, rot_err = np.zeros(n), np.zeros(n)
     ratio, manip = np.zeros(n), np.zeros(n)
-    base = robot.to_world(pin.SE3.Identity())
     scale = np.array([1 / IKSettings().length_scale] * 3 + [1.0] * 3)[:, None]
     q = np.zeros(robot.nq)
     for k in range(n):
@@ -365,11 +370,7 @@ def recorded(demo: Demonstration | PoseTrajectory, robot: Robot, frame: str | No
         rot_err[k] = float(np.linalg.norm(pin.log3(target.rotation @ pose.rotation.T)))
         s = np.linalg.svd(J * scale, compute_uv=False)
         ratio[k], manip[k] = float(s[-1] / s[0]), float(np.prod(s))
-    if (pos_err > tol.position).any() or (rot_err > tol.orientation).any():
-        return None
-    vel = np.zeros((n, robot.nv))
-    vel[1:] = np.abs(np.diff(demo.joints, axis=0)) / (robot.velocity * np.diff(demo.time)[:, None])
-    return Tracking(np.array(demo.joints), pos_err, rot_err, ratio, manip, vel, [])
+    return pos_err, rot_err, ratio, manip
 
 
 def judge_recorded(tr: Tracking, robot: Robot, tol: Tolerances) -> Failure | None:
@@ -419,7 +420,7 @@ def check_feasibility(
     q0: F64 | None = None,
     frame: str | None = None,
     *,
-    solver: str = "osqp",
+    solver: str = "active-set",
     tolerances: Tolerances | None = None,
     settings: IKSettings | None = None,
 ) -> FeasibilityReport:
@@ -435,7 +436,8 @@ def check_feasibility(
             demo records joints that reproduce its poses and no q0 is given, those joints are
             judged as recorded (the demonstration ran on the arm) instead of re-tracked.
         frame: Frame the poses are of (default: the robot's tool frame).
-        solver: QP backend: ``"osqp"`` (native, warm-started) or a qpsolvers name.
+        solver: QP backend (see :data:`ifrecon.ik.solvers.SOLVERS`); the default exact
+            ``"active-set"`` tracks the whole demonstration in one compiled loop.
         tolerances: What counts as executing (defaults: 1 mm, 1°, singularity 0.025).
         settings: IK weights, margins and thresholds.
 

@@ -38,10 +38,12 @@ from numpy.typing import NDArray
 from ifrecon.exceptions import BadParameter
 from ifrecon.ik import kernels as K
 from ifrecon.ik import workspace as W
-from ifrecon.ik.solvers import make_qp
+from ifrecon.ik.chain import SerialChain
+from ifrecon.ik.solvers import DEFAULT_SOLVER, make_qp
 from ifrecon.robot.model import Robot, pin
 
 F64 = NDArray[np.float64]
+I64 = NDArray[np.int64]
 
 
 @dataclass(frozen=True)
@@ -120,19 +122,22 @@ class DifferentialIK:
     """Tracks target poses of one frame with one box-constrained QP per step.
 
     Pinocchio computes the frame's placement and Jacobian; the rest of a step runs as
-    compiled kernels (:mod:`ifrecon.ik.kernels`) on arrays allocated here once.
+    compiled kernels (:mod:`ifrecon.ik.kernels`) on arrays allocated here once. With the
+    exact solver on a chain of one-DoF joints, :meth:`track` runs a whole trajectory in one
+    compiled loop (:mod:`ifrecon.ik.path_tracking`), the same steps without Python between
+    them.
 
     Args:
         robot: The robot.
         frame: Frame whose pose is tracked (default: the robot's tool frame).
         settings: Weights, margins and thresholds.
-        solver: ``"osqp"`` (native API, warm-started; the default), ``"active-set"``
-            (ifrecon's exact compiled solver), ``"daqp"``, ``"quadprog"``, ``"proxqp"``
-            (their native APIs) or any other qpsolvers backend name.
+        solver: ``"active-set"`` (ifrecon's exact compiled solver; the default and the
+            fastest), ``"osqp"`` (native API, warm-started), ``"daqp"``, ``"quadprog"``,
+            ``"proxqp"`` (their native APIs) or any other qpsolvers backend name.
     """
 
     def __init__(self, robot: Robot, frame: str | None = None,
-                 settings: IKSettings | None = None, solver: str = "osqp") -> None:
+                 settings: IKSettings | None = None, solver: str = DEFAULT_SOLVER) -> None:
         self.robot = robot
         self.frame = frame or robot.tool_frame
         self.fid = robot.frame_id(self.frame)
@@ -140,10 +145,13 @@ class DifferentialIK:
         self.solver = solver
         self.qp = make_qp(solver, robot.nv)
         self._exact = solver == "active-set"
+        # the frame's kinematics for the compiled path loop (None: not a one-DoF chain)
+        self.chain = SerialChain.of(robot.model, self.fid) if self._exact else None
         n = self._n = robot.nv
         s = self.settings
         # all of the step's arrays live in one buffer (see ik_workspace); these are views
         self._w = np.zeros(W.buffer_size(n))
+        self._layout = W.layout(n)
         self._iw = np.zeros(2 * n, dtype=np.int64)
         self._w[[W.INV_LENGTH, W.GAMMA, W.DAMPING, W.POSTURE_WEIGHT]] = (
             1.0 / s.length_scale, s.gamma, s.damping, s.posture_weight)
@@ -182,12 +190,13 @@ class DifferentialIK:
                                      rf.LOCAL)
         self._jacobian = partial(jac, model, self.data, self.q, self.fid,
                                  rf.LOCAL_WORLD_ALIGNED)
-        self._prepare = partial(W.prepare_step, self._w, n)
-        self._integrate_exact = partial(W.integrate_exact, self._w, n, self._iw, self._index,
+        self._prepare = partial(W.prepare_step, self._w, self._layout, n)
+        self._integrate_exact = partial(W.integrate_exact, self._w, self._layout, n, self._iw,
+                                        self._index,
                                         self.q, self._q_mid)
-        self._integrate_answer = partial(W.integrate_answer, self._w, n)
+        self._integrate_answer = partial(W.integrate_answer, self._w, self._layout, n)
         self._answer_args = (self._iw, self._index, self.q, self._q_mid)
-        self._measure_step = partial(W.measure_step, self._w, n)
+        self._measure_step = partial(W.measure_step, self._w, self._layout, n)
         self._qp_args = (self._H, self._g, self._qlo, self._qhi)
         self.reset(robot.home)
 
@@ -210,6 +219,24 @@ class DifferentialIK:
         self._q_mid[:] = self.q
         self._measure(self._p, self._R)
 
+    @property
+    def compiled(self) -> bool:
+        """:meth:`track` runs in one compiled loop (the exact solver on a one-DoF chain)."""
+        return self.chain is not None
+
+    def buffers(self) -> tuple[F64, I64, I64, I64, F64, F64]:
+        """The step's working memory for compiled loops (see :mod:`.workspace`).
+
+        The float buffer and its layout, the int scratch, the configuration index, and q and
+        the midpoint configuration (nq,).
+        """
+        return self._w, self._layout, self._iw, self._index, self.q, self._q_mid
+
+    def sync(self) -> None:
+        """Bring Pinocchio's data (``self.pose``) up to the angles after a compiled loop."""
+        self._jacobian()
+        pin.updateFramePlacement(self.robot.model, self.data, self.fid)
+
     def _measure(self, tp: F64, tR: F64) -> None:
         """Jacobian and placement at ``self.q``; singular values, error to (tp [m], tR)."""
         self._measure_step(self._jacobian(), self._p, self._R, tp, tR)
@@ -223,7 +250,7 @@ class DifferentialIK:
         e = np.zeros(6)
         K.pose_error(self._p, self._R, target.translation,  # type: ignore[attr-defined]
                      target.rotation, 1.0 / self.settings.length_scale,  # type: ignore[attr-defined]
-                     e, np.zeros((3, 3)))
+                     e)
         return e
 
     def step(self, target: object, dt: float) -> F64:

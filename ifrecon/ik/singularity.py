@@ -54,12 +54,12 @@ def singular_task(J: F64, e: F64, gamma: float, s: F64 | None = None) -> Singula
     """
     J = np.ascontiguousarray(J, dtype=float)
     e = np.ascontiguousarray(e, dtype=float)
+    m = J.shape[0]
     if s is None:
-        m = J.shape[0]
         s = np.zeros(m)
-        singular_values(J, s, np.eye(m), np.zeros((m, m)), np.zeros((m, m)))
+        singular_values(J, s, np.eye(m))
     Js, es = np.zeros_like(J), np.zeros_like(e)
-    singular = bool(jparse(J, e, gamma, s, Js, es))
+    singular = jparse(J, e, gamma, s, Js, es)
     smax = s[0]
     ratio = float(s[-1] / smax) if smax > 0 else 0.0
     return SingularTask(Js, es, ratio, float(np.prod(s)), singular)

@@ -1,11 +1,12 @@
 """The IK step's working memory and the compiled phases of a step that run on it.
 
 A :class:`~ifrecon.ik.differential_ik.DifferentialIK` keeps every array of its step in one float
-buffer (and one int buffer), laid out by :func:`views`. The phases below take the buffers
-instead of thirty separate arrays: a compiled call's cost grows with its argument count
-(about 0.1 µs per array), and a step makes five of them. Between the phases the IK stage
-calls Pinocchio (the frame's Jacobian and placement) and, unless the exact solver is chosen,
-an external QP solver.
+buffer (and one int buffer), laid out by :func:`views`; :func:`layout` gives the compiled
+phases (``ifrecon/ik/_ik.c``) the same offsets, so the layout has one definition, here. The
+phases take the buffers instead of thirty separate arrays: a compiled call's cost grows with
+its argument count, and a step makes four of them. Between the phases the IK stage calls
+Pinocchio (the frame's Jacobian and placement) and, unless the exact solver is chosen, an
+external QP solver.
 
 Units: angles [rad], positions [m], ``dt`` [s]; Jacobians and errors are scaled as in
 :mod:`ifrecon.ik.kernels`.
@@ -16,15 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon.ik.kernels import (
-    SOLVED,
-    box_qp,
-    configuration,
-    integrate,
-    measure,
-    njit,
-    prepare,
-)
+from ifrecon.ik import _ik
 
 F64 = NDArray[np.float64]
 I64 = NDArray[np.int64]
@@ -37,7 +30,6 @@ INV_LENGTH, GAMMA, DAMPING, POSTURE_WEIGHT, N_SCALARS = 0, 1, 2, 3, 4
  WORK6B) = range(32)
 
 
-@njit(cache=True, nogil=True)
 def sizes(n: int) -> tuple[int, ...]:
     """Lengths of the buffer's arrays, in the order of :func:`views`, for ``n`` joints."""
     return (6 * n, 6, 3, 9, 6, 6 * n, 6 * n, 6, n * n, n, n, n, n, n, 36, 36, 36, n * n,
@@ -49,28 +41,9 @@ def buffer_size(n: int) -> int:
     return N_SCALARS + sum(sizes(n))
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _offset(n: int, k: int) -> int:
-    s = sizes(n)
-    o = N_SCALARS
-    for i in range(k):
-        o += s[i]
-    return o
-
-
-@njit(cache=True, nogil=True, inline="always")
-def vec(w: F64, n: int, k: int) -> F64:
-    """Array number ``k`` of buffer ``w`` (``n`` joints), flat."""
-    o = _offset(n, k)
-    return w[o:o + sizes(n)[k]]
-
-
-@njit(cache=True, nogil=True, inline="always")
-def mat(w: F64, n: int, k: int, rows: int) -> F64:
-    """Array number ``k`` of buffer ``w`` (``n`` joints) as a matrix of ``rows`` rows."""
-    o = _offset(n, k)
-    size = sizes(n)[k]
-    return w[o:o + size].reshape((rows, size // rows))
+def layout(n: int) -> I64:
+    """Offsets of the buffer's arrays (in the order of :func:`views`), then its size."""
+    return np.cumsum((N_SCALARS, *sizes(n)), dtype=np.int64)
 
 
 ROWS = {JAC: 6, ROT: 3, JT: 6, JS: 6, H: 0, P: 6, A: 6, A2: 6, NULL: 0, Y: 6, WORK3: 3,
@@ -87,114 +60,46 @@ def views(w: F64, n: int) -> tuple[F64, ...]:
     work3 (3, 3), work6 (6, 6) scratch; out (4,) what a step measured; W (n, n), r (n,) the
     exact solver's scratch; angles (n,); mid, posture, lo_limit, hi_limit, vmax (n,) the
     arm's constants; V (6, 6) eigenvectors of J Jᵀ carried between steps, work6b (6, 6)
-    scratch. The compiled phases reach them through :func:`vec` and :func:`mat`.
+    scratch.
     """
+    offsets = layout(n)
     out = []
-    for k in range(len(sizes(n))):
-        o = N_SCALARS + sum(sizes(n)[:k])
-        flat = w[o:o + sizes(n)[k]]
+    for k, size in enumerate(sizes(n)):
+        flat = w[offsets[k]:offsets[k] + size]
         rows = ROWS.get(k)
         out.append(flat if rows is None else flat.reshape((rows or n, -1)))
     return tuple(out)
 
 
-@njit(cache=True, nogil=True)
-def _index(index: I64) -> tuple[I64, I64, I64, I64]:
-    nl, nc = index[0], index[1]
-    o = 2
-    lin_q = index[o:o + nl]
-    lin_a = index[o + nl:o + 2 * nl]
-    cs_q = index[o + 2 * nl:o + 2 * nl + nc]
-    cs_a = index[o + 2 * nl + nc:o + 2 * nl + 2 * nc]
-    return lin_q, lin_a, cs_q, cs_a
+prepare_step = _ik.prepare_step
+"""``prepare_step(w, layout, n, J_body, tp, tR, dt) -> bool``: the QP of a step.
 
+Toward target (tp [m], tR) over ``dt`` [s] from the pose in the buffer, with the body
+Jacobian ``J_body`` (6, n) at the step's midpoint; see :func:`ifrecon.ik.kernels.prepare`.
+True when the JParse treatment applied.
+"""
 
-@njit(cache=True, nogil=True)
-def prepare_step(w: F64, n: int, J_body: F64, tp: F64, tR: F64, dt: float) -> bool:
-    """Build the QP of a step toward target (tp [m], tR) over ``dt`` [s]; see ``prepare``.
+integrate_exact = _ik.integrate_exact
+"""``integrate_exact(w, layout, n, iw, index, q, q_mid) -> bool``: solve exactly, take the step.
 
-    Returns:
-        True when the JParse treatment applied.
-    """
-    return prepare(J_body, vec(w, n, SV), vec(w, n, POS), mat(w, n, ROT, 3), tp, tR,
-                   w[INV_LENGTH], w[GAMMA], w[DAMPING], w[POSTURE_WEIGHT],
-                   vec(w, n, POSTURE), vec(w, n, MID), vec(w, n, ANGLES), vec(w, n, LO_LIMIT),
-                   vec(w, n, HI_LIMIT), vec(w, n, VMAX), dt, vec(w, n, ERR),
-                   mat(w, n, JT, 6), mat(w, n, JS, 6), vec(w, n, ES), mat(w, n, H, n),
-                   vec(w, n, G), vec(w, n, LO), vec(w, n, HI), mat(w, n, P, 6),
-                   mat(w, n, A, 6), mat(w, n, A2, 6), mat(w, n, NULL, n), mat(w, n, Y, 6),
-                   mat(w, n, WORK3, 3))
+``iw`` is 2n ints of scratch; ``index`` holds [len(lin), len(cs), lin_q, lin_a, cs_q, cs_a]
+(see :func:`ifrecon.ik.kernels.configuration`); q and q_mid (nq,) receive the configuration
+and the next step's midpoint θ + Δθ/2. False when the solver failed (the step is Δθ = 0).
+"""
 
+integrate_answer = _ik.integrate_answer
+"""``integrate_answer(w, layout, n, x, iw, index, q, q_mid) -> int``: take an answer Δθ [rad].
 
-@njit(cache=True, nogil=True)
-def _solve_exact(w: F64, n: int, iw: I64) -> bool:
-    return box_qp(mat(w, n, H, n), vec(w, n, G), vec(w, n, LO), vec(w, n, HI),
-                  vec(w, n, DQ), iw[:n], mat(w, n, QP_WORK, n), vec(w, n, QP_RHS), iw[n:],
-                  50) == SOLVED
+A solver's answer ``x`` is taken when it lies within the bounds (to 1e-9 rad); otherwise
+clipping it would bend the tool's motion, so the QP is solved exactly. Returns 0 when ``x``
+was taken, 1 when the exact solver replaced it, 2 when that failed too (Δθ = 0).
+"""
 
+measure_step = _ik.measure_step
+"""``measure_step(w, layout, n, J_raw, p, R, tp, tR)``: store the pose and what it measures.
 
-@njit(cache=True, nogil=True)
-def _integrate(w: F64, n: int, index: I64, q: F64, q_mid: F64) -> None:
-    """Take the step dq: clip, add to the angles, write ``q`` and the next ``q_mid``.
-
-    ``q_mid`` is the configuration of the next step's predicted midpoint θ + Δθ/2.
-    """
-    lin_q, lin_a, cs_q, cs_a = _index(index)
-    angles, dq = vec(w, n, ANGLES), vec(w, n, DQ)
-    integrate(dq, vec(w, n, LO), vec(w, n, HI), angles, vec(w, n, PREVIOUS), q, lin_q,
-              lin_a, cs_q, cs_a)
-    configuration(angles, dq, 0.5, q_mid, lin_q, lin_a, cs_q, cs_a)
-
-
-@njit(cache=True, nogil=True)
-def integrate_exact(w: F64, n: int, iw: I64, index: I64, q: F64, q_mid: F64) -> bool:
-    """Solve the step's QP exactly (``iw``: 2n ints of scratch) and take the step.
-
-    ``index`` holds [len(lin), len(cs), lin_q, lin_a, cs_q, cs_a] (see ``configuration``).
-
-    Returns:
-        False when the solver failed (the step is then Δθ = 0).
-    """
-    ok = _solve_exact(w, n, iw)
-    if not ok:
-        vec(w, n, DQ)[:] = 0.0
-    _integrate(w, n, index, q, q_mid)
-    return ok
-
-
-@njit(cache=True, nogil=True)
-def integrate_answer(w: F64, n: int, x: F64, iw: I64, index: I64, q: F64,
-                     q_mid: F64) -> int:
-    """Take a solver's answer ``x`` as the step when it lies within the bounds (to 1e-9 rad).
-
-    Otherwise clipping it would bend the tool's motion, so the QP is solved exactly.
-
-    Returns:
-        0 when ``x`` was taken, 1 when the exact solver replaced it, 2 when that failed too.
-    """
-    lo, hi, dq = vec(w, n, LO), vec(w, n, HI), vec(w, n, DQ)
-    inside = True
-    for i in range(n):
-        if x[i] < lo[i] - 1e-9 or x[i] > hi[i] + 1e-9:
-            inside = False
-    status = 0
-    if inside:
-        dq[:] = x
-    elif _solve_exact(w, n, iw):
-        status = 1
-    else:
-        dq[:] = 0.0
-        status = 2
-    _integrate(w, n, index, q, q_mid)
-    return status
-
-
-@njit(cache=True, nogil=True)
-def measure_step(w: F64, n: int, J_raw: F64, p: F64, R: F64, tp: F64, tR: F64) -> None:
-    """Store the new pose and scaled Jacobian, their singular values and the errors."""
-    pos, rot = vec(w, n, POS), mat(w, n, ROT, 3)
-    pos[:] = p
-    rot[:, :] = R
-    measure(J_raw, pos, rot, tp, tR, w[INV_LENGTH], mat(w, n, JAC, 6), vec(w, n, SV),
-            vec(w, n, ERR), vec(w, n, OUT), mat(w, n, WORK3, 3), mat(w, n, EIGVECS, 6),
-            mat(w, n, WORK6, 6), mat(w, n, WORK6B, 6))
+The frame's pose (p [m], R) and world-aligned Jacobian ``J_raw`` (6, n, unscaled); the
+scaled Jacobian, its singular values (warm-started from the last ones) and the errors to the
+target (tp [m], tR) go into the buffer (``out``: [position error [m], orientation error
+[rad], σ_min/σ_max, ∏σᵢ]).
+"""

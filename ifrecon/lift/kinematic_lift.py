@@ -80,7 +80,7 @@ class RobotStage:
     def __init__(self, robot: str | Robot, demo: Demonstration, *, frame: str | None = None,
                  scene: str | Scene | None = None, delta: float = 0.02,
                  rotation_frame: str = "base", tolerances: Tolerances | None = None,
-                 settings: IKSettings | None = None, solver: str = "osqp") -> None:
+                 settings: IKSettings | None = None, solver: str = "active-set") -> None:
         self.robot = load_robot(robot)
         self.frame = frame or self.robot.tool_frame
         self.robot.frame_id(self.frame)

@@ -60,7 +60,7 @@ class KinematicMerger:
 
     def __init__(self, robot: Robot, frame: str | None = None,
                  tolerances: Tolerances | None = None, settings: IKSettings | None = None,
-                 solver: str = "osqp", rotation_frame: str = "base",
+                 solver: str = "active-set", rotation_frame: str = "base",
                  clearance: ClearanceModel | None = None, delta: float = 0.02,
                  split: bool = True, raw_failure: tuple[int, str] | None = None) -> None:
         if not isinstance(robot, Robot):

@@ -26,7 +26,7 @@ def reachable(tmp_path, xarm):
 def test_the_text_report_names_robot_frame_and_solver(reachable, capsys):
     assert main(["check", str(reachable / "a.csv"), "--robot", "xarm7"]) == 0
     first = capsys.readouterr().out.splitlines()[0]
-    assert first == "robot xarm7, frame tcp, solver osqp"
+    assert first == "robot xarm7, frame tcp, solver active-set"  # the default
 
 
 def test_one_input_as_json_is_one_report(reachable, capsys):

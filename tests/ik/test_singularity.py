@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-pytest.importorskip("numba", reason="the robots extra (numba) is not installed")
+pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
 
 from ifrecon.ik.singularity import singular_task
 

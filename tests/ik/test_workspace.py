@@ -96,14 +96,27 @@ def test_views_write_through_to_the_buffer(robot):
     assert all(np.shares_memory(view, w) for view in views)
 
 
-def test_compiled_vec_and_mat_reach_the_same_arrays_as_views(robot):
+def test_the_layout_the_compiled_phases_read_is_the_views_offsets(robot):
     n = robot.nv
     w = np.arange(W.buffer_size(n), dtype=float)
-    views = W.views(w, n)
-    for k, view in enumerate(views):
-        np.testing.assert_array_equal(W.vec(w, n, k), view.ravel())
-    np.testing.assert_array_equal(W.mat(w, n, W.JAC, 6), views[W.JAC])
-    np.testing.assert_array_equal(W.mat(w, n, W.H, n), views[W.H])
+    layout = W.layout(n)
+    assert len(layout) == len(NAMES) + 1 and layout[-1] == W.buffer_size(n)
+    for k, view in enumerate(W.views(w, n)):
+        assert view.ravel()[0] == layout[k]  # w[i] == i: the view starts at its offset
+
+
+def test_the_compiled_phases_refuse_a_buffer_too_small_or_of_the_wrong_type(robot):
+    n = robot.nv
+    q = np.zeros(robot.nq)
+    iw = np.zeros(2 * n, dtype=np.int64)
+    with pytest.raises(ValueError, match="at least"):
+        W.integrate_exact(np.zeros(10), W.layout(n), n, iw, _index(robot), q, q.copy())
+    with pytest.raises(TypeError, match="'q'"):
+        W.integrate_exact(np.zeros(W.buffer_size(n)), W.layout(n), n, iw.astype(float),
+                          _index(robot), q, q.copy())
+    with pytest.raises(ValueError, match="joints"):
+        W.integrate_exact(np.zeros(W.buffer_size(n)), W.layout(n), 99, iw, _index(robot), q,
+                          q.copy())
 
 
 def test_an_exact_step_writes_the_configuration_of_the_new_angles(robot):
@@ -112,7 +125,8 @@ def test_an_exact_step_writes_the_configuration_of_the_new_angles(robot):
     d = np.linspace(0.01, -0.02, n)  # the minimiser of ½‖x‖² − dᵀx, inside the bounds
     w, v = _buffer(n, np.eye(n), -d, -np.ones(n), np.ones(n), start)
     q, q_mid = np.zeros(robot.nq), np.zeros(robot.nq)
-    assert W.integrate_exact(w, n, np.zeros(2 * n, dtype=np.int64), _index(robot), q, q_mid)
+    iw = np.zeros(2 * n, dtype=np.int64)
+    assert W.integrate_exact(w, W.layout(n), n, iw, _index(robot), q, q_mid)
     np.testing.assert_allclose(v[W.ANGLES], start + d, atol=1e-15)
     np.testing.assert_allclose(v[W.PREVIOUS], d, atol=1e-15)
     np.testing.assert_allclose(q, robot.q_of(start + d), atol=1e-15)
@@ -124,8 +138,8 @@ def test_a_failed_exact_solve_takes_no_step(robot):
     n = robot.nv
     w, v = _buffer(n, -np.eye(n), np.ones(n), -np.ones(n), np.ones(n), robot.home)
     q, q_mid = np.zeros(robot.nq), np.zeros(robot.nq)
-    assert not W.integrate_exact(w, n, np.zeros(2 * n, dtype=np.int64), _index(robot), q,
-                                 q_mid)
+    assert not W.integrate_exact(w, W.layout(n), n, np.zeros(2 * n, dtype=np.int64),
+                                 _index(robot), q, q_mid)
     assert (v[W.DQ] == 0).all()
     np.testing.assert_array_equal(v[W.ANGLES], robot.home)
     np.testing.assert_allclose(q, robot.q_of(robot.home), atol=1e-15)
@@ -136,8 +150,8 @@ def test_a_solver_answer_inside_the_bounds_is_the_step(jaco):
     w, v = _buffer(n, np.eye(n), np.zeros(n), -0.1 * np.ones(n), 0.1 * np.ones(n), jaco.home)
     x = np.full(n, 0.05)
     q, q_mid = np.zeros(jaco.nq), np.zeros(jaco.nq)
-    status = W.integrate_answer(w, n, x, np.zeros(2 * n, dtype=np.int64), _index(jaco), q,
-                                q_mid)
+    status = W.integrate_answer(w, W.layout(n), n, x, np.zeros(2 * n, dtype=np.int64),
+                                _index(jaco), q, q_mid)
     assert status == 0
     np.testing.assert_array_equal(v[W.DQ], x)
     np.testing.assert_allclose(q, jaco.q_of(jaco.home + x), atol=1e-15)
@@ -148,8 +162,8 @@ def test_a_solver_answer_outside_the_bounds_is_replaced_by_the_exact_solution(ja
     d = np.full(n, 0.2)  # unconstrained minimiser beyond hi = 0.1: the exact answer is hi
     w, v = _buffer(n, np.eye(n), -d, -0.1 * np.ones(n), 0.1 * np.ones(n), jaco.home)
     q, q_mid = np.zeros(jaco.nq), np.zeros(jaco.nq)
-    status = W.integrate_answer(w, n, d, np.zeros(2 * n, dtype=np.int64), _index(jaco), q,
-                                q_mid)
+    status = W.integrate_answer(w, W.layout(n), n, d, np.zeros(2 * n, dtype=np.int64),
+                                _index(jaco), q, q_mid)
     assert status == 1
     np.testing.assert_allclose(v[W.DQ], 0.1, atol=1e-15)
 
@@ -158,7 +172,7 @@ def test_an_answer_outside_the_bounds_with_no_exact_solution_takes_no_step(jaco)
     n = jaco.nv
     w, v = _buffer(n, -np.eye(n), np.ones(n), -0.1 * np.ones(n), 0.1 * np.ones(n), jaco.home)
     q, q_mid = np.zeros(jaco.nq), np.zeros(jaco.nq)
-    status = W.integrate_answer(w, n, np.full(n, 0.5), np.zeros(2 * n, dtype=np.int64),
+    status = W.integrate_answer(w, W.layout(n), n, np.full(n, 0.5), np.zeros(2 * n, dtype=np.int64),
                                 _index(jaco), q, q_mid)
     assert status == 2
     assert (v[W.DQ] == 0).all()
@@ -173,7 +187,7 @@ def test_measuring_stores_the_pose_the_scaled_jacobian_and_the_errors(xarm):
     v[W.EIGVECS][:] = np.eye(6)
     J_raw = np.random.default_rng(0).normal(size=(6, n))
     p, R = np.zeros(3), np.eye(3)
-    W.measure_step(w, n, J_raw, p, R, np.array([0.3, 0.4, 0.0]), np.eye(3))
+    W.measure_step(w, W.layout(n), n, J_raw, p, R, np.array([0.3, 0.4, 0.0]), np.eye(3))
     np.testing.assert_array_equal(v[W.POS], p)
     np.testing.assert_array_equal(v[W.ROT], R)
     np.testing.assert_allclose(v[W.JAC], np.r_[J_raw[:3] / 0.3, J_raw[3:]], atol=1e-15)

@@ -1,9 +1,10 @@
 """The IK step's box-QP backends, one a file, and the registry the CLI's choices read.
 
 Every backend solves min ½xᵀHx + gᵀx subject to lo ≤ x ≤ hi through its package's public API:
-``osqp`` (default) set up once, then updated and warm-started; ``daqp``; ``quadprog``;
-``proxqp`` set up once and warm-started; ``active-set``, ifrecon's exact compiled solver. Any
-other name is a qpsolvers backend. To add a backend: a file here with a class that has
+``active-set`` (default), ifrecon's exact compiled solver, the fastest (a whole trajectory
+runs in one compiled loop, :mod:`ifrecon.ik.path_tracking`); ``osqp`` set up once, then
+updated and warm-started; ``daqp``; ``quadprog``; ``proxqp`` set up once and warm-started.
+Any other name is a qpsolvers backend. To add a backend: a file here with a class that has
 ``name`` and ``solve(H, g, lo, hi) -> x | None`` and a constructor taking the problem size,
 and one line in :data:`SOLVERS`.
 """
@@ -37,15 +38,16 @@ class BoxQP(Protocol):
 
 
 SOLVERS: dict[str, tuple[Callable[[int], BoxQP], str]] = {
-    "osqp": (OsqpBoxQP, "OSQP, native API, warm-started (default)"),
-    "active-set": (lambda n: ActiveSetBoxQP(), "ifrecon's exact compiled active-set solver"),
+    "active-set": (lambda n: ActiveSetBoxQP(), "ifrecon's exact compiled active-set solver "
+                   "(default, the fastest)"),
+    "osqp": (OsqpBoxQP, "OSQP, native API, warm-started"),
     "daqp": (DaqpBoxQP, "DAQP (solvers extra)"),
     "quadprog": (QuadprogBoxQP, "quadprog, Goldfarb-Idnani (solvers extra)"),
     "proxqp": (ProxqpBoxQP, "ProxQP from proxsuite (solvers extra)"),
 }
 """Backends by name, each with a one-line description for ``--help``."""
 
-DEFAULT_SOLVER = "osqp"
+DEFAULT_SOLVER = "active-set"
 
 
 def make_qp(solver: str, n: int) -> BoxQP:

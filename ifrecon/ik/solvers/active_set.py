@@ -24,8 +24,7 @@ def box_qp_active_set(H: F64, g: F64, lo: F64, hi: F64, max_iter: int = 50) -> F
     n = len(g)
     H, g, lo, hi = (np.ascontiguousarray(v, dtype=float) for v in (H, g, lo, hi))
     x = np.zeros(n)
-    status = box_qp(H, g, lo, hi, x, np.zeros(n, dtype=np.int64), np.zeros((n, n)),
-                    np.zeros(n), np.zeros(n, dtype=np.int64), max_iter)
+    status = box_qp(H, g, lo, hi, x, max_iter)
     return x if status == SOLVED else None
 
 

@@ -2,7 +2,7 @@
 
 import pytest
 
-pytest.importorskip("numba", reason="the robots extra (numba) is not installed")
+pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
 
 from ifrecon.exceptions import BadParameter
 from ifrecon.ik.solvers import SOLVERS, ActiveSetBoxQP, make_qp
@@ -15,7 +15,7 @@ def test_the_cli_offers_exactly_the_registered_solvers():
     assert tuple(SOLVERS) == SOLVER_NAMES and SOLVER_NAMES[0] == DEFAULT_SOLVER
 
 
-PACKAGES = {"osqp": "osqp", "active-set": "numba", "daqp": "daqp", "quadprog": "quadprog",
+PACKAGES = {"osqp": "osqp", "active-set": "ifrecon.ik._ik", "daqp": "daqp", "quadprog": "quadprog",
             "proxqp": "proxsuite"}
 
 
