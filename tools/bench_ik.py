@@ -323,31 +323,47 @@ def run_pink(robot: Robot, path: TargetPath, solver: str) -> Run:
     task = FrameTask(robot.tool_frame, position_cost=1.0, orientation_cost=0.3)
     limits = [ConfigurationLimit(model), VelocityLimit(model)]
     pose = config.data.oMf[model.getFrameId(robot.tool_frame)]
+
+    def step(target: Any, dt: float) -> None:
+        task.set_target(target)
+        v = pink.solve_ik(config, [task], dt, solver=solver, limits=limits, safety_break=False)
+        config.integrate_inplace(v, dt)
+
+    times, pe, oe, angles, failure = timed_loop(
+        path, robot.nv, step, lambda: (pose.translation, pose.rotation, robot.angles_of(config.q)),
+        NoSolutionFound)
+    return Run(times, pe, oe, Robot.unwrap(angles, robot.continuous), failure=failure)
+
+
+def timed_loop(path: TargetPath, nv: int, step: Any, measure: Any, no_solution: type
+               ) -> tuple[F64, F64, F64, F64, str | None]:
+    """Time ``step(target, dt)`` along ``path``; after each, ``measure()`` → (p, R, angles).
+
+    Returns the step times [s], position [m] and orientation [rad] errors, the joint angles
+    [rad] (start included) and the failure note of a step that raised ``no_solution``.
+    """
     n = len(path.dts)
     times, pe, oe = np.zeros(n), np.zeros(n), np.zeros(n)
-    angles = np.zeros((n + 1, robot.nv))
+    angles = np.zeros((n + 1, nv))
     angles[0] = path.start
     clock = time.perf_counter
     failure, k = None, 0
     for k in range(n):
         target, dt = path.targets[k + 1], float(path.dts[k])
         t0 = clock()
-        task.set_target(target)
         try:
-            v = pink.solve_ik(config, [task], dt, solver=solver, limits=limits,
-                              safety_break=False)
-        except NoSolutionFound as err:
+            step(target, dt)
+        except no_solution as err:
             failure = _stopped(err, k, n)
             break
-        config.integrate_inplace(v, dt)
         times[k] = clock() - t0
-        pe[k] = np.linalg.norm(pose.translation - target.translation)
-        oe[k] = rotation_error(pose.rotation, target)
-        angles[k + 1] = robot.angles_of(config.q)
+        p, R, a = measure()
+        pe[k] = np.linalg.norm(p - target.translation)
+        oe[k] = rotation_error(R, target)
+        angles[k + 1] = a
     else:
         k = n
-    angles = Robot.unwrap(angles[:k + 1], robot.continuous)
-    return Run(times[:k], pe[:k], oe[:k], angles, failure=failure)
+    return times[:k], pe[:k], oe[:k], angles[:k + 1], failure
 
 
 def _urdf_for_mujoco(robot: Robot) -> str:
@@ -477,30 +493,18 @@ def run_mink(robot: Robot, path: TargetPath, solver: str, model: Any) -> Run:
               mink.VelocityLimit(model, dict(zip(robot.joint_names, robot.velocity)))]
     site = model.site(robot.tool_frame).id
     data = config.data
-    n = len(path.dts)
-    times, pe, oe = np.zeros(n), np.zeros(n), np.zeros(n)
-    angles = np.zeros((n + 1, robot.nv))
-    angles[0] = path.start
-    clock = time.perf_counter
-    failure, k = None, 0
-    for k in range(n):
-        target, dt = path.targets[k + 1], float(path.dts[k])
-        t0 = clock()
+
+    def step(target: Any, dt: float) -> None:
         task.set_target(mink.SE3.from_rotation_and_translation(
             mink.SO3.from_matrix(target.rotation), target.translation))
-        try:
-            v = mink.solve_ik(config, [task], dt, solver, limits=limits)
-        except NoSolutionFound as err:
-            failure = _stopped(err, k, n)
-            break
+        v = mink.solve_ik(config, [task], dt, solver, limits=limits)
         config.integrate_inplace(v, dt)
-        times[k] = clock() - t0
-        pe[k] = np.linalg.norm(data.site_xpos[site] - target.translation)
-        oe[k] = rotation_error(data.site_xmat[site].reshape(3, 3), target)
-        angles[k + 1] = data.qpos[idx]
-    else:
-        k = n
-    return Run(times[:k], pe[:k], oe[:k], angles[:k + 1], failure=failure)
+
+    times, pe, oe, angles, failure = timed_loop(
+        path, robot.nv, step,
+        lambda: (data.site_xpos[site], data.site_xmat[site].reshape(3, 3), data.qpos[idx]),
+        NoSolutionFound)
+    return Run(times, pe, oe, angles, failure=failure)
 
 
 # ---------------------------------------------------------------------------- checks
