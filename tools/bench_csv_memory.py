@@ -1,9 +1,13 @@
 """Benchmark: peak memory of reading a long CSV demonstration, against the file's size.
 
 Writes one hour of 100 Hz sip/puff demonstration with seven joint columns and a clearance
-(360 000 rows; about 200 MB), then, each in a fresh process, measures the peak resident set
-size after importing ifrecon and after loading the file. The goal of
-issue 12: the load's extra peak at most 3x the file's size. Also prints the load's time.
+(360 000 rows; about 120 MB), then, in a fresh process, measures the resident set size after
+importing ifrecon and its peak during the load. The goal of issue 12: the load's extra peak at
+most 3x the file's size. Also prints the load's time.
+
+The peak is ``VmHWM`` of ``/proc/self/status``, reset after the import through
+``/proc/self/clear_refs``: ``getrusage().ru_maxrss`` of a child started by this process
+inherits this process's own peak (writing the hour of data) through exec.
 
 Run: ``python tools/bench_csv_memory.py [--hours H] [--keep FILE]``.
 """
@@ -20,15 +24,20 @@ from pathlib import Path
 import numpy as np
 
 CHILD = """
-import os, resource, sys, time
+import sys, time
 import ifrecon
-with open("/proc/self/statm") as f:
-    before = int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+def status(key):
+    with open("/proc/self/status") as f:
+        return next(int(line.split()[1]) * 1024 for line in f if line.startswith(key + ":"))
+
+with open("/proc/self/clear_refs", "w") as f:
+    f.write("5")  # the peak starts again from the resident size after the import
+before = status("VmRSS")
 t = time.perf_counter()
 demo = ifrecon.load(sys.argv[1])
 seconds = time.perf_counter() - t
-after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-print(before, after, seconds)
+print(before, status("VmHWM"), seconds)
 """
 
 

@@ -175,5 +175,12 @@ def _complete(parser: argparse.ArgumentParser) -> None:
 
 
 def entry_point() -> None:
-    """Console-script entry point."""
+    """Console-script entry point.
+
+    A command is one process: Arrow (the CSV reader and writer) allocates from the system
+    allocator, which hands freed memory back, instead of its own pool, which keeps ≈ 20 MB
+    an hour of 100 Hz data cached in its worker threads (measured by tools/bench_io.py). A
+    user's own ``ARROW_DEFAULT_MEMORY_POOL`` wins.
+    """
+    os.environ.setdefault("ARROW_DEFAULT_MEMORY_POOL", "system")
     sys.exit(main())

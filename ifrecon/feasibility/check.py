@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import asdict, dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -80,7 +81,6 @@ class FeasibilityReport:
         joints: Tracked joint angles [rad] (N, nv), continuous joints unwrapped.
         position_error: Tracking error of the position [m] (N,).
         orientation_error: Tracking error of the orientation [rad] (N,).
-        margin: Distance of each joint to its nearer limit [rad] (N, nv); inf if continuous.
         velocity_ratio: |θ̇| / θ̇_max per joint (N, nv); row 0 is 0.
         singularity: σ_min/σ_max of the scaled Jacobian (N,).
         manipulability: ∏σᵢ of the scaled Jacobian (N,).
@@ -100,7 +100,6 @@ class FeasibilityReport:
     joints: F64
     position_error: F64
     orientation_error: F64
-    margin: F64
     velocity_ratio: F64
     singularity: F64
     manipulability: F64
@@ -108,15 +107,33 @@ class FeasibilityReport:
     solver: str
     failed_steps: tuple[int, ...] = field(default=())
     singular_from: int | None = None
+    lower: F64 = field(default_factory=lambda: np.zeros(0), repr=False)
+    upper: F64 = field(default_factory=lambda: np.zeros(0), repr=False)
+
+    @cached_property
+    def margin(self) -> F64:
+        """Distance of each joint to its nearer limit [rad] (N, nv); inf if continuous.
+
+        Computed when first asked for (an hour at 100 Hz is 20 MB that a verdict does not need).
+        """
+        with np.errstate(invalid="ignore"):
+            out: F64 = np.subtract(self.joints, self.lower)
+            np.minimum(out, np.subtract(self.upper, self.joints), out=out)
+        return out
 
     @property
     def worst_margin(self) -> tuple[float, str]:
         """Smallest distance to a limit [rad] over the trajectory, and the joint."""
-        m = np.where(np.isfinite(self.margin), self.margin, np.inf)
+        if not len(self.joints):
+            return math.inf, "-"
+        with np.errstate(invalid="ignore"):  # per joint, from its extremes: no (N, nv) copy
+            m = np.minimum(self.joints.min(axis=0) - self.lower,
+                           self.upper - self.joints.max(axis=0))
+        m = np.where(np.isnan(m), np.inf, m)
         if not np.isfinite(m).any():
             return math.inf, "-"
-        k = int(np.argmin(m.min(axis=0)))
-        return float(m[:, k].min()), self.joint_names[k]
+        k = int(np.argmin(m))
+        return float(m[k]), self.joint_names[k]
 
     def summary(self) -> dict[str, Any]:
         """The table row as a dict."""
@@ -294,14 +311,13 @@ def _diagnose(row: int, robot: Robot, tr: Tracking, tol: Tolerances, ik_margin: 
     reach. Causes up to ``window`` rows earlier count, since the error grows for a few samples
     after a joint stops.
     """
-    angles, vel = tr.joints, tr.velocity_ratio
+    angles, vel = tr.joints[:row + 1], tr.velocity_ratio[:row + 1]  # nothing later counts
     slack = ik_margin + tol.at_limit
     with np.errstate(invalid="ignore"):
         at_lower = angles - robot.lower <= slack
         at_upper = robot.upper - angles <= slack
     saturated = vel >= tol.velocity_ratio
     rows = range(row, max(-1, row - window), -1)
-    margins = robot.margins(angles)
     for flags, what in ((at_lower, "lower limit"), (at_upper, "upper limit")):
         for r in rows:
             hit = np.flatnonzero(flags[r])
@@ -310,7 +326,7 @@ def _diagnose(row: int, robot: Robot, tr: Tracking, tol: Tolerances, ik_margin: 
                 name = robot.joint_names[k]
                 return Failure(row, "limit",
                                f"{name} at its {what} from row {_since(flags[:, k], r)}",
-                               name, float(margins[r, k]))
+                               name, float(robot.margins(angles[r])[k]))
     for r in rows:
         hit = np.flatnonzero(saturated[r])
         if len(hit):
@@ -472,9 +488,10 @@ def check_feasibility(
         first_failure=None if failure is None else failure.row,
         reason="" if failure is None else failure.reason, joint_names=robot.joint_names,
         joints=tr.joints, position_error=tr.position_error,
-        orientation_error=tr.orientation_error, margin=robot.margins(tr.joints),
+        orientation_error=tr.orientation_error,
         velocity_ratio=tr.velocity_ratio, singularity=tr.ratio,
         manipulability=tr.manipulability, tolerances=tol, solver=solver,
         failed_steps=tuple(tr.failed_steps),
         singular_from=int(flagged[0]) if len(flagged) else None,
+        lower=np.array(robot.lower), upper=np.array(robot.upper),
     )

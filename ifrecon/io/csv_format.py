@@ -24,22 +24,45 @@ file relative to the CSV's own folder (see
 :func:`~ifrecon.core.interface.interface_from_metadata`).
 
 Unknown columns are ignored with an :class:`IgnoredColumnsWarning` naming them; they are not
-written back. Numbers are written with Python's shortest round-trip representation, so
-``save`` then ``load`` returns bit-identical arrays. Reading streams the file through
-numpy's C parser: the peak memory is about the size of the file's numbers as float64 plus
-one copy, well under 3× the file's size.
+written back.
+
+Numbers are written in the shortest form that reads back as the same float64 (Arrow's CSV
+writer, double-conversion's shortest form: ``1e-05`` is written ``0.00001``, ``1e+21`` stays
+``1e+21``, ``-0.0`` is ``-0``, ``1.0`` is ``1``, ``inf`` is ``inf``), integer columns (mode,
+masks) as integers, no quotes, a newline after each row. ``save`` then ``load`` returns
+bit-identical arrays, and Python's ``float()`` and ``numpy.loadtxt`` read every number back
+exactly. Rows are formatted a block of 8192 at a time, as many blocks at once as Arrow has
+threads, and written in order as they are done: memory stays bounded for any length.
+
+Reading parses the rows after the header with Arrow's multithreaded CSV reader, every field
+as a correctly rounded float64: decimal numbers with an optional sign and exponent, spaces
+or tabs around them, and ``inf`` or ``infinity`` in any case, signed or not. A file that reader
+refuses goes to a row-by-row parser: a non-number anywhere (an unknown column of text, a
+comment line or a quote among the rows, an empty field), a row with another number of
+fields, a line of blanks, a NaN. That parser reads what it can (comment and blank lines,
+quoted numbers, unknown columns of text) and names the file, column, row and line of what it
+cannot; both give the same float64 for the same text.
+
+An hour at 100 Hz (360 000 rows) on a 2-core machine, each in a fresh process
+(``tools/bench_io.py``): 10 columns (60 MB) load at 1.8 M samples/s and save at 1.1 M/s; 18
+columns (117 MB) at 0.9 and 0.6 M/s. The load's peak is its numbers as float64 about three
+times over (what the reader returns, the demonstration's copy, Arrow's blocks), plus about
+40 MB that pyarrow's libraries and its allocator's thread caches take on first use: for the
+18 columns, 169 MB more than before the load, 1.5× the file's size.
 """
 
 from __future__ import annotations
 
+import codecs
 import csv
 import itertools
 import json
 import re
 import warnings
+from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -65,7 +88,9 @@ _META_LINE = re.compile(r"#\s*(?P<key>[A-Za-z][A-Za-z0-9_-]*)\s*:(?P<value>.*)$"
 _JOINT = re.compile(r"joint_([1-9]\d*)$")
 _JOINT_LIKE = re.compile(r"joint_\d+$")  # joint_0, joint_01: meant as joints, misnumbered
 _LIST_AT_MOST = 8
-_WRITE_CHUNK = 8192
+_READ_BLOCK = 1 << 20  # [bytes] of text per block of Arrow's reader
+_WRITE_CHUNK = 8192  # [rows] per formatted block
+_WRITE_THREADS_AT_MOST = 8  # blocks formatted at once (each ~3 MB of text for 18 columns)
 
 
 class IgnoredColumnsWarning(UserWarning):
@@ -92,7 +117,11 @@ class CsvTable:
         meta_lines: 1-based line of each metadata key.
         header: Column names in file order.
         header_line: 1-based line of the header row.
-        columns: Each known column as float64 (N,).
+        columns: Each known column as float64 (N,): a view of its block.
+        blocks: The known columns as float64 (N, k) arrays, by group: ``position`` (x, y, z),
+            ``orientation`` (qx … qw), ``joints`` (joint_1 … joint_n), ``mask`` (mask_vx …
+            mask_g), and every other column alone, by its name. A demonstration takes its
+            fields from them without stacking columns again.
     """
 
     source: str
@@ -101,6 +130,7 @@ class CsvTable:
     header: list[str]
     header_line: int
     columns: dict[str, NDArray[np.float64]]
+    blocks: dict[str, NDArray[np.float64]]
 
     def line_of(self, row: int) -> int | None:
         """1-based line of data row ``row``, blank and comment lines skipped as the parser does.
@@ -127,14 +157,34 @@ def _open(path: str | Path) -> IO[str]:
     return open(path, encoding="utf-8-sig", newline="")
 
 
-def _read_preamble(f: IO[str], source: str) -> tuple[dict[str, str], dict[str, int], list[str],
-                                                      int]:
+class _Preamble(NamedTuple):
+    """What precedes a CSV file's rows.
+
+    Attributes:
+        meta: Metadata values by key.
+        meta_lines: 1-based line of each metadata key.
+        header: Column names in file order.
+        header_line: 1-based line of the header row.
+        rows_at: Offset of the first row after the header in the decoded text's UTF-8 bytes
+            [bytes], a byte-order mark not counted.
+    """
+
+    meta: dict[str, str]
+    meta_lines: dict[str, int]
+    header: list[str]
+    header_line: int
+    rows_at: int
+
+
+def _read_preamble(f: IO[str], source: str) -> _Preamble:
     meta: dict[str, str] = {}
     meta_lines: dict[str, int] = {}
     unknown: list[str] = []
     duplicate: list[str] = []
     lineno = 0
+    rows_at = 0
     for lineno, text in enumerate(iter(f.readline, ""), start=1):
+        rows_at += len(text.encode("utf-8"))  # newline="" keeps each line's own ending
         stripped = text.strip()
         if not stripped:
             continue
@@ -161,7 +211,7 @@ def _read_preamble(f: IO[str], source: str) -> tuple[dict[str, str], dict[str, i
         warnings.warn(f"{source}: metadata keys given more than once {_listed(duplicate)}; the "
                       "last one counts", MetadataWarning, stacklevel=4)
     header = [h.strip() for h in next(csv.reader([text]))]
-    return meta, meta_lines, header, lineno
+    return _Preamble(meta, meta_lines, header, lineno, rows_at)
 
 
 def _check_header(header: list[str], source: str, line: int, required: tuple[str, ...]
@@ -203,28 +253,78 @@ def _known_columns(header: list[str], joint_ids: list[int]) -> set[str]:
     return known | {f"joint_{i}" for i in joint_ids}
 
 
-def _parse_fast(f: IO[str], n_fields: int) -> NDArray[np.float64] | None:
-    """All columns through numpy's C parser.
+def _groups(header: list[str], known: set[str], joint_ids: list[int]) -> dict[str, list[int]]:
+    """The header indices of each block of :attr:`CsvTable.blocks`, in file order."""
+    sets = {"position": ("x", "y", "z"), "orientation": ("qx", "qy", "qz", "qw"),
+            "joints": tuple(f"joint_{i}" for i in joint_ids), "mask": MASK_COLUMNS}
+    groups = {name: [header.index(c) for c in cols] for name, cols in sets.items()
+              if cols and all(c in header for c in cols)}
+    grouped = {j for idx in groups.values() for j in idx}
+    singles = {h: [j] for j, h in enumerate(header) if h in known and j not in grouped}
+    return singles | groups
 
-    Returns None when some field is not a number or a row has another number of fields: the
-    slow path then finds and names it.
+
+def _parse_arrow(path: str, rows_at: int, n_fields: int, groups: dict[str, list[int]]
+                 ) -> dict[str, NDArray[np.float64]] | None:
+    r"""The blocks of the rows from ``rows_at`` on, through Arrow's CSV reader.
+
+    ``groups`` gives the header indices of each block's columns (see :func:`_groups`).
+
+    Every field must be a number: no quotes (a quote is text), no nulls, no comments, each
+    row ``n_fields`` long; lines end in ``\n``, ``\r\n`` or ``\r`` as for Python, empty
+    lines are skipped. Returns None when Arrow refuses the file or a known column holds a
+    NaN (Arrow also reads ``nan(…)``, which ``float()`` refuses): the row-by-row parser then
+    reads it or names what is wrong. What Arrow accepts, ``float()`` reads as the same
+    float64 (both round correctly; tests/io/test_csv_format.py compares them).
     """
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    names = [str(j) for j in range(n_fields)]
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)  # "input contained no data"
-            # no comments and no quotes here: numpy would cut a row at an inline '#' and join
-            # lines inside quotes, which the row-by-row reader does not; such files go there
-            data = np.loadtxt(f, delimiter=",", dtype=np.float64, ndmin=2, comments=None)
-    except ValueError:
+        with pa.OSFile(path) as src:
+            if src.read(len(codecs.BOM_UTF8)) == codecs.BOM_UTF8:  # utf-8-sig dropped it
+                rows_at += len(codecs.BOM_UTF8)
+            if rows_at >= src.size():
+                return None  # Arrow calls an empty input an error; the slow path is quick
+            src.seek(rows_at)
+            table = pacsv.read_csv(
+                src,
+                read_options=pacsv.ReadOptions(column_names=names, block_size=_READ_BLOCK),
+                parse_options=pacsv.ParseOptions(delimiter=",", quote_char=False,
+                                                 escape_char=False, ignore_empty_lines=True),
+                convert_options=pacsv.ConvertOptions(
+                    column_types=dict.fromkeys(names, pa.float64()), null_values=[],
+                    strings_can_be_null=False, quoted_strings_can_be_null=False),
+            )
+    except (pa.ArrowException, OSError):
         return None
-    if data.shape[0] and data.shape[1] != n_fields:
-        return None
-    return data.reshape(-1, n_fields)
+    n = table.num_rows
+    chunked = table.columns
+    del table
+    out = {}
+    # Arrow's allocator keeps what it frees, where numpy's allocations (the next block, the
+    # demonstration's copies) cannot reuse it: each block's columns are handed back to the
+    # system as soon as they are copied. This lowers the peak of an hour's load of 18 columns
+    # from 208 to 131 MB (pyarrow's own libraries aside) and costs a few µs each.
+    for name, idx in groups.items():
+        block = np.empty((n, len(idx)), dtype=np.float64)  # numpy's own, writeable
+        for k, j in enumerate(idx):
+            at = 0
+            for chunk in chunked[j].chunks:
+                block[at:at + len(chunk), k] = chunk.to_numpy(zero_copy_only=True)
+                at += len(chunk)
+            chunked[j] = None
+        pa.default_memory_pool().release_unused()
+        if np.isnan(block).any():
+            return None
+        out[name] = block
+    return out
 
 
 def _parse_slow(path: str, header: list[str], header_line: int, wanted: list[int]
-                ) -> NDArray[np.float64]:
-    """Row by row, for files the fast parser refused.
+                ) -> list[NDArray[np.float64]]:
+    """The ``wanted`` columns, row by row, for files Arrow's reader refused.
 
     Non-numeric text in ignored columns is allowed; a wrong number of fields or a non-number
     in a used column is named.
@@ -251,8 +351,7 @@ def _parse_slow(path: str, header: list[str], header_line: int, wanted: list[int
                     raise BadDemonstration(header[j], row, repr(fields[j]), "a number", path,
                                            lineno) from None
             row += 1
-    return np.stack([np.frombuffer(a, dtype=np.float64) for a in out], axis=1) if out \
-        else np.zeros((row, 0))
+    return [np.frombuffer(a, dtype=np.float64) for a in out]
 
 
 def read_table(path: str | Path, required: tuple[str, ...] = REQUIRED) -> CsvTable:
@@ -270,9 +369,8 @@ def read_table(path: str | Path, required: tuple[str, ...] = REQUIRED) -> CsvTab
     source = str(path)
     try:
         with _open(path) as f:
-            meta, meta_lines, header, header_line = _read_preamble(f, source)
-            joint_ids, _ = _check_header(header, source, header_line, required)
-            data = _parse_fast(f, len(header))
+            meta, meta_lines, header, header_line, rows_at = _read_preamble(f, source)
+        joint_ids, _ = _check_header(header, source, header_line, required)
     except (OSError, UnicodeDecodeError) as err:
         raise BadDemonstration("file", None, f"unreadable file ({err})", "a UTF-8 CSV file",
                                source) from err
@@ -286,18 +384,21 @@ def read_table(path: str | Path, required: tuple[str, ...] = REQUIRED) -> CsvTab
         warnings.warn(f"{source}: ignoring unknown columns {_listed(names)}",
                       IgnoredColumnsWarning, stacklevel=3)
     wanted = [j for j, h in enumerate(header) if h in known]
-    if data is None:
+    groups = _groups(header, known, joint_ids)
+    blocks = _parse_arrow(source, rows_at, len(header), groups)
+    if blocks is None:
         try:
             data = _parse_slow(source, header, header_line, wanted)
         except (OSError, UnicodeDecodeError, csv.Error) as err:
             raise BadDemonstration("file", None, f"unreadable file ({err})", "a UTF-8 CSV file",
                                    source) from err
-        wanted_pos = list(range(len(wanted)))
-    else:
-        wanted_pos = wanted
-    columns = {header[j]: data[:, p] for j, p in zip(wanted, wanted_pos)}  # views, no copy
-    del data
-    table = CsvTable(source, meta, meta_lines, header, header_line, columns)
+        by_index = dict(zip(wanted, data))
+        blocks = {name: np.stack([by_index[j] for j in idx], axis=1)
+                  for name, idx in groups.items()}
+        del data, by_index
+    at = {j: (name, k) for name, idx in groups.items() for k, j in enumerate(idx)}
+    columns = {header[j]: blocks[at[j][0]][:, at[j][1]] for j in wanted}  # views
+    table = CsvTable(source, meta, meta_lines, header, header_line, columns, blocks)
     for name, values in columns.items():
         # Clearance may be +inf (no obstacle in range); every other column must be finite.
         bad = np.isnan(values) if name == "clearance" else ~np.isfinite(values)
@@ -367,13 +468,12 @@ def read_csv_trajectory(path: str | Path, interface: str | Interface | None = No
 def _pose_fields(table: CsvTable) -> dict[str, Any]:
     """The fields a :class:`PoseTrajectory` and a :class:`Demonstration` share."""
     cols = table.columns
-    ids = sorted(int(m.group(1)) for h in cols if (m := _JOINT.match(h)))
     return {
         "time": cols["time"],
-        "position": np.stack([cols[c] for c in ("x", "y", "z")], axis=1),
-        "orientation": np.stack([cols[c] for c in ("qx", "qy", "qz", "qw")], axis=1),
+        "position": table.blocks["position"],
+        "orientation": table.blocks["orientation"],
         "clearance": cols.get("clearance"),
-        "joints": np.stack([cols[f"joint_{i}"] for i in ids], axis=1) if ids else None,
+        "joints": table.blocks.get("joints"),
         "robot": table.meta.get("robot") or None,
         "source": table.source,
     }
@@ -389,8 +489,7 @@ def _demonstration(table: CsvTable, interface: str | Interface | None) -> Demons
     iface = table_interface(table, interface)
     cols = table.columns
     try:
-        mask = (np.stack([cols[c] for c in MASK_COLUMNS], axis=1)
-                if MASK_COLUMNS[0] in cols else None)
+        mask = table.blocks.get("mask")
         return Demonstration(gripper=cols["gripper"], mode=cols["mode"], interface=iface,
                              mask=mask, **_pose_fields(table))  # type: ignore[arg-type]
     except BadDemonstration as err:
@@ -408,8 +507,52 @@ def interface_metadata(interface: Interface) -> str:
     return json.dumps(interface.to_dict(), separators=(", ", ": "))
 
 
-def _floats(a: NDArray[np.float64]) -> list[str]:
-    return [repr(v) for v in a.tolist()]
+def _floats(block: list[NDArray[Any]]) -> Any:
+    r"""One block of rows as CSV text (a ``pyarrow.Buffer``): ``block`` holds its columns.
+
+    Each float64 in its shortest round-trip form (double-conversion's, as Arrow writes it),
+    each integer column as integers; ``,`` between fields, ``\n`` after each row, no quotes.
+    Arrow releases the GIL, so blocks format in parallel. (tests/test_data_safety.py replaces
+    this function to stop a write halfway.)
+    """
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    # The system allocator takes back each block's buffers as it is written, where Arrow's
+    # default one keeps them: `reconstruct` of an hour of 10 columns peaks 10 MB lower.
+    pool = pa.system_memory_pool()
+    batch = pa.record_batch([pa.array(a, memory_pool=pool) for a in block],
+                            names=[str(j) for j in range(len(block))])
+    sink = pa.BufferOutputStream(memory_pool=pool)
+    pacsv.write_csv(batch, sink, pacsv.WriteOptions(
+        include_header=False, batch_size=len(block[0]) or 1, delimiter=",", eol="\n",
+        quoting_style="none"), memory_pool=pool)
+    return sink.getvalue()
+
+
+def _write_rows(handle: IO[bytes], columns: list[NDArray[Any]], n: int) -> None:
+    """Write rows 0 … ``n`` - 1 of ``columns`` to ``handle``, block by block, in order.
+
+    A few blocks are formatted at once by a thread pool as large as Arrow's (its
+    ``cpu_count()``), so memory stays bounded: at most one block per thread waits.
+    """
+    from concurrent.futures import Future, ThreadPoolExecutor
+
+    import pyarrow as pa
+
+    threads = max(1, min(pa.cpu_count(), _WRITE_THREADS_AT_MOST))
+    pending: deque[Future[Any]] = deque()
+    pool = ThreadPoolExecutor(threads, thread_name_prefix="ifrecon-csv")
+    try:
+        for start in range(0, n, _WRITE_CHUNK):
+            block = [a[start:start + _WRITE_CHUNK] for a in columns]
+            pending.append(pool.submit(_floats, block))
+            if len(pending) > threads:
+                handle.write(pending.popleft().result())
+        while pending:
+            handle.write(pending.popleft().result())
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def write_csv(demo: Demonstration | PoseTrajectory, path: str | Path) -> None:
@@ -418,36 +561,33 @@ def write_csv(demo: Demonstration | PoseTrajectory, path: str | Path) -> None:
     Mask columns are written when the demonstration is lifted (some mode is 0) or its mask
     differs from what its modes imply; otherwise the mask follows from the modes. A
     :class:`~ifrecon.core.trajectory.PoseTrajectory` is written as its pose columns (and
-    clearance and joints). Rows are formatted a block at a time, so memory stays bounded for
-    long recordings.
+    clearance and joints). Rows are formatted a block at a time (module docstring), so
+    memory stays bounded for long recordings.
     """
     full = isinstance(demo, Demonstration)
     header = list(REQUIRED if full else POSE)
-    arrays: list[tuple[NDArray[np.float64], bool]] = [(demo.time, False)]
-    arrays += [(demo.position[:, i], False) for i in range(3)]
-    arrays += [(demo.orientation[:, i], False) for i in range(4)]
+    columns: list[NDArray[Any]] = [demo.time]
+    columns += [demo.position[:, i] for i in range(3)]
+    columns += [demo.orientation[:, i] for i in range(4)]
     if isinstance(demo, Demonstration):
-        arrays += [(demo.gripper, False), (demo.mode, True)]
+        columns += [demo.gripper, demo.mode.astype(np.int64, copy=False)]
     if demo.clearance is not None:
         header.append("clearance")
-        arrays.append((demo.clearance, False))
+        columns.append(demo.clearance)
     if demo.joints is not None:
         for j in range(demo.joints.shape[1]):
             header.append(f"joint_{j + 1}")
-            arrays.append((demo.joints[:, j], False))
+            columns.append(demo.joints[:, j])
     if isinstance(demo, Demonstration) and (
             demo.is_lifted or not np.array_equal(demo.interface.mask(demo.mode), demo.mask)):
         header += MASK_COLUMNS
-        arrays += [(demo.mask[:, i].astype(np.int64), True) for i in range(len(DIMENSIONS))]
-    with atomic_write(path) as handle:
-        handle.write(f"# generator: {GENERATOR}\n")
-        if isinstance(demo, Demonstration):
-            handle.write(f"# interface: {interface_metadata(demo.interface)}\n")
-        if demo.robot:
-            handle.write(f"# robot: {demo.robot}\n")
-        handle.write(",".join(header) + "\n")
-        for start in range(0, len(demo), _WRITE_CHUNK):
-            block = slice(start, start + _WRITE_CHUNK)
-            cols = [[str(v) for v in a[block].tolist()] if integer else _floats(a[block])
-                    for a, integer in arrays]
-            handle.writelines(",".join(row) + "\n" for row in zip(*cols))
+        columns += [demo.mask[:, i].view(np.uint8) for i in range(len(DIMENSIONS))]
+    preamble = [f"# generator: {GENERATOR}\n"]
+    if isinstance(demo, Demonstration):
+        preamble.append(f"# interface: {interface_metadata(demo.interface)}\n")
+    if demo.robot:
+        preamble.append(f"# robot: {demo.robot}\n")
+    preamble.append(",".join(header) + "\n")
+    with atomic_write(path, "wb") as handle:
+        handle.write("".join(preamble).encode("utf-8"))
+        _write_rows(handle, columns, len(demo))

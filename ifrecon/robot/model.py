@@ -359,8 +359,10 @@ class Robot:
             BadInput: not numbers, not nv wide, or not finite.
         """
         a = self.check_joints(angles, "margins", path=True)
-        with np.errstate(invalid="ignore"):
-            out: F64 = np.minimum(a - self.lower, self.upper - a)
+        with np.errstate(invalid="ignore"):  # two arrays of a's size, not four (long paths)
+            out: F64 = np.subtract(a, self.lower)
+            far = np.subtract(self.upper, a)
+            np.minimum(out, far, out=out)
         return out
 
     def __repr__(self) -> str:
