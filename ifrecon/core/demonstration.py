@@ -95,14 +95,19 @@ def validate_pose_fields(time: ArrayLike, position: ArrayLike, orientation: Arra
         "time": t, "position": _rows("position", position, (3,), n)}
 
     quat = _rows("orientation", orientation, (4,), n)
-    norm = np.linalg.norm(quat, axis=1)
-    _reject(np.abs(norm - 1.0) > NORM_TOLERANCE, "orientation",
-            lambda r: f"quaternion {quat[r].tolist()} of norm {norm[r]:.6g}",
-            f"a unit quaternion (x, y, z, w), norm within {NORM_TOLERANCE} of 1")
-    # Leave unit-norm rows bit-for-bit alone so that save/load round trips are exact.
-    drift = np.abs(norm - 1.0) > 1e-12
-    if drift.any():
-        quat[drift] /= norm[drift, None]
+    # Screen first: a squared norm within 1e-13 of 1, however its four terms are summed
+    # (they differ by a few 1e-16), puts the norm within 1e-13 of 1, inside both limits
+    # below. Only if some row fails the screen are the norms computed as they are checked
+    # (np.linalg.norm costs three times the screen on an hour of data).
+    if not (np.abs(np.einsum("ij,ij->i", quat, quat) - 1.0) < 1e-13).all():
+        norm = np.linalg.norm(quat, axis=1)
+        _reject(np.abs(norm - 1.0) > NORM_TOLERANCE, "orientation",
+                lambda r: f"quaternion {quat[r].tolist()} of norm {norm[r]:.6g}",
+                f"a unit quaternion (x, y, z, w), norm within {NORM_TOLERANCE} of 1")
+        # Leave unit-norm rows bit-for-bit alone so that save/load round trips are exact.
+        drift = np.abs(norm - 1.0) > 1e-12
+        if drift.any():
+            quat[drift] /= norm[drift, None]
     out["orientation"] = quat
 
     out["clearance"] = None
@@ -207,20 +212,26 @@ class Demonstration:
                 lambda r: plain(grip[r]), "a value in [0, 1]")
         self._set("gripper", np.clip(grip, 0.0, 1.0))
 
-        mode_f = rows("mode", self.mode, ())
-        _reject(mode_f != np.round(mode_f), "mode", lambda r: plain(mode_f[r]),
-                "an integer mode index")
         lo = LIFTED_MODE if self.mask is not None else 1
-        lifted = " (0 only with an explicit mask)" if lo == 1 else ""
-        # the range is checked on the numbers as given: 1e20 cast to int64 would wrap
-        _reject((mode_f < lo) | (mode_f > interface.n_modes), "mode",
-                lambda r: plain(int(mode_f[r]) if abs(mode_f[r]) < 2**53 else mode_f[r]),
-                f"a mode of interface '{interface.name}' in {lo} … {interface.n_modes}{lifted}")
-        mode = mode_f.astype(np.int64)
+        given = self.mode
+        if (isinstance(given, np.ndarray) and given.dtype.kind in "iu" and given.shape == (n,)
+                and lo <= given.min() and given.max() <= interface.n_modes):
+            mode = given.astype(np.int64)  # integers in range: what the checks below pass
+        else:
+            mode_f = rows("mode", given, ())
+            _reject(mode_f != np.round(mode_f), "mode", lambda r: plain(mode_f[r]),
+                    "an integer mode index")
+            lifted = " (0 only with an explicit mask)" if lo == 1 else ""
+            # the range is checked on the numbers as given: 1e20 cast to int64 would wrap
+            _reject((mode_f < lo) | (mode_f > interface.n_modes), "mode",
+                    lambda r: plain(int(mode_f[r]) if abs(mode_f[r]) < 2**53 else mode_f[r]),
+                    f"a mode of interface '{interface.name}' in {lo} … "
+                    f"{interface.n_modes}{lifted}")
+            mode = mode_f.astype(np.int64)
         self._set("mode", mode)
 
         if self.mask is None:
-            mask = interface.mask(mode).copy()
+            mask = interface.mask(mode)  # a new array
         else:
             mask = np.array(self.mask, copy=True)
             if mask.shape != (n, len(DIMENSIONS)):
@@ -232,10 +243,14 @@ class Demonstration:
                         "0 or 1 values")
                 mask = mask.astype(bool)
             single = mode != LIFTED_MODE
-            bad = single & (mask != interface.mask(mode)).any(axis=1)
-            row = _first_bad(bad) if bad.any() else 0
-            _reject(bad, "mask", lambda r: f"{mask[r].astype(int).tolist()} for mode {mode[r]}",
-                    f"mode {mode[row]}'s dimensions {list(interface.modes[mode[row] - 1])}")
+            wrong = mask != interface.mask(mode)
+            wrong &= single[:, None]
+            if wrong.any():  # a flat any() first: any(axis=1) over 7 columns is slow
+                bad = wrong.any(axis=1)
+                row = _first_bad(bad)
+                _reject(bad, "mask",
+                        lambda r: f"{mask[r].astype(int).tolist()} for mode {mode[r]}",
+                        f"mode {mode[row]}'s dimensions {list(interface.modes[mode[row] - 1])}")
         self._set("mask", mask)
 
     def __len__(self) -> int:

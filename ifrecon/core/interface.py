@@ -107,8 +107,9 @@ class Interface:
         return max(len(d) for d in self.modes)
 
     def mask(self, mode: NDArray[np.int64]) -> NDArray[np.bool_]:
-        """Control-mode mask (N, 7) of a mode sequence (N,) whose entries are 1 … n_modes."""
-        out: NDArray[np.bool_] = self._table[mode]
+        """Control-mode mask (N, 7), a new array, of a mode sequence (N,) of entries 1 … n_modes."""
+        # np.take gathers rows several times faster than self._table[mode] (same values).
+        out: NDArray[np.bool_] = np.take(self._table, mode, axis=0)
         return out
 
     def mode_mask(self, k: int) -> NDArray[np.bool_]:

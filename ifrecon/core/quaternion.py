@@ -34,14 +34,34 @@ def conjugate(q: Array) -> Array:
 
 def normalize(q: Array) -> Array:
     """Scale each quaternion to unit norm."""
-    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+    out: Array = q / np.sqrt(_dot(q, q))[..., None]
+    return out
+
+
+def _dot(a: Array, b: Array) -> Array:
+    """Sum of ``a * b`` over the last axis (4 or 3 long), term by term from the first.
+
+    The value of ``np.sum(a * b, axis=-1)`` and of ``np.linalg.norm`` squared, whose
+    reductions add fewer than 8 terms in order; column by column it takes a quarter of
+    the time (a reduction along a short last axis is slow in numpy).
+    """
+    out: Array = a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
+    for k in range(2, a.shape[-1]):
+        out = out + a[..., k] * b[..., k]
+    return out
+
+
+def _norm(v: Array) -> Array:
+    """Euclidean norm over the last axis: ``np.linalg.norm(v, axis=-1)``, bit for bit."""
+    out: Array = np.sqrt(_dot(v, v))
+    return out
 
 
 def log(q: Array) -> Array:
     """Rotation vector [rad] of each unit quaternion, angle in [0, π]."""
     q = np.where(q[..., 3:4] < 0.0, -q, q)
     v = q[..., :3]
-    s = np.linalg.norm(v, axis=-1)
+    s = _norm(v)
     angle = 2.0 * np.arctan2(s, q[..., 3])
     # angle / s -> 2 as s -> 0; the series keeps tiny rotations exact.
     scale = np.where(s > 1e-12, angle / np.where(s > 1e-12, s, 1.0), 2.0)
@@ -50,7 +70,7 @@ def log(q: Array) -> Array:
 
 def exp(rotvec: Array) -> Array:
     """Unit quaternion of each rotation vector [rad]."""
-    angle = np.linalg.norm(rotvec, axis=-1)
+    angle = _norm(rotvec)
     half = 0.5 * angle
     scale = np.where(angle > 1e-12, np.sin(half) / np.where(angle > 1e-12, angle, 1.0), 0.5)
     out = np.empty((*rotvec.shape[:-1], 4))
@@ -63,7 +83,7 @@ def angle_between(a: Array, b: Array) -> Array:
     """Rotation angle [rad] from ``a`` to ``b``, in [0, π]."""
     # atan2 of the relative rotation stays accurate near 0, where arccos(a·b) loses digits.
     r = multiply(conjugate(a), b)
-    out: Array = 2.0 * np.arctan2(np.linalg.norm(r[..., :3], axis=-1), np.abs(r[..., 3]))
+    out: Array = 2.0 * np.arctan2(_norm(r[..., :3]), np.abs(r[..., 3]))
     return out
 
 
@@ -73,18 +93,21 @@ def slerp(q0: Array, q1: Array, f: Array) -> Array:
     ``f`` is exactly reproduced at its ends: f = 0 returns ``q0`` and f = 1 returns ``±q1``.
     """
     f = f[..., None]
-    d = np.sum(q0 * q1, axis=-1, keepdims=True)
-    q1 = np.where(d < 0.0, -q1, q1)
+    d = _dot(q0, q1)[..., None]
+    q1 = q1 * np.where(d < 0.0, -1.0, 1.0)  # exactly -q1 where the dot is negative
     d = np.abs(d)
-    theta = np.arccos(np.clip(d, 0.0, 1.0))
+    theta = np.arccos(np.minimum(d, 1.0))
     sin_theta = np.sin(theta)
     small = sin_theta < 1e-9
     safe = np.where(small, 1.0, sin_theta)
-    w0 = np.where(small, 1.0 - f, np.sin((1.0 - f) * theta) / safe)
+    rest = 1.0 - f
+    w0 = np.where(small, rest, np.sin(rest * theta) / safe)
     w1 = np.where(small, f, np.sin(f * theta) / safe)
     out: Array = w0 * q0 + w1 * q1
     # Only the near-parallel (linear) branch leaves the unit sphere by more than rounding.
-    return np.where(small, normalize(out), out)
+    if small.any():
+        out = np.where(small, normalize(out), out)
+    return out
 
 
 def continuous(q: Array) -> Array:
@@ -102,7 +125,7 @@ def log_unwrapped(q: Array) -> Array:
     keeps a continuous rotation vector instead of jumping to the antipodal one.
     """
     v = q[..., :3]
-    s = np.linalg.norm(v, axis=-1)
+    s = _norm(v)
     angle = 2.0 * np.arctan2(s, q[..., 3])
     scale = np.where(s > 1e-12, angle / np.where(s > 1e-12, s, 1.0), 2.0)
     return v * scale[..., None]

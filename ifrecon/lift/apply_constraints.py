@@ -4,6 +4,9 @@ The loop is the paper's: walk the segments, merge each consecutive pair in which
 segment is constrained, skip past the merged pair, and repeat passes until a pass merges
 nothing. Each pass halves every run of mergeable segments, so a run of k segments needs
 ⌈log₂ k⌉ passes, and each accepted merge builds the arrays of its merged segment once.
+With the paper's merger, which accepts every candidate, a pass's candidates do not depend on
+one another: they are composed together (:func:`~ifrecon.lift.compose.merge_many`), and
+each pass checks the constraints of all its new segments at once.
 
 Which merges happen is decided by a :class:`Merger`. :class:`PaperMerger` accepts every
 candidate (the paper). A robot-aware merger may instead **reject** a candidate (the pair stays
@@ -14,11 +17,12 @@ e.g. a merged part and a sequential remainder).
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal, Protocol
 
-from ifrecon.lift.compose import merge_segments
-from ifrecon.lift.constraints import Constraint, violations
+from ifrecon.lift.compose import merge_many, merge_segments
+from ifrecon.lift.constraints import Constraint, violations_many
 from ifrecon.lift.segment import Segment
 
 Decision = Literal["accepted", "rejected", "split"]
@@ -132,18 +136,35 @@ def apply_constraints(segments: list[Segment], constraints: tuple[Constraint, ..
     vetoed: dict[tuple[int, int], tuple[Segment, Segment, str]] = {}
 
     def blocked(s: Segment) -> tuple[str, ...]:
-        key = id(s)
-        if key not in reasons:
-            reasons[key] = (s, violations(s, constraints))
-        return reasons[key][1]
+        return reasons[id(s)][1]
+
+    def check(segments: list[Segment]) -> None:
+        new = [s for s in segments if id(s) not in reasons]
+        for s, why in zip(new, violations_many(new, constraints)):
+            reasons[id(s)] = (s, why)
 
     log: list[MergeRecord] = []
     current = list(segments)
     passes = 0
+    if type(merger) is PaperMerger:  # accepts every candidate: a pass composes them together
+        while True:
+            passes += 1
+            check(current)
+            pairs, keep = _candidates(current, blocked)
+            if not pairs:
+                break
+            merged = merge_many(pairs, merger.frame)
+            for (a, b), m in zip(pairs, merged):
+                log.append(MergeRecord(passes, a.describe(), b.describe(), "accepted", "",
+                                       (m.describe(),), {}))
+            current = _laid_out(keep, merged)
+        return MergeResult(current, [blocked(s) for s in current], log, [""] * len(current),
+                           passes, vetoed)
     changed = True
     while changed:
         changed = False
         passes += 1
+        check(current)
         out: list[Segment] = []
         i = 0
         while i < len(current):
@@ -171,8 +192,37 @@ def apply_constraints(segments: list[Segment], constraints: tuple[Constraint, ..
             changed = True
             i += 2
         current = out
+    check(current)
     rejected = [
         vetoed[(id(a), id(b))][2] if (id(a), id(b)) in vetoed else ""
         for a, b in itertools.pairwise(current)
     ] + [""]
     return MergeResult(current, [blocked(s) for s in current], log, rejected, passes, vetoed)
+
+
+def _candidates(current: list[Segment], blocked: Callable[[Segment], tuple[str, ...]]
+                ) -> tuple[list[tuple[Segment, Segment]], list[Segment | None]]:
+    """One pass's candidate pairs when every candidate is accepted, and what stays.
+
+    Returns the pairs in order, and ``current`` with each pair replaced by one None (the
+    place of its merged segment).
+    """
+    pairs: list[tuple[Segment, Segment]] = []
+    keep: list[Segment | None] = []
+    i = 0
+    while i < len(current):
+        left = current[i]
+        if i + 1 < len(current) and not blocked(left) and not blocked(current[i + 1]):
+            pairs.append((left, current[i + 1]))
+            keep.append(None)
+            i += 2
+        else:
+            keep.append(left)
+            i += 1
+    return pairs, keep
+
+
+def _laid_out(keep: list[Segment | None], merged: list[Segment]) -> list[Segment]:
+    """``keep`` with its places (None) filled by ``merged``, in order."""
+    fill = iter(merged)
+    return [next(fill) if s is None else s for s in keep]

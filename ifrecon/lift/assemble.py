@@ -12,7 +12,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ifrecon.core.demonstration import Demonstration
-from ifrecon.core.interface import DIMENSIONS
 from ifrecon.lift.segment import Segment
 
 
@@ -37,38 +36,43 @@ def assemble(raw: Demonstration, segments: list[Segment]) -> Assembly:
     clock is kept bit for bit, elsewhere each segment keeps its own intervals [s].
     """
     sizes = [s.steps for s in segments]
-    n = 1 + sum(sizes)
-    t = np.empty(n)
-    p = np.empty((n, 3))
-    q = np.empty((n, 4))
-    g = np.empty(n)
-    c = None if raw.clearance is None else np.empty(n)
-    mode = np.empty(n, dtype=np.int64)
-    mask = np.empty((n, len(DIMENSIONS)), dtype=bool)
-    seg_of = np.empty(n, dtype=np.int64)
+    starts = np.cumsum([1, *sizes[:-1]]).tolist() if segments else []
+    live = [i for i, m in enumerate(sizes) if m > 0]
+    counts = [1] + [sizes[i] for i in live]
     # Sample 0 is the raw start pose: every segment's motion is relative to the one before.
-    t[0], p[0], q[0], g[0] = raw.time[0], raw.position[0], raw.orientation[0], raw.gripper[0]
-    mode[0], mask[0], seg_of[0] = raw.mode[0], raw.mask[0], 0
-    if c is not None and raw.clearance is not None:
-        c[0] = raw.clearance[0]
-    starts = []
-    k = 1
+    t = np.concatenate([raw.time[:1], *(segments[i].t[1:] for i in live)])
+    # Where no time has been removed yet the raw clock is kept bit for bit; elsewhere a
+    # segment's clock is shifted to start at the previous one's end. The scalar arithmetic
+    # below is the array arithmetic's, so each end is the shifted array's last value.
     clock = float(raw.time[0])
-    for i, s in enumerate(segments):
-        starts.append(k)
-        m = s.steps
-        if m == 0:
-            continue
-        # Where no time has been removed yet the raw clock is kept bit for bit.
-        t[k:k + m] = s.t[1:] if s.t[0] == clock else clock + (s.t[1:] - s.t[0])
-        p[k:k + m], q[k:k + m], g[k:k + m] = s.p[1:], s.q[1:], s.g[1:]
-        if c is not None and s.c is not None:
-            c[k:k + m] = s.c[1:]
-        mode[k:k + m] = s.mode
-        mask[k:k + m] = s.dims
-        seg_of[k:k + m] = i
-        k += m
-        clock = float(t[k - 1])
+    clocks, origins, shifted = [clock], [clock], [False]
+    for i in live:
+        s = segments[i]
+        t0 = s.t[0]
+        moved = bool(t0 != clock)
+        clocks.append(clock)
+        origins.append(float(t0))
+        shifted.append(moved)
+        clock = float(clock + (s.t[-1] - t0)) if moved else float(s.t[-1])
+    if any(shifted):
+        rows = np.repeat(shifted, counts)
+        base = np.repeat(clocks, counts)[rows]
+        t[rows] = base + (t[rows] - np.repeat(origins, counts)[rows])
+    p = np.concatenate([raw.position[:1], *(segments[i].p[1:] for i in live)])
+    q = np.concatenate([raw.orientation[:1], *(segments[i].q[1:] for i in live)])
+    g = np.concatenate([raw.gripper[:1], *(segments[i].g[1:] for i in live)])
+    c = None
+    if raw.clearance is not None:
+        pieces = [raw.clearance[:1]]
+        for i in live:
+            seg_c = segments[i].c
+            pieces.append(np.empty(sizes[i]) if seg_c is None else seg_c[1:])
+        c = np.concatenate(pieces)
+    mode = np.repeat(np.array([raw.mode[0], *(segments[i].mode for i in live)],
+                              dtype=np.int64), counts)
+    mask = np.repeat(np.array([raw.mask[0], *(segments[i].dims for i in live)], dtype=bool),
+                     counts, axis=0)
+    seg_of = np.repeat(np.array([0, *live], dtype=np.int64), counts)
     lifted = Demonstration(
         time=t, position=p, orientation=q, gripper=g, mode=mode, interface=raw.interface,
         mask=mask, clearance=c, joints=None, robot=raw.robot, source=raw.source,

@@ -13,7 +13,7 @@ import numpy as np
 
 from ifrecon.core.demonstration import Demonstration
 from ifrecon.core.params import ReconstructionParams
-from ifrecon.lift.constraints import EnvironmentConstraint, TaskConstraint, violations
+from ifrecon.lift.constraints import EnvironmentConstraint, TaskConstraint, violations_many
 from ifrecon.lift.segment import Segment
 
 
@@ -50,7 +50,7 @@ def read_boundaries(demo: Demonstration, params: ReconstructionParams | None = N
     params = params or ReconstructionParams()
     checks = (EnvironmentConstraint(params.delta), TaskConstraint(params.gripper_tolerance))
     segments = mask_segments(demo)
-    reasons = [violations(s, checks) for s in segments]
+    reasons = violations_many(segments, checks)
     return [(int(segments[i].rows[0]),
              tuple(dict.fromkeys(reasons[i - 1] + reasons[i])) or ("interface-preserved",))
             for i in range(1, len(segments))]

@@ -11,11 +11,12 @@ neighbours. Write your own by giving a class a ``name`` and a ``violated(segment
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ifrecon.core.params import number_parameter
 from ifrecon.exceptions import BadParameter
@@ -94,6 +95,68 @@ class ShortConstraint:
 def violations(segment: Segment, constraints: tuple[Constraint, ...]) -> tuple[str, ...]:
     """Names of the constraints ``segment`` violates, in the order given."""
     return tuple(c.name for c in constraints if c.violated(segment))
+
+
+def violations_many(segments: Sequence[Segment], constraints: tuple[Constraint, ...]
+                    ) -> list[tuple[str, ...]]:
+    """:func:`violations` of each segment, the built-in checks made for all segments at once.
+
+    A :class:`TaskConstraint` or :class:`EnvironmentConstraint` (exactly, not a subclass) is
+    checked with a few numpy calls over every segment's path laid end to end, which gives
+    the same answers as its ``violated``; any other constraint is asked segment by segment.
+    """
+    if not segments or not constraints:
+        return [()] * len(segments)
+    columns = []
+    for c in constraints:
+        batch = _BATCH.get(type(c))
+        columns.append(batch(c, segments) if batch is not None
+                       else [c.violated(s) for s in segments])
+    return [tuple(c.name for c, hit in zip(constraints, row) if hit) for row in zip(*columns)]
+
+
+def _any_between(flags: NDArray[np.bool_], start: NDArray[np.int64], stop: NDArray[np.int64]
+            ) -> list[bool]:
+    """Whether any of ``flags[start:stop]`` holds, for each (start, stop)."""
+    total = np.zeros(len(flags) + 1, dtype=np.int64)
+    np.cumsum(flags, out=total[1:])
+    hits: list[bool] = (total[np.maximum(stop, start)] > total[start]).tolist()
+    return hits
+
+
+def _path_starts(values: list[NDArray[np.float64]]) -> tuple[NDArray[np.int64],
+                                                               NDArray[np.int64]]:
+    """First row and row count of each path when ``values`` are laid end to end."""
+    lengths = np.array([len(v) for v in values], dtype=np.int64)
+    return np.cumsum(lengths) - lengths, lengths
+
+
+def _task_many(c: TaskConstraint, segments: Sequence[Segment]) -> list[bool]:
+    """:meth:`TaskConstraint.violated` of every segment."""
+    paths = [s.g for s in segments]
+    start, lengths = _path_starts(paths)
+    jumps = np.abs(np.diff(np.concatenate(paths))) > c.tolerance  # includes steps across paths
+    return _any_between(jumps, start, start + np.maximum(lengths - 1, 0))
+
+
+def _environment_many(c: EnvironmentConstraint, segments: Sequence[Segment]) -> list[bool]:
+    """:meth:`EnvironmentConstraint.violated` of every segment."""
+    hits = [False] * len(segments)
+    have = [(i, s.c) for i, s in enumerate(segments) if s.c is not None]
+    if not have:
+        return hits
+    paths = [clear for _, clear in have]
+    start, lengths = _path_starts(paths)
+    own = start + np.array([0 if segments[i].first else 1 for i, _ in have], dtype=np.int64)
+    near = np.concatenate(paths) < c.delta
+    for (i, _), hit in zip(have, _any_between(near, np.minimum(own, start + lengths),
+                                         start + lengths)):
+        hits[i] = hit
+    return hits
+
+
+_BATCH: dict[type, Callable[[Any, Sequence[Segment]], list[bool]]] = {
+    TaskConstraint: _task_many, EnvironmentConstraint: _environment_many}
 
 
 def checked_constraints(constraints: Any, name: str = "constraints") -> tuple[Constraint, ...]:

@@ -22,7 +22,7 @@ from ifrecon.lift.constraints import (
     ShortConstraint,
     TaskConstraint,
     checked_constraints,
-    violations,
+    violations_many,
 )
 from ifrecon.lift.segment import segment_by_mode
 
@@ -194,7 +194,7 @@ def reconstruct(
     robot: Any = None,
     scene: Any = None,
     frame: str | None = None,
-    solver: str = "osqp",
+    solver: str = "active-set",
     tolerances: Any = None,
     repair: bool = True,
     **overrides: Any,
@@ -278,7 +278,8 @@ def reconstruct(
         _, seg_of, starts = assemble(demo, segments)
     else:
         lifted, seg_of, starts = assemble(demo, segments)
-    reasons = [violations(s, checks) for s in segments]
+    # The merge loop checked its final segments; the robot stage may have replaced some.
+    reasons = result.reasons if stage is None else violations_many(segments, checks)
     stops = [*starts[1:], len(lifted)]
     summaries = tuple(
         SegmentSummary(i, 0 if i == 0 else starts[i], stops[i], tuple(s.ranges), s.modes,

@@ -38,6 +38,10 @@ from ifrecon.core.params import ReconstructionParams
 F64 = NDArray[np.float64]
 
 
+_NAMES: dict[bytes, tuple[str, ...]] = {}
+"""Dimension names by mask (as bytes): a mask has at most 2⁷ values, a lift many segments."""
+
+
 @dataclass(frozen=True, eq=False)
 class Segment:
     """A stretch of trajectory, raw or composed, with its path arrays.
@@ -96,20 +100,62 @@ class Segment:
     @property
     def ranges(self) -> list[tuple[int, int]]:
         """Raw sample ranges ``[(start, stop), ...]`` (half-open) covered by ``rows``."""
-        breaks = np.flatnonzero(np.diff(self.rows) != 1) + 1
-        starts = np.concatenate(([0], breaks))
-        stops = np.concatenate((breaks, [len(self.rows)]))
-        return [(int(self.rows[a]), int(self.rows[b - 1]) + 1) for a, b in zip(starts, stops)]
+        return list(self._spans())
+
+    def _spans(self) -> tuple[tuple[int, int], ...]:
+        # Cached in the instance's __dict__ (a frozen dataclass has one): the merge log
+        # describes every segment it proposes, and a merged segment's ranges are its parts'
+        # joined (known_ranges), not read again from its rows.
+        spans: tuple[tuple[int, int], ...] | None = self.__dict__.get("_spans_cache")
+        if spans is None:
+            breaks = np.flatnonzero(np.diff(self.rows) != 1) + 1
+            starts = np.concatenate(([0], breaks))
+            stops = np.concatenate((breaks, [len(self.rows)]))
+            spans = tuple((int(self.rows[a]), int(self.rows[b - 1]) + 1)
+                          for a, b in zip(starts, stops))
+            self.__dict__["_spans_cache"] = spans
+        return spans
 
     @property
     def dimension_names(self) -> tuple[str, ...]:
         """Names of the dimensions in ``dims``."""
-        return tuple(d for d, on in zip(DIMENSIONS, self.dims) if on)
+        key = np.asarray(self.dims, dtype=bool).tobytes()
+        names = _NAMES.get(key)
+        if names is None:
+            names = _NAMES[key] = tuple(d for d, on in zip(DIMENSIONS, self.dims) if on)
+        return names
 
     def describe(self) -> str:
         """Compact label, e.g. ``"120-340[vx]"`` or ``"120-340+341-500[vx,vy]"``."""
-        parts = "+".join(f"{a}-{b - 1}" for a, b in self.ranges)
-        return f"{parts}[{','.join(self.dimension_names)}]"
+        label: str | None = self.__dict__.get("_label_cache")
+        if label is None:
+            parts = "+".join(f"{a}-{b - 1}" for a, b in self._spans())
+            label = f"{parts}[{','.join(self.dimension_names)}]"
+            self.__dict__["_label_cache"] = label
+        return label
+
+
+def known_ranges(seg: Segment, ranges: tuple[tuple[int, int], ...]) -> Segment:
+    """Give ``seg`` the raw ranges its builder already knows, so they are not read from rows.
+
+    ``ranges`` must be what :attr:`Segment.ranges` would compute from ``seg.rows`` (maximal
+    runs of consecutive raw indices, half-open); returns ``seg``.
+    """
+    seg.__dict__["_spans_cache"] = ranges
+    return seg
+
+
+def joined_ranges(first: Segment, second: Segment) -> tuple[tuple[int, int], ...] | None:
+    """The raw ranges of ``first``'s rows followed by ``second``'s, or None if either has none.
+
+    A run that crosses the join is one range, as :attr:`Segment.ranges` reads it.
+    """
+    if not (len(first.rows) and len(second.rows)):
+        return None
+    a, b = first._spans(), second._spans()
+    if a[-1][1] == b[0][0]:
+        return (*a[:-1], (a[-1][0], b[0][1]), *b[1:])
+    return a + b
 
 
 @dataclass(frozen=True)
@@ -175,7 +221,8 @@ def segment_by_mode(demo: Demonstration, params: ReconstructionParams | None = N
                     ) -> Segmentation:
     """Algorithm 1: split ``demo`` at mode switches (deviations in the module docstring).
 
-    Runs in O(N) over samples plus O(1) numpy calls per segment.
+    Runs in O(N) over samples: one Python step per run of equal mode (numpy only for the
+    short runs tested for motion), then a fixed number of numpy calls for all segments.
     """
     params = params or ReconstructionParams()
     eps = params.min_samples(demo.time)
@@ -185,30 +232,78 @@ def segment_by_mode(demo: Demonstration, params: ReconstructionParams | None = N
     starts = np.concatenate(([0], np.flatnonzero(km[1:] != km[:-1]) + 1))
     stops = np.concatenate((starts[1:], [len(kept)]))
 
-    runs: list[list[NDArray[np.int64]]] = []  # kept runs; a joined run holds several parts
-    shorts: list[bool] = []
+    lengths: list[int] = []  # raw samples of each segment (a joined one sums its parts)
+    modes: list[int] = []
     dropped: list[tuple[int, int]] = []
+    dropped_runs: list[int] = []
     last = 0  # last raw sample of the previous kept run: the next run's entry
     n_runs = len(starts)
-    for k, (a, b) in enumerate(zip(starts, stops)):
-        rows = kept[a:b]
-        mode = km[a]
-        if runs and demo.mode[runs[-1][0][0]] == mode:
-            runs[-1].append(rows)  # same mode again after a dropped run: one segment
-            shorts[-1] = sum(len(r) for r in runs[-1]) < eps
-            last = int(rows[-1])
+    for k, (a, b, mode) in enumerate(zip(starts.tolist(), stops.tolist(),
+                                         km[starts].tolist())):
+        if modes and modes[-1] == mode:
+            lengths[-1] += b - a  # same mode again after a dropped run: one segment
+            last = int(kept[b - 1])
             continue
-        if len(rows) < eps and k < n_runs - 1 and not _moves(demo, last, rows, params):
-            dropped.append((int(rows[0]), int(rows[-1]) + 1))
+        if b - a < eps and k < n_runs - 1 and not _moves(demo, last, kept[a:b], params):
+            dropped.append((int(kept[a]), int(kept[b - 1]) + 1))
+            dropped_runs.append(k)
             continue
-        runs.append([rows])
-        shorts.append(len(rows) < eps)
-        last = int(rows[-1])
+        lengths.append(b - a)
+        modes.append(mode)
+        last = int(kept[b - 1])
 
-    segments: list[Segment] = []
-    entry = 0
-    for i, (parts, short) in enumerate(zip(runs, shorts)):
-        rows = np.concatenate(parts)
-        segments.append(make_segment(demo, entry, rows, short, first=i == 0))
-        entry = int(rows[-1])
+    rows = kept
+    if dropped_runs:
+        keep = np.ones(len(kept), dtype=bool)
+        for k in dropped_runs:
+            keep[starts[k]:stops[k]] = False
+        rows = kept[keep]
+    segments = _segments(demo, rows, lengths, modes, eps)
     return Segmentation(segments, np.flatnonzero(cyc), dropped, eps)
+
+
+def _segments(demo: Demonstration, rows: NDArray[np.int64], lengths: list[int],
+              modes: list[int], eps: int) -> list[Segment]:
+    """The one-mode segments that tile ``rows`` with the given lengths, as make_segment builds.
+
+    Every field is gathered once for all segments and each segment's arrays are views of it:
+    per segment this costs Python, not numpy calls.
+    """
+    n_seg = len(lengths)
+    off = np.zeros(n_seg + 1, dtype=np.int64)
+    np.cumsum(lengths, out=off[1:])
+    first_rows = rows[off[:-1]]
+    entry = np.zeros(n_seg, dtype=np.int64)
+    entry[1:] = rows[off[1:-1] - 1]
+    need = first_rows != entry  # path_of: the entry precedes the rows unless it is their first
+    idx = np.insert(rows, off[:-1][need], entry[need])
+    path_start = off[:-1] + np.cumsum(need) - need
+    path_stop = path_start + (off[1:] - off[:-1]) + need
+    # np.take gathers rows several times faster than demo.position[idx] (same values).
+    t, p, q, g = (np.take(x, idx, axis=0) for x in (demo.time, demo.position, demo.orientation,
+                                                     demo.gripper))
+    c = None if demo.clearance is None else np.take(demo.clearance, idx)
+    joints = None if demo.joints is None else np.take(demo.joints, idx, axis=0)
+    # A one-mode run's mask rows are its mode's (the demonstration checks that); only runs
+    # of lifted samples (mode 0, each with its own mask) need their rows' union.
+    dims = demo.interface.mask(np.array(modes, dtype=np.int64))
+    for i in np.flatnonzero(np.array(modes) == LIFTED_MODE).tolist():
+        dims[i] = demo.mask[rows[off[i]:off[i + 1]]].any(axis=0)
+    segments = []
+    for i, (a, b, r0, r1) in enumerate(zip(path_start.tolist(), path_stop.tolist(),
+                                           off[:-1].tolist(), off[1:].tolist())):
+        segments.append(Segment(
+            rows=rows[r0:r1], modes=(modes[i],), dims=dims[i], short=lengths[i] < eps,
+            t=t[a:b], p=p[a:b], q=q[a:b], g=g[a:b], c=None if c is None else c[a:b],
+            first=i == 0, joints=None if joints is None else joints[a:b]))
+    # Raw ranges: breaks where the rows skip (cycling or dropped samples) or a segment starts.
+    span_start = np.union1d(np.flatnonzero(np.diff(rows) != 1) + 1, off[:-1])
+    span_stop = np.append(span_start[1:], len(rows))
+    owner = np.searchsorted(off, span_start, side="right") - 1
+    spans: list[list[tuple[int, int]]] = [[] for _ in range(n_seg)]
+    for i, a, b in zip(owner.tolist(), rows[span_start].tolist(),
+                       (rows[span_stop - 1] + 1).tolist()):
+        spans[i].append((a, b))
+    for seg, ranges in zip(segments, spans):
+        known_ranges(seg, tuple(ranges))
+    return segments

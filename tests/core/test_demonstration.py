@@ -89,3 +89,30 @@ def test_clearance_nan_rejected_inf_allowed():
 def test_demonstration_with_joints():
     d = Demonstration(**{**simple_demo().__dict__, "joints": np.zeros((5, 7)), "mask": None})
     assert d.joints is not None and d.joints.shape == (5, 7)
+
+
+def test_quaternions_within_1e_12_of_unit_norm_are_kept_bit_for_bit():
+    q = np.tile([0.0, 0.0, 0.0, 1.0], (5, 1))
+    q[1, 3] = 1.0 + 4e-13  # inside the rounding limit: kept as given
+    q[2, 3] = 1.0 + 4e-12  # outside it: renormalised
+    d = simple_demo(orientation=q)
+    assert d.orientation[1, 3] == q[1, 3] and d.orientation[2, 3] == 1.0
+    np.testing.assert_array_equal(d.orientation[[0, 3, 4]], q[[0, 3, 4]])
+
+
+@pytest.mark.parametrize("dtype", [np.int64, np.int32, np.uint8])
+@pytest.mark.parametrize(("modes", "row"), [([1, 1, 8, 1, 1], 2), ([1, 0, 1, 1, 1], 1)])
+def test_integer_mode_arrays_are_checked_as_lists_are(dtype, modes, row):
+    with pytest.raises(BadDemonstration) as as_list:
+        simple_demo(mode=modes)
+    with pytest.raises(BadDemonstration) as as_array:
+        simple_demo(mode=np.array(modes, dtype=dtype))
+    assert str(as_array.value) == str(as_list.value) and as_array.value.row == row
+
+
+def test_integer_mode_arrays_become_int64_copies():
+    mode = np.array([1, 2, 3, 2, 1], dtype=np.int32)
+    d = simple_demo(mode=mode)
+    assert d.mode.dtype == np.int64 and d.mode.tolist() == mode.tolist()
+    mode[0] = 5
+    assert d.mode[0] == 1 and not d.mode.flags.writeable

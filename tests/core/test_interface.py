@@ -43,3 +43,9 @@ def test_bad_toml_interfaces_are_explained(tmp_path, text, message):
 def test_unknown_name():
     with pytest.raises(UnknownInterface, match="joystick"):
         load_interface("puff")
+
+
+def test_a_mode_mask_is_a_new_array():
+    mask = SIP_PUFF.mask(np.array([1, 2]))
+    mask[:] = True
+    np.testing.assert_array_equal(SIP_PUFF.mask(np.array([1, 2])), np.eye(7, dtype=bool)[:2])

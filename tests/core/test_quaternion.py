@@ -178,3 +178,41 @@ def test_log_unwrapped_equals_log_where_w_is_non_negative(pairs):
     a, _ = pairs
     a = np.where(a[:, 3:] < 0, -a, a)
     np.testing.assert_allclose(quat.log_unwrapped(a), quat.log(a), atol=1e-15)
+
+
+def _numpy_norm(v):
+    return np.linalg.norm(v, axis=-1)
+
+
+@pytest.mark.parametrize("shape", [(4,), (1, 4), (9, 4), (3, 5, 4)])
+def test_the_column_sums_are_numpys_norms_bit_for_bit(shape):
+    rng = np.random.default_rng(3)
+    q = rng.normal(size=shape) * 10.0 ** rng.integers(-6, 6, size=shape)
+    assert quat.normalize(q).tobytes() == (q / _numpy_norm(q)[..., None]).tobytes()
+    v = q[..., :3]
+    s = _numpy_norm(v)
+    expected = v * np.where(s > 1e-12, 2.0 * np.arctan2(s, q[..., 3]) / s, 2.0)[..., None]
+    assert quat.log_unwrapped(q).tobytes() == expected.tobytes()
+    half = 0.5 * s
+    w = np.where(s > 1e-12, np.sin(half) / np.where(s > 1e-12, s, 1.0), 0.5)
+    assert quat.exp(v)[..., :3].tobytes() == (v * w[..., None]).tobytes()
+
+
+def test_slerp_weights_are_those_of_the_dot_product_numpy_sums(pairs):
+    a, b = pairs
+    f = np.linspace(0.0, 1.0, len(a))
+    d = np.abs(np.sum(a * b, axis=-1))
+    theta = np.arccos(np.clip(d, 0.0, 1.0))
+    b_near = np.where((np.sum(a * b, axis=-1) < 0.0)[:, None], -b, b)
+    w0 = np.sin((1.0 - f) * theta) / np.sin(theta)
+    w1 = np.sin(f * theta) / np.sin(theta)
+    expected = w0[:, None] * a + w1[:, None] * b_near
+    assert quat.slerp(a, b, f).tobytes() == expected.tobytes()
+
+
+def test_slerp_between_parallel_quaternions_is_normalised_linear_interpolation():
+    a = np.tile([0.0, 0.6, 0.0, 0.8], (7, 1))  # a·a = 1 exactly: the near-parallel branch
+    f = np.linspace(0.0, 1.0, 7)
+    lerp = (1.0 - f)[:, None] * a + f[:, None] * a
+    expected = lerp / _numpy_norm(lerp)[:, None]
+    assert quat.slerp(a, a.copy(), f).tobytes() == expected.tobytes()

@@ -5,7 +5,7 @@ import numpy as np
 from ifrecon import reconstruct
 from ifrecon.lift.apply_constraints import MergeOutcome, PaperMerger, apply_constraints
 from ifrecon.lift.compose import head, merge_segments, tail
-from ifrecon.lift.constraints import TaskConstraint
+from ifrecon.lift.constraints import ShortConstraint, TaskConstraint
 from ifrecon.lift.segment import segment_by_mode
 from tests.helpers import runs
 
@@ -108,3 +108,25 @@ def test_passes_grow_logarithmically():
     rec = reconstruct(runs(spec))
     assert rec.count("accepted") == 15 and len(rec.segments) == 1
     assert rec.passes == 5  # 16 → 8 → 4 → 2 → 1, then a pass that finds nothing
+
+
+def test_the_paper_merger_ends_as_merging_pair_by_pair_does():
+    # a gripper change and a short move keep some segments apart; the rest merge in passes
+    dims = ("vx", "vy", "vz", "wx", "wy", "wz")
+    spec = [(m % 6 + 1, 100 + 23 * (m % 5), {dims[m % 6]: 1e-3 if m % 6 < 3 else 3e-3})
+            for m in range(14)]
+    spec[5] = (6, 30, {"wz": 3e-3})  # moves, shorter than ε: kept as demonstrated
+    g = np.zeros(1 + sum(k for _, k, _ in spec))
+    g[1000:] = 1.0
+    segments = _segments(spec, gripper=g)
+    checks = (ShortConstraint(), TaskConstraint())
+    batched = apply_constraints(segments, checks, PaperMerger())
+    one_by_one = apply_constraints(segments, checks, Recording())  # merge_segments each pair
+    assert batched.passes == one_by_one.passes >= 3
+    assert [r.to_dict() for r in batched.log] == [r.to_dict() for r in one_by_one.log]
+    assert batched.reasons == one_by_one.reasons and batched.rejected == one_by_one.rejected
+    assert ("short",) in batched.reasons and ("task",) in batched.reasons
+    for a, b in zip(batched.segments, one_by_one.segments, strict=True):
+        assert a.describe() == b.describe()
+        for field in ("rows", "t", "p", "q", "g"):
+            assert getattr(a, field).tobytes() == getattr(b, field).tobytes(), field

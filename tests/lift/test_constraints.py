@@ -11,6 +11,7 @@ from ifrecon.lift.constraints import (
     TaskConstraint,
     checked_constraints,
     violations,
+    violations_many,
 )
 from ifrecon.lift.segment import Segment
 from tests.helpers import runs
@@ -118,3 +119,45 @@ def test_custom_constraint_is_honoured():
     rec = reconstruct(d, constraints=(NoZ(), TaskConstraint()))
     assert [s.constraints for s in rec.segments] == [(), ("no-z",)]
     assert rec.segments[0].modes == (1, 2)
+
+
+class _Below:
+    """A user constraint: the tool goes below a height [m]."""
+
+    name = "below"
+
+    def violated(self, segment):
+        return bool((segment.p[segment.own, 2] < 0.1).any())
+
+
+class _StrictTask(TaskConstraint):
+    """A subclass with its own rule, which the batched check must ask, not replace."""
+
+    def violated(self, segment):
+        return bool(segment.g.max() > 0.0)
+
+
+def _mixed_segments():
+    return [
+        _segment(g=[0.0, 1.0, 1.0, 1.0], c=[0.5, 0.01, 0.5, 0.5], short=True),
+        _segment(c=[0.01, 0.3, 0.3, 0.3]),  # close only at its entry, not its own
+        _segment(c=[0.01, 0.3, 0.3, 0.3], first=True),  # the first segment's entry is its own
+        _segment(g=[0.0, 5e-4, 0.0, 9e-4]),  # gripper noise
+        _segment(g=[0.0, 0.0, 0.5, 1.0], n=4),
+        _segment(n=1),  # a path of its entry alone
+        _segment(g=[1.0], c=[0.0], n=1, first=True),
+        _segment(g=[0.0, 0.002]),
+    ]
+
+
+def test_violations_many_answers_as_violations_does_segment_by_segment():
+    segments = _mixed_segments()
+    for checks in [(TaskConstraint(), ShortConstraint(), EnvironmentConstraint(0.02)),
+                   (EnvironmentConstraint(0.4), TaskConstraint(tolerance=1e-4), _Below()),
+                   (_StrictTask(), EnvironmentConstraint(0.0))]:
+        assert violations_many(segments, checks) == [violations(s, checks) for s in segments]
+
+
+def test_violations_many_of_no_segments_or_no_constraints():
+    assert violations_many([], (TaskConstraint(),)) == []
+    assert violations_many(_mixed_segments()[:2], ()) == [(), ()]

@@ -1,7 +1,9 @@
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
-from ifrecon import ReconstructionParams, segment_by_mode
+from ifrecon import ReconstructionParams, reconstruct, segment_by_mode
 from ifrecon.core.interface import Interface
 from ifrecon.lift.segment import cycling_samples
 from tests.helpers import from_steps, runs
@@ -73,3 +75,23 @@ def test_bad_parameters_are_rejected(bad):
 
     with pytest.raises(BadParameter, match=next(iter(bad))):
         ReconstructionParams(**bad)
+
+
+def test_ranges_known_when_segmenting_are_those_read_from_the_rows():
+    # cycling samples and a dropped motionless run leave gaps in the rows
+    d = runs([(1, 150, {"vx": 1e-3}), (2, 1, {}), (3, 150, {"vz": 1e-3}), (4, 5, {}),
+              (3, 120, {"vz": 1e-3}), (5, 1, {}), (6, 130, {"wz": 1e-3})])
+    seg = segment_by_mode(d)
+    assert seg.dropped and len(seg.cycling)
+    for s in seg.segments:
+        assert s.ranges == replace(s).ranges  # a copy reads them from its rows
+    assert seg.segments[1].ranges == [(152, 302), (307, 427)]
+
+
+def test_a_run_of_lifted_samples_moves_the_union_of_their_masks():
+    d = runs([(1, 150, {"vx": 1e-3}), (2, 150, {"vy": 1e-3}), (3, 150, {"vz": 1e-3})])
+    lifted = reconstruct(d, epsilon=50).demo
+    for s in segment_by_mode(lifted).segments:
+        rows = np.concatenate([np.arange(a, b) for a, b in s.ranges])
+        np.testing.assert_array_equal(s.dims, lifted.mask[rows].any(axis=0))
+    assert segment_by_mode(lifted).segments[0].dimension_names == ("vx", "vy", "vz")
