@@ -39,7 +39,15 @@ def _reject(bad: NDArray[np.bool_], name: str, found: Callable[[int], str], expe
 
 
 def _numbers(name: str, value: ArrayLike) -> NDArray[np.float64]:
-    """A float copy of ``value``, or :class:`BadDemonstration` naming the field."""
+    """A float copy of ``value``, or :class:`BadDemonstration` naming the field.
+
+    An array a demonstration already holds (float64, read-only, owning its memory: what
+    ``_set`` leaves) is shared, not copied: ``with_`` then costs no copy of the fields it
+    keeps (an hour at 100 Hz is ≈ 30 MB a copy). Nothing can write to it through either.
+    """
+    if isinstance(value, np.ndarray) and value.dtype == np.float64 \
+            and not value.flags.writeable and value.flags.owndata:
+        return value
     try:
         return np.array(value, dtype=np.float64, copy=True)
     except (TypeError, ValueError) as err:
@@ -107,6 +115,8 @@ def validate_pose_fields(time: ArrayLike, position: ArrayLike, orientation: Arra
         # Leave unit-norm rows bit-for-bit alone so that save/load round trips are exact.
         drift = np.abs(norm - 1.0) > 1e-12
         if drift.any():
+            if not quat.flags.writeable:  # a shared array (see _numbers): never in place
+                quat = quat.copy()
             quat[drift] /= norm[drift, None]
     out["orientation"] = quat
 
@@ -210,13 +220,18 @@ class Demonstration:
         grip = rows("gripper", self.gripper, ())
         _reject((grip < -GRIPPER_SLACK) | (grip > 1.0 + GRIPPER_SLACK), "gripper",
                 lambda r: plain(grip[r]), "a value in [0, 1]")
-        self._set("gripper", np.clip(grip, 0.0, 1.0))
+        if grip.min() < 0.0 or grip.max() > 1.0:  # within the slack: clipped, as a copy
+            grip = np.clip(grip, 0.0, 1.0)
+        self._set("gripper", grip)
 
         lo = LIFTED_MODE if self.mask is not None else 1
         given = self.mode
         if (isinstance(given, np.ndarray) and given.dtype.kind in "iu" and given.shape == (n,)
                 and lo <= given.min() and given.max() <= interface.n_modes):
-            mode = given.astype(np.int64)  # integers in range: what the checks below pass
+            # integers in range: what the checks below pass; one this class holds is shared
+            shared = given.dtype == np.int64 and not given.flags.writeable \
+                and given.flags.owndata
+            mode = given if shared else given.astype(np.int64)
         else:
             mode_f = rows("mode", given, ())
             _reject(mode_f != np.round(mode_f), "mode", lambda r: plain(mode_f[r]),
