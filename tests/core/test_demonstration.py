@@ -116,3 +116,18 @@ def test_integer_mode_arrays_become_int64_copies():
     assert d.mode.dtype == np.int64 and d.mode.tolist() == mode.tolist()
     mode[0] = 5
     assert d.mode[0] == 1 and not d.mode.flags.writeable
+
+
+def test_with_shares_the_arrays_it_keeps_and_still_copies_a_callers():
+    demo = simple_demo()
+    joints = np.zeros((len(demo), 7))
+    moved = demo.with_(joints=joints)
+    for name in ("time", "position", "orientation", "gripper", "mode"):
+        assert getattr(moved, name) is getattr(demo, name), name  # no copy of what it keeps
+        assert not getattr(moved, name).flags.writeable
+    assert not np.shares_memory(moved.joints, joints)  # the caller's array: copied
+    assert joints.flags.writeable  # and left as it was
+    view = demo.position[:, :]  # read-only, but a view: another array's memory, copied
+    assert not np.shares_memory(demo.with_(position=view.copy()).position, demo.position)
+    again = demo.with_(position=view)
+    assert again.position is not view and np.array_equal(again.position, demo.position)
