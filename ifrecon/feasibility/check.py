@@ -361,9 +361,13 @@ def recorded(demo: Demonstration | PoseTrajectory, robot: Robot, frame: str | No
         pos_err, rot_err, ratio, manip = _measured_by_pinocchio(demo, robot, ik.fid, base)
     if (pos_err > tol.position).any() or (rot_err > tol.orientation).any():
         return None
-    vel = np.zeros((n, robot.nv))
-    vel[1:] = np.abs(np.diff(demo.joints, axis=0)) / (robot.velocity * np.diff(demo.time)[:, None])
-    return Tracking(np.array(demo.joints), pos_err, rot_err, ratio, manip, vel, [])
+    joints = np.asarray(demo.joints, dtype=float)  # the demonstration's own (read-only) array
+    vel = np.zeros((n, robot.nv))  # |Δθ| / (θ̇_max Δt), in place: no (N, nv) temporaries
+    np.subtract(joints[1:], joints[:-1], out=vel[1:])
+    np.abs(vel, out=vel)
+    vel[1:] /= np.diff(demo.time)[:, None]
+    vel /= robot.velocity
+    return Tracking(joints, pos_err, rot_err, ratio, manip, vel, [])
 
 
 def _measured_by_pinocchio(demo: Demonstration | PoseTrajectory, robot: Robot, fid: int,
@@ -391,8 +395,11 @@ def _measured_by_pinocchio(demo: Demonstration | PoseTrajectory, robot: Robot, f
 
 def judge_recorded(tr: Tracking, robot: Robot, tol: Tolerances) -> Failure | None:
     """First row where recorded joints leave their limits or exceed their speed."""
-    margins = robot.margins(tr.joints)
-    outside = np.flatnonzero((margins < 0).any(axis=1))
+    out = np.zeros(len(tr.joints), dtype=bool)  # joint by joint: no (N, nv) float copies
+    for k in np.flatnonzero(~robot.continuous):
+        col = tr.joints[:, k]
+        out |= (col < robot.lower[k]) | (col > robot.upper[k])
+    outside = np.flatnonzero(out)
     fast = np.flatnonzero((tr.velocity_ratio > 1.0 + 1e-6).any(axis=1))
     sing = np.flatnonzero(tr.ratio < tol.singular) if tol.fail_on_singular else np.array([], int)
     rows = [(int(r[0]), kind) for r, kind in ((outside, "outside"), (fast, "velocity"),
@@ -401,10 +408,11 @@ def judge_recorded(tr: Tracking, robot: Robot, tol: Tolerances) -> Failure | Non
         return None
     row, kind = min(rows)
     if kind == "outside":
-        k = int(np.argmin(margins[row]))
+        margins = robot.margins(tr.joints[row])
+        k = int(np.argmin(margins))
         name = robot.joint_names[k]
         return Failure(row, "limit", f"{name} outside its limits at row {row}", name,
-                       float(margins[row, k]))
+                       float(margins[k]))
     if kind == "velocity":
         k = int(np.argmax(tr.velocity_ratio[row]))
         name = robot.joint_names[k]
