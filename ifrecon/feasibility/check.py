@@ -396,9 +396,9 @@ def _measured_by_pinocchio(demo: Demonstration | PoseTrajectory, robot: Robot, f
 def judge_recorded(tr: Tracking, robot: Robot, tol: Tolerances) -> Failure | None:
     """First row where recorded joints leave their limits or exceed their speed."""
     out = np.zeros(len(tr.joints), dtype=bool)  # joint by joint: no (N, nv) float copies
-    for k in np.flatnonzero(~robot.continuous):
-        col = tr.joints[:, k]
-        out |= (col < robot.lower[k]) | (col > robot.upper[k])
+    for j in np.flatnonzero(~robot.continuous):
+        col = tr.joints[:, j]
+        out |= (col < robot.lower[j]) | (col > robot.upper[j])
     outside = np.flatnonzero(out)
     fast = np.flatnonzero((tr.velocity_ratio > 1.0 + 1e-6).any(axis=1))
     sing = np.flatnonzero(tr.ratio < tol.singular) if tol.fail_on_singular else np.array([], int)
