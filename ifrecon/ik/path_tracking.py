@@ -88,9 +88,13 @@ def track_path(ik: DifferentialIK, chain: SerialChain, start: F64, position: F64
                      f64(time, dtype=float), stop is not None, float(stop_p), float(stop_r),
                      float(stop_s), joints, pos_err, rot_err, ratio, manip, vel, failed)
     ik.sync()
-    cut = slice(0, done)
-    return Tracking(joints[cut], pos_err[cut], rot_err[cut], ratio[cut], manip[cut], vel[cut],
-                    np.flatnonzero(failed[cut]).tolist(), done == n_rows)
+    if done < n_rows:  # copies of the rows tracked, so that the rest is freed
+        joints, pos_err, rot_err, ratio, manip, vel = (
+            a[:done].copy() for a in (joints, pos_err, rot_err, ratio, manip, vel))
+    for a in (joints, pos_err, rot_err, ratio, manip, vel):
+        a.flags.writeable = False  # a record: shared, not copied, by what is built from it
+    return Tracking(joints, pos_err, rot_err, ratio, manip, vel,
+                    np.flatnonzero(failed[:done]).tolist(), done == n_rows)
 
 
 def measure_path(ik: DifferentialIK, chain: SerialChain, joints: F64, position: F64,

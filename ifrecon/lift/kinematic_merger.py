@@ -125,7 +125,13 @@ class KinematicMerger:
         start = self._start(left, before)
         merged, failure = self.execute(merge_segments(left, right, self.rotation_frame), start)
         if failure is None:
-            return MergeOutcome("accepted", (merged,))
+            # The parts stay with the merge (the final check may take it apart), but a merged
+            # part's own joints are not needed again: taken apart, it is tracked anew from
+            # where the arm is then. Raw parts keep theirs (views of the raw joints, free).
+            # Without this the joints of every intermediate merge stayed alive: 57 MB of an
+            # hour's reconstruct --robot.
+            lean = tuple(replace(p, joints=None) if p.parts else p for p in merged.parts)
+            return MergeOutcome("accepted", (replace(merged, parts=lean),))
         detail = failure.to_dict() | {"of": merged.steps}
         reason = f"{failure.reason} of the merged segment ({failure.row}/{merged.steps})"
         if self.split:

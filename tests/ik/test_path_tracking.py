@@ -66,6 +66,10 @@ def test_tracking_stops_after_the_first_sample_beyond_the_tolerance(xarm):
     _, record = _track(xarm, demo, stop=(1e-3, np.radians(1.0), -np.inf))
     assert len(record.joints) == 201
     assert record.position_error[200] > 1e-3 and record.position_error[:200].max() < 1e-3
+    assert not record.complete
+    # the record holds the rows tracked, in arrays of their own: the rest is freed
+    for a in (record.joints, record.velocity_ratio, record.position_error):
+        assert a.base is None and not a.flags.writeable
 
 
 def test_recorded_joints_are_measured_as_pinocchio_measures_them(jaco):
