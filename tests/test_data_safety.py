@@ -607,11 +607,19 @@ def test_library_errors_survive_pickling():
 def test_sigterm_stops_a_pool_of_workers_at_once(tmp_path):
     import time
 
+    # every task: a run long enough to be stopped however fast the machine (pour and stir
+    # alone finished within 8 s once the IK step was compiled C)
     proc = subprocess.Popen([sys.executable, "-c", "from ifrecon.cli import entry_point; "
-                             "entry_point()", "demo", "--tasks", "pour", "stir", "-o",
-                             str(tmp_path / "d"), "--no-figures"],
+                             "entry_point()", "demo", "-o", str(tmp_path / "d"),
+                             "--no-figures"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    time.sleep(8)  # the workers are simulating by now
+    children = Path(f"/proc/{proc.pid}/task/{proc.pid}/children")
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and proc.poll() is None and not (
+            children.exists() and children.read_text().split()):
+        time.sleep(0.1)  # until the pool's workers exist
+    time.sleep(1.0)  # and are simulating
+    assert proc.poll() is None, "the demo ended before it could be stopped"
     proc.send_signal(signal.SIGTERM)
     started = time.monotonic()
     assert proc.wait(timeout=30) == 143
