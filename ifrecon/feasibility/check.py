@@ -31,6 +31,7 @@ from ifrecon.core.demonstration import Demonstration
 from ifrecon.core.table import format_table
 from ifrecon.core.trajectory import PoseTrajectory
 from ifrecon.exceptions import BadDemonstration
+from ifrecon.feasibility.reach import reach
 from ifrecon.ik.differential_ik import DifferentialIK, IKSettings
 from ifrecon.ik.path_tracking import Tracking, measure_path, track_path
 from ifrecon.robot.model import Robot, load_robot, pin
@@ -207,8 +208,11 @@ class Failure:
 
     Attributes:
         row: Index of the first failing sample of the path.
-        kind: ``"limit"``, ``"velocity"``, ``"singular"``, ``"unreachable"`` or ``"outside"``
-            (the start configuration lies outside the limits).
+        kind: ``"limit"``, ``"velocity"``, ``"singular"``, ``"unreachable"`` (no
+            configuration within the limits reaches the pose: searched from many seeds),
+            ``"lag"`` (the tracker fell behind a pose that IK reaches from where it was),
+            ``"reconfiguration"`` (another configuration reaches it, the tracker's path does
+            not) or ``"outside"`` (the start configuration lies outside the limits).
         reason: A sentence naming the joint, the row and the measure.
         joint: The joint involved, if any.
         measure: The quantity that failed: margin [rad], velocity ratio, σ_min/σ_max or the
@@ -289,8 +293,16 @@ def track(ik: DifferentialIK, start: F64, position: F64, orientation: F64, time:
                     failed, done == n)
 
 
-def judge(tr: Tracking, robot: Robot, tol: Tolerances, ik_margin: float) -> Failure | None:
-    """The first failing sample of a tracking run and why, or None if it executes."""
+def judge(tr: Tracking, robot: Robot, tol: Tolerances, ik_margin: float,
+          poses: tuple[F64, F64] | None = None, frame: str | None = None,
+          settings: IKSettings | None = None) -> Failure | None:
+    """The first failing sample of a tracking run and why, or None if it executes.
+
+    ``poses`` (positions [m] (n, 3), quaternions (n, 4), the tracked targets) let a failure
+    that no limit explains be told apart: out of reach (no configuration within the limits
+    reaches that pose, :func:`ifrecon.feasibility.reach.reach`) or lost by the tracker
+    (``needs reconfiguration``). Without them it is reported as unreachable by tracking.
+    """
     bad_track = (tr.position_error > tol.position) | (tr.orientation_error > tol.orientation)
     bad_sing = (tr.ratio < tol.singular) if tol.fail_on_singular else np.zeros_like(bad_track)
     rows = np.flatnonzero(bad_track | bad_sing)
@@ -300,11 +312,13 @@ def judge(tr: Tracking, robot: Robot, tol: Tolerances, ik_margin: float) -> Fail
     if not bad_track[first]:
         return Failure(first, "singular", f"singular: σ_min/σ_max {tr.ratio[first]:.3f} < "
                        f"{tol.singular} from row {first}", None, float(tr.ratio[first]))
-    return _diagnose(first, robot, tr, tol, ik_margin)
+    return _diagnose(first, robot, tr, tol, ik_margin, poses=poses, frame=frame,
+                     settings=settings)
 
 
 def _diagnose(row: int, robot: Robot, tr: Tracking, tol: Tolerances, ik_margin: float,
-              window: int = 25) -> Failure:
+              window: int = 25, poses: tuple[F64, F64] | None = None,
+              frame: str | None = None, settings: IKSettings | None = None) -> Failure:
     """Why tracking failed at ``row``.
 
     A joint held at a position limit, a joint at its velocity limit, or the target out of
@@ -335,8 +349,23 @@ def _diagnose(row: int, robot: Robot, tr: Tracking, tol: Tolerances, ik_margin: 
             return Failure(row, "velocity", f"velocity: {name} at its limit "
                            f"{robot.velocity[k]:.3g} rad/s from row {_since(saturated[:, k], r)}",
                            name, float(vel[r, k]))
-    return Failure(row, "unreachable", "unreachable: the pose is out of the arm's reach",
-                   None, float(tr.position_error[row]))
+    if poses is None:
+        return Failure(row, "unreachable", "unreachable by tracking (not searched further)",
+                       None, float(tr.position_error[row]))
+    found = reach(robot, poses[0][row], poses[1][row], frame=frame,
+                  position_tolerance=tol.position, orientation_tolerance=tol.orientation,
+                  start=tr.joints[row], settings=settings)
+    error = float(tr.position_error[row])
+    if found.from_start:  # it fell behind a pose it can reach from where it was
+        return Failure(row, "lag", f"tracking lag: {1e3 * error:.2f} mm behind the pose at "
+                       f"row {row} (σ_min/σ_max {tr.ratio[row]:.3f}), and {found.evidence()}: "
+                       "reachable, but not followed at this timing", None, error)
+    if found.reachable:  # the tracker lost its way: no proof the arm cannot
+        return Failure(row, "reconfiguration", f"needs reconfiguration: the tracker lost the "
+                       f"pose at row {row} from the start configuration, but {found.evidence()}",
+                       None, error)
+    return Failure(row, "unreachable", f"unreachable: out of reach at row {row}; "
+                   f"{found.evidence()}", None, found.position_error)
 
 
 def recorded(demo: Demonstration | PoseTrajectory, robot: Robot, frame: str | None, tol: Tolerances
@@ -489,7 +518,8 @@ def check_feasibility(
     else:
         tr = track(ik, start, demo.position, demo.orientation, demo.time)
     if failure is None and own is None:
-        failure = judge(tr, robot, tol, ik.settings.limit_margin)
+        failure = judge(tr, robot, tol, ik.settings.limit_margin,
+                        poses=(demo.position, demo.orientation), frame=frame, settings=settings)
     flagged = np.flatnonzero(tr.ratio < tol.singular)
     return FeasibilityReport(
         robot=robot.name, frame=ik.frame, source=demo.source, feasible=failure is None,

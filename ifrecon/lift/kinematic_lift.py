@@ -144,7 +144,9 @@ class RobotStage:
                     sl = slice(k - 1, k + n)
                     tr = track(ik, state, lifted.position[sl], lifted.orientation[sl],
                                lifted.time[sl], stop_at=self.tol)
-                    f = judge(tr, self.robot, self.tol, margin)
+                    f = judge(tr, self.robot, self.tol, margin,
+                              poses=(lifted.position[sl], lifted.orientation[sl]),
+                              frame=self.frame, settings=self.settings)
                     if f is None and not tr.complete:
                         f = Failure(len(tr.joints) - 1, "unreachable", "tracking stopped")
                     # a raw stretch where the raw demonstration fails too is no reason to

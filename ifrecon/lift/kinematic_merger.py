@@ -87,7 +87,8 @@ class KinematicMerger:
         """
         tr = track(self.ik, start, seg.p, seg.q, seg.t, stop_at=self.tol)
         self.tracked_steps += len(tr.joints)
-        failure = judge(tr, self.robot, self.tol, self.ik.settings.limit_margin)
+        failure = judge(tr, self.robot, self.tol, self.ik.settings.limit_margin,
+                        poses=(seg.p, seg.q), frame=self.ik.frame, settings=self.ik.settings)
         if failure is None and not tr.complete:  # stopped early on a failure judge missed
             failure = Failure(len(tr.joints) - 1, "unreachable", "tracking stopped")
         if failure is None and self.clearance is not None:
