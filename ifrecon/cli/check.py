@@ -9,6 +9,7 @@ from typing import Any
 
 from ifrecon.cli.batch import Batch
 from ifrecon.cli.common import (
+    EXIT_INFEASIBLE,
     add_fail_fast_arg,
     add_force_arg,
     add_json_arg,
@@ -21,8 +22,6 @@ from ifrecon.core.table import format_table
 from ifrecon.exceptions import BadInput
 from ifrecon.io import file_format, load_trajectory, save
 from ifrecon.io.atomic import atomic_directory
-
-EXIT_INFEASIBLE = 3
 
 
 def add_parser(sub: Any) -> None:

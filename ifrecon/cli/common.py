@@ -92,6 +92,9 @@ def add_output_arg(parser: argparse.ArgumentParser, help: str, *, required: bool
                         required=required and default is None, default=default)
 
 
+EXIT_INFEASIBLE = 3
+"""Exit status when the arm cannot execute some demonstration (check, reconstruct --robot)."""
+
 # The registry's names and default, without importing the solvers (osqp, scipy) for --help.
 SOLVER_NAMES = ("active-set", "osqp", "daqp", "quadprog", "proxqp")
 

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
 from ifrecon.cli.batch import Batch
 from ifrecon.cli.common import (
+    EXIT_INFEASIBLE,
     add_fail_fast_arg,
     add_force_arg,
     add_json_arg,
@@ -76,6 +78,7 @@ def run(args: argparse.Namespace) -> int:
     claim(out, args, [args.input, args.interface, args.scene], folder=many)
     batch = Batch(files, "reconstruct", args.fail_fast, args.debug)
     summaries: list[dict[str, Any]] = []
+    infeasible: list[str] = []  # with --robot: inputs whose raw or lifted demo the arm fails
 
     def lift_all(folder: Path | None) -> None:
         for path in batch:
@@ -86,6 +89,9 @@ def run(args: argparse.Namespace) -> int:
                 target = out / path.name if folder is not None else out
                 save(rec.demo, folder / path.name if folder is not None else out,
                      overwrite=args.force)
+                if rec.feasibility is not None and not (
+                        rec.feasibility.feasible and rec.raw_feasibility.feasible):
+                    infeasible.append(str(path))
                 if args.json:
                     summaries.append({"input": str(path)} | rec.to_dict()
                                      | {"output": str(target)})
@@ -105,4 +111,8 @@ def run(args: argparse.Namespace) -> int:
         entries = summaries + [f.to_dict() for f in batch.failures]
         print(json.dumps(entries if many else entries[0], indent=2))
     batch.report()
-    return batch.status()
+    if infeasible:  # written, and said: exit 3, as `check` does (the summaries say why)
+        print(f"ifrecon reconstruct: the arm cannot execute {len(infeasible)} of the "
+              "demonstrations as written (raw or lifted): see 'robot' above; exit status 3",
+              file=sys.stderr)
+    return batch.status(EXIT_INFEASIBLE if infeasible else 0)

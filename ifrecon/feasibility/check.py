@@ -321,9 +321,12 @@ def _diagnose(row: int, robot: Robot, tr: Tracking, tol: Tolerances, ik_margin: 
               frame: str | None = None, settings: IKSettings | None = None) -> Failure:
     """Why tracking failed at ``row``.
 
-    A joint held at a position limit, a joint at its velocity limit, or the target out of
-    reach. Causes up to ``window`` rows earlier count, since the error grows for a few samples
-    after a joint stops.
+    A joint held at a position limit; else, with ``poses``, a pose that no configuration
+    within the limits reaches (:func:`~ifrecon.feasibility.reach.reach`) is out of reach
+    whatever the joints' speeds did; else a joint at its velocity limit; else the tracker
+    lagged (IK from where it was reaches the pose) or lost its way (another configuration
+    does). Causes up to ``window`` rows earlier count, since the error grows for a few
+    samples after a joint stops.
     """
     angles, vel = tr.joints[:row + 1], tr.velocity_ratio[:row + 1]  # nothing later counts
     slack = ik_margin + tol.at_limit
@@ -341,6 +344,15 @@ def _diagnose(row: int, robot: Robot, tr: Tracking, tol: Tolerances, ik_margin: 
                 return Failure(row, "limit",
                                f"{name} at its {what} from row {_since(flags[:, k], r)}",
                                name, float(robot.margins(angles[r])[k]))
+    found = None
+    if poses is not None:  # is the pose reachable at all? (the evidence for what follows)
+        found = reach(robot, poses[0][row], poses[1][row], frame=frame,
+                      position_tolerance=tol.position, orientation_tolerance=tol.orientation,
+                      start=tr.joints[row], settings=settings)
+    error = float(tr.position_error[row])
+    if found is not None and not found.reachable:
+        return Failure(row, "unreachable", f"unreachable: out of reach at row {row}; "
+                       f"{found.evidence()}", None, found.position_error)
     for r in rows:
         hit = np.flatnonzero(saturated[r])
         if len(hit):
@@ -349,23 +361,17 @@ def _diagnose(row: int, robot: Robot, tr: Tracking, tol: Tolerances, ik_margin: 
             return Failure(row, "velocity", f"velocity: {name} at its limit "
                            f"{robot.velocity[k]:.3g} rad/s from row {_since(saturated[:, k], r)}",
                            name, float(vel[r, k]))
-    if poses is None:
+    if found is None:
         return Failure(row, "unreachable", "unreachable by tracking (not searched further)",
-                       None, float(tr.position_error[row]))
-    found = reach(robot, poses[0][row], poses[1][row], frame=frame,
-                  position_tolerance=tol.position, orientation_tolerance=tol.orientation,
-                  start=tr.joints[row], settings=settings)
-    error = float(tr.position_error[row])
+                       None, error)
     if found.from_start:  # it fell behind a pose it can reach from where it was
         return Failure(row, "lag", f"tracking lag: {1e3 * error:.2f} mm behind the pose at "
                        f"row {row} (σ_min/σ_max {tr.ratio[row]:.3f}), and {found.evidence()}: "
                        "reachable, but not followed at this timing", None, error)
-    if found.reachable:  # the tracker lost its way: no proof the arm cannot
-        return Failure(row, "reconfiguration", f"needs reconfiguration: the tracker lost the "
-                       f"pose at row {row} from the start configuration, but {found.evidence()}",
-                       None, error)
-    return Failure(row, "unreachable", f"unreachable: out of reach at row {row}; "
-                   f"{found.evidence()}", None, found.position_error)
+    # the tracker lost its way: no proof the arm cannot
+    return Failure(row, "reconfiguration", f"needs reconfiguration: the tracker lost the pose "
+                   f"at row {row} from the start configuration, but {found.evidence()}", None,
+                   error)
 
 
 def recorded(demo: Demonstration | PoseTrajectory, robot: Robot, frame: str | None, tol: Tolerances

@@ -77,3 +77,22 @@ def test_the_epsilon_option_reaches_the_segmentation(tmp_path, demo_csv, capsys)
         assert main(["reconstruct", str(demo_csv), "-o", str(out), "--epsilon", eps]) == 0
         sizes.append(len(load(out)))
     assert sizes[0] < sizes[1]  # longer minimum segments lift less
+
+
+def test_with_a_robot_an_infeasible_raw_demo_is_written_and_exits_3(tmp_path, xarm, capsys):
+    from ifrecon.sim.synthetic import PICK_AND_PLACE, staircase
+
+    p, q = xarm.fk(xarm.home)
+    demo = staircase(PICK_AND_PLACE, "sip-puff", start_position=p, start_orientation=q,
+                     speed=0.05)
+    far = demo.position.copy()
+    far[len(far) // 2:] += [2.0, 0.0, 0.0]  # out of the arm's reach from half-way on
+    src, out = tmp_path / "far.csv", tmp_path / "lifted.csv"
+    save(demo.with_(position=far), src)
+    assert main(["reconstruct", str(src), "-o", str(out), "--robot", "xarm7", "--json"]) == 3
+    captured = capsys.readouterr()
+    summary = json.loads(captured.out)
+    assert summary["robot"]["raw"]["feasible"] is False
+    assert "out of reach" in summary["robot"]["raw"]["reason"]
+    assert "exit status 3" in captured.err
+    assert load(out).joints is not None  # the lifted output is still written
