@@ -709,6 +709,49 @@ static void *arr(Bufs *B, PyObject *o, char code, Py_ssize_t need, int writable,
     return b->buf;
 }
 
+/* items in the buffer `arr` took last */
+static Py_ssize_t last_count(const Bufs *B)
+{
+    const Py_buffer *b = &B->b[B->n - 1];
+    return b->len / b->itemsize;
+}
+
+/* index = [nl, nc, lin_q (nl), lin_a (nl), cs_q (nc), cs_a (nc)]: every entry in range for
+ * n joint angles and a configuration of nq numbers (a wrong one would reach past q). */
+static int check_index(const int64_t *index, Py_ssize_t len, int n, Py_ssize_t nq)
+{
+    int64_t nl = index[0], nc = index[1];
+    if (nl < 0 || nc < 0 || nl + nc != n || len < 2 + 2 * (nl + nc)) {
+        PyErr_SetString(PyExc_ValueError, "index: expected [nl, nc, lin_q, lin_a, cs_q, cs_a] "
+                        "for n joints");
+        return 0;
+    }
+    const int64_t *lin_q = index + 2, *lin_a = lin_q + nl, *cs_q = lin_a + nl, *cs_a = cs_q + nc;
+    for (int64_t k = 0; k < nl; k++)
+        if (lin_q[k] < 0 || lin_q[k] >= nq || lin_a[k] < 0 || lin_a[k] >= n) goto bad;
+    for (int64_t k = 0; k < nc; k++)
+        if (cs_q[k] < 0 || cs_q[k] + 1 >= nq || cs_a[k] < 0 || cs_a[k] >= n) goto bad;
+    return 1;
+bad:
+    PyErr_SetString(PyExc_ValueError, "index: an entry out of range of q or of the joints");
+    return 0;
+}
+
+/* the chain's indices in range of q (nq numbers) and of the Jacobian's nv columns */
+static int check_chain(const Chain *c, Py_ssize_t nq, int nv)
+{
+    for (int j = 1; j < c->nj; j++) {
+        int64_t last = c->idx_q[j] + (c->cos_sin[j] ? 1 : 0);
+        if (c->idx_q[j] < 0 || last >= nq || c->idx_v[j] < 0 || c->idx_v[j] >= nv
+            || c->kind[j] < REVOLUTE || c->kind[j] > PRISMATIC) {
+            PyErr_SetString(PyExc_ValueError, "chain: a joint's index or kind is out of range "
+                            "of q or of the Jacobian");
+            return 0;
+        }
+    }
+    return 1;
+}
+
 /* A float64 matrix of `rows` x `cols` in any strides (e.g. Pinocchio's column-major views),
  * copied into `out` in C order. */
 static int read_matrix(PyObject *o, int rows, int cols, double *out, const char *what)
@@ -804,24 +847,35 @@ static int get_ws(Bufs *B, PyObject *w_obj, PyObject *layout_obj, int n, WS *ws)
     if (!check_n(n)) return 0;
     const int64_t *layout = arr(B, layout_obj, 'q', N_ARRAYS + 1, 0, "layout");
     if (!layout) return 0;
+    if (layout[N_ARRAYS] < 0) goto bad;
     double *w = arr(B, w_obj, 'd', layout[N_ARRAYS], 1, "w");
     if (!w) return 0;
+    /* what the phases use of each array: a layout that gives one less would let them
+     * write past it (workspace.sizes gives exactly these) */
+    Py_ssize_t nn = (Py_ssize_t)n * n, need[N_ARRAYS] = {
+        6 * n, 6, 3, 9, 6, 6 * n, 6 * n, 6, nn, n, n, n, n, n, 36, 36, 36, nn, 6 * n, 9, 36, 4,
+        nn, n, n, n, n, n, n, n, 36, 36};
+    if (layout[0] < 4) goto bad;
     for (int k = 0; k < N_ARRAYS; k++)
-        if (layout[k] < 4 || layout[k] > layout[N_ARRAYS]) {
-            PyErr_SetString(PyExc_ValueError, "layout: offset out of range");
-            return 0;
-        }
+        if (layout[k + 1] - layout[k] < need[k]) goto bad;
     ws_init(ws, w, layout, n);
     return 1;
+bad:
+    PyErr_SetString(PyExc_ValueError, "layout: an array's offsets out of range for n joints");
+    return 0;
 }
 
 /* the integration's arguments: iw (2n int64 scratch), index, q and q_mid (nq, written) */
 static int get_step(Bufs *B, PyObject *iwo, PyObject *indexo, PyObject *qo, PyObject *qmo,
                     int n, int64_t **iw, int64_t **index, double **q, double **qm)
 {
-    return (*iw = arr(B, iwo, 'q', 2 * n, 1, "iw"))
-           && (*index = arr(B, indexo, 'q', 2, 0, "index"))
-           && (*q = arr(B, qo, 'd', 1, 1, "q")) && (*qm = arr(B, qmo, 'd', 1, 1, "q_mid"));
+    if (!(*iw = arr(B, iwo, 'q', 2 * n, 1, "iw"))) return 0;
+    if (!(*index = arr(B, indexo, 'q', 2, 0, "index"))) return 0;
+    Py_ssize_t index_len = last_count(B);
+    if (!(*q = arr(B, qo, 'd', 1, 1, "q"))) return 0;
+    Py_ssize_t nq = last_count(B);
+    if (!(*qm = arr(B, qmo, 'd', nq, 1, "q_mid"))) return 0;
+    return check_index(*index, index_len, n, nq);
 }
 
 /* ------------------------------------------------------------------ Python functions */
@@ -917,6 +971,7 @@ static PyObject *py_frame_kinematics(PyObject *self, PyObject *args)
     NEED(get_chain(&B, chain, &c));
     double *q, *p, *R, *J;
     NEED(q = arr(&B, qo, 'd', 1, 0, "q"));
+    NEED(check_chain(&c, last_count(&B), nv));
     NEED(p = arr(&B, po, 'd', 3, 1, "p"));
     NEED(R = arr(&B, Ro, 'd', 9, 1, "R"));
     NEED(J = arr(&B, Jo, 'd', 6 * nv, 1, "J"));
@@ -953,6 +1008,7 @@ static PyObject *py_track(PyObject *self, PyObject *args)
     double *q, *qm, *pos, *ori, *time, *joints, *pe, *re, *ra, *ma, *vel;
     uint8_t *failed;
     NEED(get_step(&B, iwo, indexo, qo, qmo, n, &iw, &index, &q, &qm));
+    NEED(check_chain(&c, last_count(&B), n));
     NEED(time = arr(&B, timeo, 'd', N, 0, "time"));
     NEED(pos = arr(&B, poso, 'd', 3 * N, 0, "position"));
     NEED(ori = arr(&B, orio, 'd', 4 * N, 0, "orientation"));
@@ -1017,10 +1073,13 @@ static PyObject *py_measure_path(PyObject *self, PyObject *args)
     int64_t *index;
     double *pos, *ori, *joints, *q, *pe, *re, *ra, *ma;
     NEED(index = arr(&B, indexo, 'q', 2, 0, "index"));
+    Py_ssize_t index_len = last_count(&B);
     NEED(pos = arr(&B, poso, 'd', 3 * N, 0, "position"));
     NEED(ori = arr(&B, orio, 'd', 4 * N, 0, "orientation"));
     NEED(joints = arr(&B, jo, 'd', (Py_ssize_t)n * N, 0, "joints"));
     NEED(q = arr(&B, qo, 'd', 1, 1, "q"));
+    NEED(check_index(index, index_len, n, last_count(&B)));
+    NEED(check_chain(&c, last_count(&B), n));
     NEED(pe = arr(&B, peo, 'd', N, 1, "pos_err"));
     NEED(re = arr(&B, reo, 'd', N, 1, "rot_err"));
     NEED(ra = arr(&B, rao, 'd', N, 1, "ratio"));

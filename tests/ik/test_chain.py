@@ -79,3 +79,9 @@ def test_a_model_with_a_joint_of_more_than_one_dof_has_no_chain():
     j = model.addJoint(0, pin.JointModelSpherical(), pin.SE3.Identity(), "ball")
     fid = model.addFrame(pin.Frame("tip", j, 0, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
     assert SerialChain.of(model, fid) is None
+
+
+def test_a_configuration_shorter_than_the_chain_reads_is_refused(jaco):
+    chain = SerialChain.of(jaco.model, jaco.frame_id())
+    with pytest.raises(ValueError, match="chain"):
+        evaluate(chain, np.zeros(jaco.nq - 1), False, jaco.nv)

@@ -198,3 +198,21 @@ def test_measuring_stores_the_pose_the_scaled_jacobian_and_the_errors(xarm):
     assert orientation_error == 0.0
     assert ratio == pytest.approx(sv[-1] / sv[0], rel=1e-6)
     assert manipulability == pytest.approx(np.prod(sv), rel=1e-6)
+
+
+def test_a_layout_that_gives_an_array_less_room_than_it_needs_is_refused(robot):
+    n = robot.nv
+    layout = W.layout(n).copy()
+    layout[W.H + 1] -= 1  # H one float short: the phases would write into G
+    q = np.zeros(robot.nq)
+    with pytest.raises(ValueError, match="layout"):
+        W.integrate_exact(np.zeros(W.buffer_size(n)), layout, n,
+                          np.zeros(2 * n, dtype=np.int64), _index(robot), q, q.copy())
+
+
+def test_an_index_reaching_past_q_is_refused(robot):
+    n = robot.nv
+    q = np.zeros(robot.nq - 1)  # one number short of the configuration the index describes
+    with pytest.raises(ValueError, match="index"):
+        W.integrate_exact(np.zeros(W.buffer_size(n)), W.layout(n), n,
+                          np.zeros(2 * n, dtype=np.int64), _index(robot), q, q.copy())
