@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from functools import cached_property
 from typing import Any
 
@@ -89,6 +89,10 @@ class FeasibilityReport:
         solver: QP backend used.
         failed_steps: Rows where the QP solver failed and a clipped fallback step was taken.
         singular_from: First row flagged singular (σ_min/σ_max below the tolerance), or None.
+        lower: The joints' lower limits [rad] (nv,).
+        upper: Their upper limits [rad] (nv,).
+        slowdown: When the demo fails on speed or tracking lag, the smallest uniform
+            slow-down factor (of :data:`SLOWDOWNS`) at which the same path executes, or None.
     """
 
     robot: str
@@ -110,6 +114,7 @@ class FeasibilityReport:
     singular_from: int | None = None
     lower: F64 = field(default_factory=lambda: np.zeros(0), repr=False)
     upper: F64 = field(default_factory=lambda: np.zeros(0), repr=False)
+    slowdown: float | None = None
 
     @cached_property
     def margin(self) -> F64:
@@ -148,7 +153,7 @@ class FeasibilityReport:
             "max_orientation_error_rad": float(self.orientation_error.max()),
             "max_velocity_ratio": float(self.velocity_ratio.max()),
             "solver": self.solver, "samples": len(self.joints),
-            "singular_from": self.singular_from,
+            "singular_from": self.singular_from, "slowdown": self.slowdown,
         }
 
     def to_dict(self, per_sample: bool = False) -> dict[str, Any]:
@@ -526,6 +531,12 @@ def check_feasibility(
     if failure is None and own is None:
         failure = judge(tr, robot, tol, ik.settings.limit_margin,
                         poses=(demo.position, demo.orientation), frame=frame, settings=settings)
+    slowdown = None
+    if failure is not None and failure.kind in TIMING and own is None:
+        slowdown = slowest_needed(ik, start, demo, tol)
+        if slowdown is not None:
+            failure = replace(failure, reason=f"{failure.reason}; too fast: the same path "
+                              f"executes slowed down {slowdown:g}× ({slowdown:g}× the duration)")
     flagged = np.flatnonzero(tr.ratio < tol.singular)
     return FeasibilityReport(
         robot=robot.name, frame=ik.frame, source=demo.source, feasible=failure is None,
@@ -537,5 +548,26 @@ def check_feasibility(
         manipulability=tr.manipulability, tolerances=tol, solver=solver,
         failed_steps=tuple(tr.failed_steps),
         singular_from=int(flagged[0]) if len(flagged) else None,
-        lower=np.array(robot.lower), upper=np.array(robot.upper),
+        lower=np.array(robot.lower), upper=np.array(robot.upper), slowdown=slowdown,
     )
+
+
+TIMING = ("velocity", "lag")
+"""Failures a slower timing of the same path may cure."""
+SLOWDOWNS = (1.25, 1.5, 2.0, 3.0, 4.0)
+"""Uniform slow-down factors :func:`slowest_needed` tries, in order."""
+
+
+def slowest_needed(ik: DifferentialIK, start: F64, demo: Demonstration | PoseTrajectory,
+                   tol: Tolerances) -> float | None:
+    """The smallest of :data:`SLOWDOWNS` at which the demo's path, retimed, executes.
+
+    The same poses at times t₀ + s (t − t₀): every speed divided by s. Each try tracks the
+    whole demonstration from ``start`` (stopping at its first failure). None when none does.
+    """
+    for s in SLOWDOWNS:
+        time = demo.time[0] + s * (demo.time - demo.time[0])
+        tr = track(ik, start, demo.position, demo.orientation, time, stop_at=tol)
+        if tr.complete and judge(tr, ik.robot, tol, ik.settings.limit_margin) is None:
+            return s
+    return None

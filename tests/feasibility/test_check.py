@@ -8,7 +8,7 @@ pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed
 
 from ifrecon import save
 from ifrecon.cli import main
-from ifrecon.feasibility.check import Tolerances, check_feasibility
+from ifrecon.feasibility.check import SLOWDOWNS, Tolerances, check_feasibility
 from tests.kinematics_helpers import demo_from_joints
 
 
@@ -68,6 +68,28 @@ def test_too_fast_a_path_fails_on_velocity(xarm):
     assert not report.feasible
     assert report.reason.startswith("velocity: joint1 at its limit 3.14 rad/s")
     assert report.velocity_ratio.max() <= 1 + 1e-9
+    # the same path, slowed down by the factor reported, executes; by the one before, not
+    s = report.slowdown
+    assert s in SLOWDOWNS and f"slowed down {s:g}×" in report.reason
+    assert report.summary()["slowdown"] == s
+    demo = demo_from_joints(xarm, path)
+
+    def slowed(f):
+        return demo.with_(time=demo.time[0] + f * (demo.time - demo.time[0]))
+
+    assert check_feasibility(slowed(s), xarm).feasible
+    before = SLOWDOWNS.index(s) - 1
+    if before >= 0:
+        assert not check_feasibility(slowed(SLOWDOWNS[before]), xarm).feasible
+
+
+def test_a_path_out_of_reach_gets_no_slowdown(xarm):
+    demo = demo_from_joints(xarm, _sweep(xarm, 0, 0, 10, n=50))
+    far = demo.position.copy()
+    far[25:] += [2.0, 0.0, 0.0]
+    report = check_feasibility(demo.with_(position=far), xarm)
+    assert not report.feasible and report.slowdown is None
+    assert "out of reach" in report.reason
 
 
 def test_jaco_continuous_joints_wrap_across_pi(jaco):
