@@ -191,7 +191,7 @@ static void row_jacobi_svd(double *B, int m, int n, double *U)
 }
 
 /* Js += d u_k v^T for a zero row k of B: v the first unit vector orthogonal to B's rows. */
-static void add_free_direction(const double *B, const double *U, int m, int n, int k, double d,
+static void add_free_direction(double *B, const double *U, int m, int n, int k, double d,
                                double *Js)
 {
     double v[MAXN];
@@ -209,8 +209,10 @@ static void add_free_direction(const double *B, const double *U, int m, int n, i
         for (int j = 0; j < n; j++) norm += v[j] * v[j];
         norm = sqrt(norm);
         if (norm > 0.5) {
-            for (int j = 0; j < n; j++)
+            for (int j = 0; j < n; j++) {
                 for (int i = 0; i < m; i++) Js[i * n + j] += d * U[i * m + k] * v[j] / norm;
+                B[k * n + j] = v[j] / norm; /* so a later zero row takes another direction */
+            }
             return;
         }
     }
@@ -730,7 +732,7 @@ static int check_index(const int64_t *index, Py_ssize_t len, int n, Py_ssize_t n
     for (int64_t k = 0; k < nl; k++)
         if (lin_q[k] < 0 || lin_q[k] >= nq || lin_a[k] < 0 || lin_a[k] >= n) goto bad;
     for (int64_t k = 0; k < nc; k++)
-        if (cs_q[k] < 0 || cs_q[k] + 1 >= nq || cs_a[k] < 0 || cs_a[k] >= n) goto bad;
+        if (cs_q[k] < 0 || cs_q[k] >= nq - 1 || cs_a[k] < 0 || cs_a[k] >= n) goto bad;
     return 1;
 bad:
     PyErr_SetString(PyExc_ValueError, "index: an entry out of range of q or of the joints");
@@ -741,8 +743,8 @@ bad:
 static int check_chain(const Chain *c, Py_ssize_t nq, int nv)
 {
     for (int j = 1; j < c->nj; j++) {
-        int64_t last = c->idx_q[j] + (c->cos_sin[j] ? 1 : 0);
-        if (c->idx_q[j] < 0 || last >= nq || c->idx_v[j] < 0 || c->idx_v[j] >= nv
+        if (c->idx_q[j] < 0 || c->idx_q[j] >= nq - (c->cos_sin[j] ? 1 : 0)
+            || c->idx_v[j] < 0 || c->idx_v[j] >= nv
             || c->kind[j] < REVOLUTE || c->kind[j] > PRISMATIC) {
             PyErr_SetString(PyExc_ValueError, "chain: a joint's index or kind is out of range "
                             "of q or of the Jacobian");
@@ -816,9 +818,10 @@ static int get_chain(Bufs *B, PyObject *t, Chain *c)
     if (!(c->cos_sin = arr(B, PyTuple_GET_ITEM(t, 6), 'q', nj, 0, "chain.cos_sin"))) return 0;
     if (!(c->idx_v = arr(B, PyTuple_GET_ITEM(t, 7), 'q', nj, 0, "chain.idx_v"))) return 0;
     if (!(c->support = arr(B, PyTuple_GET_ITEM(t, 8), 'q', nj, 0, "chain.support"))) return 0;
-    c->frame_joint = (int)PyLong_AsLong(PyTuple_GET_ITEM(t, 9));
+    long long frame_joint = PyLong_AsLongLong(PyTuple_GET_ITEM(t, 9));
     if (PyErr_Occurred()) return 0;
-    if (c->frame_joint < 0 || c->frame_joint >= nj) {
+    c->frame_joint = (frame_joint >= 0 && frame_joint < nj) ? (int)frame_joint : -1;
+    if (c->frame_joint < 0) {
         PyErr_SetString(PyExc_ValueError, "chain.frame_joint: out of range");
         return 0;
     }
@@ -847,15 +850,21 @@ static int get_ws(Bufs *B, PyObject *w_obj, PyObject *layout_obj, int n, WS *ws)
     if (!check_n(n)) return 0;
     const int64_t *layout = arr(B, layout_obj, 'q', N_ARRAYS + 1, 0, "layout");
     if (!layout) return 0;
-    if (layout[N_ARRAYS] < 0) goto bad;
-    double *w = arr(B, w_obj, 'd', layout[N_ARRAYS], 1, "w");
+    double *w = arr(B, w_obj, 'd', 0, 1, "w");
     if (!w) return 0;
+    Py_ssize_t len = last_count(B);
+    if (layout[N_ARRAYS] > len) {
+        PyErr_Format(PyExc_ValueError, "w: expected at least %lld items, got %zd",
+                     (long long)layout[N_ARRAYS], len);
+        return 0;
+    }
+    for (int k = 0; k <= N_ARRAYS; k++)  /* in range and in order: differences cannot wrap */
+        if (layout[k] < 4 || layout[k] > len || (k > 0 && layout[k] < layout[k - 1])) goto bad;
     /* what the phases use of each array: a layout that gives one less would let them
      * write past it (workspace.sizes gives exactly these) */
     Py_ssize_t nn = (Py_ssize_t)n * n, need[N_ARRAYS] = {
         6 * n, 6, 3, 9, 6, 6 * n, 6 * n, 6, nn, n, n, n, n, n, 36, 36, 36, nn, 6 * n, 9, 36, 4,
         nn, n, n, n, n, n, n, n, 36, 36};
-    if (layout[0] < 4) goto bad;
     for (int k = 0; k < N_ARRAYS; k++)
         if (layout[k + 1] - layout[k] < need[k]) goto bad;
     ws_init(ws, w, layout, n);
@@ -865,9 +874,11 @@ bad:
     return 0;
 }
 
-/* the integration's arguments: iw (2n int64 scratch), index, q and q_mid (nq, written) */
+/* the integration's arguments: iw (2n int64 scratch), index, q and q_mid (nq, written);
+ * *nq_out receives len(q) */
 static int get_step(Bufs *B, PyObject *iwo, PyObject *indexo, PyObject *qo, PyObject *qmo,
-                    int n, int64_t **iw, int64_t **index, double **q, double **qm)
+                    int n, int64_t **iw, int64_t **index, double **q, double **qm,
+                    Py_ssize_t *nq_out)
 {
     if (!(*iw = arr(B, iwo, 'q', 2 * n, 1, "iw"))) return 0;
     if (!(*index = arr(B, indexo, 'q', 2, 0, "index"))) return 0;
@@ -875,6 +886,7 @@ static int get_step(Bufs *B, PyObject *iwo, PyObject *indexo, PyObject *qo, PyOb
     if (!(*q = arr(B, qo, 'd', 1, 1, "q"))) return 0;
     Py_ssize_t nq = last_count(B);
     if (!(*qm = arr(B, qmo, 'd', nq, 1, "q_mid"))) return 0;
+    *nq_out = nq;
     return check_index(*index, index_len, n, nq);
 }
 
@@ -908,7 +920,8 @@ static PyObject *py_integrate_exact(PyObject *self, PyObject *args)
     NEED(get_ws(&B, w, layout, n, &ws));
     int64_t *iw, *index;
     double *q, *qm;
-    NEED(get_step(&B, iwo, indexo, qo, qmo, n, &iw, &index, &q, &qm));
+    Py_ssize_t nq;
+    NEED(get_step(&B, iwo, indexo, qo, qmo, n, &iw, &index, &q, &qm, &nq));
     int ok = integrate_exact(&ws, iw, index, q, qm);
     release(&B);
     return PyBool_FromLong(ok);
@@ -927,11 +940,12 @@ static PyObject *py_integrate_answer(PyObject *self, PyObject *args)
     NEED(read_matrix(xo, n, 1, x, "x") == 0);
     int64_t *iw, *index;
     double *q, *qm;
-    NEED(get_step(&B, iwo, indexo, qo, qmo, n, &iw, &index, &q, &qm));
+    Py_ssize_t nq;
+    NEED(get_step(&B, iwo, indexo, qo, qmo, n, &iw, &index, &q, &qm, &nq));
     double *lo = ws.a[LO], *hi = ws.a[HI], *dq = ws.a[DQ];
     int inside = 1, status = 0;
     for (int i = 0; i < n; i++)
-        if (x[i] < lo[i] - 1e-9 || x[i] > hi[i] + 1e-9) inside = 0;
+        if (!(x[i] >= lo[i] - 1e-9 && x[i] <= hi[i] + 1e-9)) inside = 0; /* NaN: not inside */
     if (inside) memcpy(dq, x, sizeof(double) * n);
     else if (solve_exact(&ws, iw)) status = 1;
     else { memset(dq, 0, sizeof(double) * n); status = 2; }
@@ -1007,8 +1021,9 @@ static PyObject *py_track(PyObject *self, PyObject *args)
     int64_t *iw, *index;
     double *q, *qm, *pos, *ori, *time, *joints, *pe, *re, *ra, *ma, *vel;
     uint8_t *failed;
-    NEED(get_step(&B, iwo, indexo, qo, qmo, n, &iw, &index, &q, &qm));
-    NEED(check_chain(&c, last_count(&B), n));
+    Py_ssize_t nq;
+    NEED(get_step(&B, iwo, indexo, qo, qmo, n, &iw, &index, &q, &qm, &nq));
+    NEED(check_chain(&c, nq, n));
     NEED(time = arr(&B, timeo, 'd', N, 0, "time"));
     NEED(pos = arr(&B, poso, 'd', 3 * N, 0, "position"));
     NEED(ori = arr(&B, orio, 'd', 4 * N, 0, "orientation"));

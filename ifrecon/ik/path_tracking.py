@@ -88,6 +88,7 @@ def track_path(ik: DifferentialIK, chain: SerialChain, start: F64, position: F64
                      f64(time, dtype=float), stop is not None, float(stop_p), float(stop_r),
                      float(stop_s), joints, pos_err, rot_err, ratio, manip, vel, failed)
     ik.sync()
+    ik.state.solved = not failed[done - 1]  # as a last step from Python would leave it
     if done < n_rows:  # copies of the rows tracked, so that the rest is freed
         joints, pos_err, rot_err, ratio, manip, vel = (
             a[:done].copy() for a in (joints, pos_err, rot_err, ratio, manip, vel))

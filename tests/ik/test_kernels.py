@@ -141,3 +141,15 @@ def test_jparse_raises_an_exactly_zero_singular_value_to_the_floor():
     assert out[-1] == pytest.approx(0.05 * sv[0], rel=1e-9)  # raised, not left at 0
     ref = np.maximum(sv, 0.05 * sv[0])
     np.testing.assert_allclose(np.sort(out), np.sort(ref), rtol=1e-9)
+
+
+def test_jparse_raises_two_exactly_zero_singular_values_both():
+    rng = np.random.default_rng(0)
+    J = rng.normal(size=(6, 7))
+    J[4] = J[5] = 0.0  # two zero rows: two free directions, which must differ
+    sv = np.linalg.svd(J, compute_uv=False)
+    Js, es = np.zeros((6, 7)), np.zeros(6)
+    assert K.jparse(J, np.ones(6), 0.05, sv, Js, es)
+    out = np.linalg.svd(Js, compute_uv=False)
+    np.testing.assert_allclose(out[-2:], 0.05 * sv[0], rtol=1e-9)
+    assert K.null_space_projector(Js, np.zeros((7, 7)))

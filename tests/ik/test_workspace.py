@@ -216,3 +216,33 @@ def test_an_index_reaching_past_q_is_refused(robot):
     with pytest.raises(ValueError, match="index"):
         W.integrate_exact(np.zeros(W.buffer_size(n)), W.layout(n), n,
                           np.zeros(2 * n, dtype=np.int64), _index(robot), q, q.copy())
+
+
+def test_indices_and_offsets_that_would_wrap_around_are_refused(robot):
+    n = robot.nv
+    q = np.zeros(robot.nq)
+    iw = np.zeros(2 * n, dtype=np.int64)
+    index = _index(robot)
+    if index[1]:  # a (cos, sin) pair at the largest index: cs_q + 1 would overflow
+        index = index.copy()
+        index[2 + 2 * index[0]] = np.iinfo(np.int64).max
+        with pytest.raises(ValueError, match="index"):
+            W.integrate_exact(np.zeros(W.buffer_size(n)), W.layout(n), n, iw, index, q,
+                              q.copy())
+    layout = W.layout(n).copy()
+    layout[W.H + 1] = np.iinfo(np.int64).max  # a jump out and back, whose differences wrap
+    with pytest.raises(ValueError, match="layout"):
+        W.integrate_exact(np.zeros(W.buffer_size(n)), layout, n, iw, _index(robot), q,
+                          q.copy())
+
+
+def test_an_answer_that_is_not_a_number_is_not_taken(jaco):
+    n = jaco.nv
+    w, v = _buffer(n, np.eye(n), np.zeros(n), -0.1 * np.ones(n), 0.1 * np.ones(n), jaco.home)
+    x = np.full(n, 0.05)
+    x[0] = np.nan
+    q, q_mid = np.zeros(jaco.nq), np.zeros(jaco.nq)
+    status = W.integrate_answer(w, W.layout(n), n, x, np.zeros(2 * n, dtype=np.int64),
+                                _index(jaco), q, q_mid)
+    assert status == 1  # the exact solver replaced it
+    assert np.isfinite(v[W.DQ]).all()
