@@ -31,14 +31,17 @@ def add_parser(sub: Any) -> None:
         "singularities)",
         description="Track each demonstration's poses with the QP differential-IK stage and "
         "report whether the arm executes them within its joint position and velocity limits "
-        "and away from singularities. Exit status 0: all feasible; 3: some infeasible; "
-        "2: bad input.",
+        "(with --scene: outside the obstacles). Exit status 0: all feasible; 3: some "
+        "infeasible; 2: bad input.",
     )
     p.add_argument("inputs", nargs="+", metavar="IN", help="demonstration files or directories")
     p.add_argument("--robot", required=True, metavar="xarm7|jaco2|NAME|FILE.toml",
                    help="a shipped robot, an example-robot-data name or a robot TOML file")
     p.add_argument("--frame", metavar="NAME",
                    help="frame the demonstration poses are of (default: the robot's tool frame)")
+    p.add_argument("--scene", metavar="FILE",
+                   help="obstacles (TOML or JSON): a row where the tool or a moving link is "
+                   "inside one is a collision")
     p.add_argument("--interface", metavar="NAME|FILE.toml",
                    help="interface of files that do not record one (only needed to keep "
                    "their gripper and mode columns in --write-joints: a check needs poses only)")
@@ -60,6 +63,11 @@ def run(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
     if args.frame:
         robot.frame_id(args.frame)
+    scene = None
+    if args.scene:
+        from ifrecon.robot.scene import ClearanceModel, load_scene
+
+        scene = ClearanceModel(robot, load_scene(args.scene), args.frame)
     files = input_files(args.inputs)
     out = Path(args.write_joints) if args.write_joints else None
     many = len(files) > 1
@@ -70,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
             require_distinct_names(files, "--write-joints DIR")
         if not many:
             file_format(out)
-        claim(out, args, [*args.inputs, args.interface], folder=many)
+        claim(out, args, [*args.inputs, args.interface, args.scene], folder=many)
     batch = Batch(files, "check", args.fail_fast, args.debug)
     reports = []
 
@@ -78,7 +86,8 @@ def run(args: argparse.Namespace) -> int:
         for path in batch:
             with batch.each(path):
                 demo = load_trajectory(path, args.interface, keep_all=out is not None)
-                report = check_feasibility(demo, robot, frame=args.frame, solver=args.solver)
+                report = check_feasibility(demo, robot, frame=args.frame, solver=args.solver,
+                                           scene=scene)
                 if out is not None:
                     save_joints(report.with_joints(demo),
                                 folder / path.name if folder is not None else out, args.force)

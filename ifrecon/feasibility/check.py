@@ -35,6 +35,7 @@ from ifrecon.feasibility.reach import reach
 from ifrecon.ik.differential_ik import DifferentialIK, IKSettings
 from ifrecon.ik.path_tracking import Tracking, measure_path, track_path
 from ifrecon.robot.model import Robot, load_robot, pin
+from ifrecon.robot.scene import ClearanceModel, Scene, load_scene
 
 F64 = NDArray[np.float64]
 
@@ -93,6 +94,8 @@ class FeasibilityReport:
         upper: Their upper limits [rad] (nv,).
         slowdown: When the demo fails on speed or tracking lag, the smallest uniform
             slow-down factor (of :data:`SLOWDOWNS`) at which the same path executes, or None.
+        clearance: With a scene, the joint path's clearance [m] to it at every row checked
+            (up to the first failure), negative inside an obstacle; else None.
     """
 
     robot: str
@@ -115,6 +118,7 @@ class FeasibilityReport:
     lower: F64 = field(default_factory=lambda: np.zeros(0), repr=False)
     upper: F64 = field(default_factory=lambda: np.zeros(0), repr=False)
     slowdown: float | None = None
+    clearance: F64 | None = None
 
     @cached_property
     def margin(self) -> F64:
@@ -154,6 +158,8 @@ class FeasibilityReport:
             "max_velocity_ratio": float(self.velocity_ratio.max()),
             "solver": self.solver, "samples": len(self.joints),
             "singular_from": self.singular_from, "slowdown": self.slowdown,
+            "min_clearance_m": None if self.clearance is None or not len(self.clearance)
+            else float(self.clearance.min()),
         }
 
     def to_dict(self, per_sample: bool = False) -> dict[str, Any]:
@@ -215,6 +221,7 @@ class Failure:
         row: Index of the first failing sample of the path.
         kind: ``"limit"``, ``"velocity"``, ``"singular"``, ``"unreachable"`` (no
             configuration within the limits reaches the pose: searched from many seeds),
+            ``"collision"`` (inside an obstacle of the scene),
             ``"lag"`` (the tracker fell behind a pose that IK reaches from where it was),
             ``"reconfiguration"`` (another configuration reaches it, the tracker's path does
             not) or ``"outside"`` (the start configuration lies outside the limits).
@@ -487,6 +494,7 @@ def check_feasibility(
     solver: str = "active-set",
     tolerances: Tolerances | None = None,
     settings: IKSettings | None = None,
+    scene: str | Scene | ClearanceModel | None = None,
 ) -> FeasibilityReport:
     """Track ``demo``'s poses on ``robot`` and judge whether the arm can execute them.
 
@@ -504,6 +512,11 @@ def check_feasibility(
             ``"active-set"`` tracks the whole demonstration in one compiled loop.
         tolerances: What counts as executing (defaults: 1 mm, 1°, singularity 0.025).
         settings: IK weights, margins and thresholds.
+        scene: Obstacles (a scene file, a :class:`~ifrecon.robot.scene.Scene`, or a
+            :class:`~ifrecon.robot.scene.ClearanceModel` already built): the joint path's
+            clearance to them is measured at every row, and a row where the tool or a moving
+            link is inside an obstacle (clearance < 0) is a ``collision``, at row 0 when the
+            arm starts inside one.
 
     Returns:
         The report, with the tracked joint trajectory and the verdict.
@@ -531,6 +544,19 @@ def check_feasibility(
     if failure is None and own is None:
         failure = judge(tr, robot, tol, ik.settings.limit_margin,
                         poses=(demo.position, demo.orientation), frame=frame, settings=settings)
+    clearance = None
+    if scene is not None:
+        model = scene if isinstance(scene, ClearanceModel) else \
+            ClearanceModel(robot, load_scene(scene), frame)
+        upto = len(tr.joints) if failure is None else failure.row + 1
+        clearance, pairs = model.along(tr.joints[:upto])
+        inside = np.flatnonzero(clearance < 0)
+        if len(inside):  # earlier than any other failure, by construction of `upto`
+            r = int(inside[0])
+            part, obstacle = pairs[r]
+            failure = Failure(r, "collision", f"collision: {part} inside {obstacle!r} at row "
+                              f"{r} (clearance {1e3 * clearance[r]:.1f} mm)", part,
+                              float(clearance[r]))
     slowdown = None
     if failure is not None and failure.kind in TIMING and own is None:
         slowdown = slowest_needed(ik, start, demo, tol)
@@ -549,6 +575,7 @@ def check_feasibility(
         failed_steps=tuple(tr.failed_steps),
         singular_from=int(flagged[0]) if len(flagged) else None,
         lower=np.array(robot.lower), upper=np.array(robot.upper), slowdown=slowdown,
+        clearance=clearance,
     )
 
 

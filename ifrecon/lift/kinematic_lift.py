@@ -88,11 +88,12 @@ class RobotStage:
         self.settings = settings
         self.solver = solver
         self.delta = delta
-        self.raw_report = self._check(demo)
         self.clearance = None
-        prepared = demo.with_(joints=self.raw_report.joints, robot=self.robot.name)
         if scene is not None:
             self.clearance = ClearanceModel(self.robot, load_scene(scene), self.frame)
+        self.raw_report = self._check(demo)
+        prepared = demo.with_(joints=self.raw_report.joints, robot=self.robot.name)
+        if self.clearance is not None:
             dist, _ = self.clearance.along(self.raw_report.joints)
             prepared = prepared.with_(clearance=dist)
         self.prepared = prepared
@@ -104,7 +105,8 @@ class RobotStage:
 
     def _check(self, demo: Demonstration, q0: Any = None) -> FeasibilityReport:
         return check_feasibility(demo, self.robot, q0=q0, frame=self.frame, solver=self.solver,
-                                 tolerances=self.tol, settings=self.settings)
+                                 tolerances=self.tol, settings=self.settings,
+                                 scene=self.clearance)
 
     def finalize(self, segments: list[Segment], repair: bool = True) -> FinalCheck:
         """Give the assembled output its joints and take merges apart until it executes.
@@ -190,5 +192,6 @@ class RobotStage:
         final = lifted.with_(joints=joints, robot=self.robot.name,
                              clearance=dist if dist is not None else lifted.clearance)
         report = check_feasibility(final, self.robot, frame=self.frame, solver=self.solver,
-                                   tolerances=self.tol, settings=self.settings)
+                                   tolerances=self.tol, settings=self.settings,
+                                   scene=self.clearance)
         return FinalCheck(segments, final, report, log, vetoed)

@@ -168,3 +168,36 @@ def test_check_cli_json_and_write_joints(tmp_path, xarm, capsys):
     assert written.joints is not None and written.joints.shape == (100, 7)
     # the written joints are a valid start: checking the file again passes
     assert main(["check", str(out), "--robot", "xarm7", "--frame", "tcp"]) == 0
+
+
+# ---------------------------------------------------------------- a scene
+def _block_through_the_tool(xarm, depth):
+    """A box whose top is ``depth`` [m] above the tool capsule's lowest point at home."""
+    from ifrecon.robot.scene import Obstacle, Scene
+
+    p, _ = xarm.fk(xarm.home)  # at home the xArm7's tool points straight down
+    top = p[2] - xarm.config.tool_radius + depth
+    return Scene((Obstacle("block", "box", (0.2, 0.2, 0.1), (p[0], p[1], top - 0.05)),))
+
+
+def test_a_tool_inside_an_obstacle_is_a_collision_at_row_0(xarm):
+    demo = demo_from_joints(xarm, _sweep(xarm, 0, 0, 5, n=50))
+    report = check_feasibility(demo, xarm, scene=_block_through_the_tool(xarm, 0.02))
+    assert not report.feasible and report.first_failure == 0
+    assert report.reason.startswith("collision: ") and "'block'" in report.reason
+    assert report.clearance[0] < 0 and report.summary()["min_clearance_m"] < 0
+    clear = check_feasibility(demo, xarm, scene=_block_through_the_tool(xarm, -0.05))
+    assert clear.feasible and clear.clearance.min() > 0.04  # 5 cm below: no collision
+
+
+def test_check_cli_takes_a_scene(tmp_path, xarm, capsys):
+    import json as json_
+
+    demo_file, scene_file = tmp_path / "d.csv", tmp_path / "scene.json"
+    save(demo_from_joints(xarm, _sweep(xarm, 0, 0, 5, n=50)), demo_file)
+    block = _block_through_the_tool(xarm, 0.02).obstacles[0]
+    scene_file.write_text(json_.dumps({"obstacles": [
+        {"name": "block", "type": "box", "size": list(block.size), "xyz": list(block.xyz)}]}))
+    assert main(["check", str(demo_file), "--robot", "xarm7", "--scene", str(scene_file),
+                 "--json"]) == 3
+    assert json_.loads(capsys.readouterr().out)["reason"].startswith("collision")

@@ -161,3 +161,16 @@ def test_property_every_robot_aware_output_passes_check(name):
         np.testing.assert_allclose(report.joints, rec.demo.joints, atol=1e-9)
 
     run()
+
+
+def test_a_raw_demo_that_starts_inside_an_obstacle_is_a_collision_at_row_0(xarm):
+    p, q = xarm.fk(xarm.home)  # the tool points straight down at home
+    top = p[2] - xarm.config.tool_radius + 0.02
+    block = Obstacle("block", "box", (0.2, 0.2, 0.1), (p[0], p[1], top - 0.05))
+    d = staircase([{"vx": 0.05}], "sip-puff", start_position=p, start_orientation=q,
+                  speed=0.05)
+    rec = reconstruct(d, robot=xarm, scene=Scene((block,)))
+    raw = rec.raw_feasibility
+    assert not raw.feasible and raw.first_failure == 0
+    assert raw.reason.startswith("collision: ") and "'block'" in raw.reason
+    assert not rec.feasibility.feasible  # and the lifted one starts there too
