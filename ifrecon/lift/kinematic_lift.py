@@ -194,4 +194,9 @@ class RobotStage:
         report = check_feasibility(final, self.robot, frame=self.frame, solver=self.solver,
                                    tolerances=self.tol, settings=self.settings,
                                    scene=self.clearance)
+        if report.joints is not final.joints:
+            # the check did not take them as recorded (their poses do not all match, e.g. a
+            # raw stretch that fails as the raw demo does), so it tracked anew: the output
+            # carries the joints the verdict is about, never others
+            final = final.with_(joints=report.joints)
         return FinalCheck(segments, final, report, log, vetoed)

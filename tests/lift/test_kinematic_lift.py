@@ -14,7 +14,7 @@ from ifrecon.cli import main
 from ifrecon.feasibility.check import check_feasibility
 from ifrecon.robot.model import load_robot
 from ifrecon.robot.scene import ClearanceModel, Obstacle, Scene
-from ifrecon.sim.synthetic import staircase
+from ifrecon.sim.synthetic import PICK_AND_PLACE, staircase
 from tests.lift.scripts import TILT_THEN_LOWER
 from tests.lift.scripts import from_home as _from_home
 
@@ -174,3 +174,21 @@ def test_a_raw_demo_that_starts_inside_an_obstacle_is_a_collision_at_row_0(xarm)
     assert not raw.feasible and raw.first_failure == 0
     assert raw.reason.startswith("collision: ") and "'block'" in raw.reason
     assert not rec.feasibility.feasible  # and the lifted one starts there too
+
+
+@pytest.mark.parametrize("name", ["xarm", "jaco"])
+def test_a_feasible_lift_carries_joints_whose_poses_are_the_written_ones(name, request):
+    robot = request.getfixturevalue(name)
+    p, q = robot.fk(robot.home)
+    d = staircase(PICK_AND_PLACE, "sip-puff", start_position=p, start_orientation=q,
+                  speed=0.05)
+    rec = reconstruct(d, robot=robot)
+    assert rec.feasibility.feasible
+    out = rec.demo
+    assert out.joints is not None and out.joints is rec.feasibility.joints
+    tol = rec.feasibility.tolerances
+    for k in range(0, len(out), 7):
+        pos, quat = robot.fk(out.joints[k])
+        assert np.linalg.norm(pos - out.position[k]) <= tol.position
+        angle = 2 * np.arccos(min(1.0, abs(float(np.dot(quat, out.orientation[k])))))
+        assert angle <= tol.orientation
