@@ -96,6 +96,7 @@ class FeasibilityReport:
             slow-down factor (of :data:`SLOWDOWNS`) at which the same path executes, or None.
         clearance: With a scene, the joint path's clearance [m] to it at every row checked
             (up to the first failure), negative inside an obstacle; else None.
+        failure: The first failure's facts (kind, row, joint, measure), or None.
     """
 
     robot: str
@@ -119,6 +120,16 @@ class FeasibilityReport:
     upper: F64 = field(default_factory=lambda: np.zeros(0), repr=False)
     slowdown: float | None = None
     clearance: F64 | None = None
+    failure: Failure | None = None
+
+    @property
+    def verdict(self) -> str:
+        """The verdict's class: ``feasible``, or what the failure is (see :data:`VERDICTS`)."""
+        if self.failure is None:
+            return "feasible" if self.feasible else "infeasible"
+        if self.slowdown is not None:
+            return "too fast"
+        return VERDICTS.get(self.failure.kind, self.failure.kind)
 
     @cached_property
     def margin(self) -> F64:
@@ -150,7 +161,9 @@ class FeasibilityReport:
         margin, joint = self.worst_margin
         return {
             "source": self.source, "robot": self.robot, "frame": self.frame,
-            "feasible": self.feasible, "first_failure": self.first_failure,
+            "feasible": self.feasible, "verdict": self.verdict,
+            "failure": None if self.failure is None else self.failure.to_dict(),
+            "first_failure": self.first_failure,
             "reason": self.reason, "worst_margin_rad": margin, "worst_margin_joint": joint,
             "min_singularity": float(self.singularity.min()),
             "max_position_error_m": float(self.position_error.max()),
@@ -575,9 +588,17 @@ def check_feasibility(
         failed_steps=tuple(tr.failed_steps),
         singular_from=int(flagged[0]) if len(flagged) else None,
         lower=np.array(robot.lower), upper=np.array(robot.upper), slowdown=slowdown,
-        clearance=clearance,
+        clearance=clearance, failure=failure,
     )
 
+
+VERDICTS = {"unreachable": "out of reach", "outside": "joint limit", "limit": "joint limit",
+            "velocity": "too fast", "lag": "tracking lag",
+            "reconfiguration": "needs reconfiguration", "collision": "collision",
+            "singular": "singular"}
+"""The verdict class of each failure kind (issue 15's classes; a failure on speed or lag that
+a slower timing cures is ``too fast``). ``joint limit`` names a joint held at its limit by
+the tracker: whether every configuration reaching the pose breaks it is not yet searched."""
 
 TIMING = ("velocity", "lag")
 """Failures a slower timing of the same path may cure."""

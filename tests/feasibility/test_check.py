@@ -22,6 +22,7 @@ def test_a_feasible_path_is_feasible_and_returns_its_joints(xarm):
     path = _sweep(xarm, 0, 0, 40)
     report = check_feasibility(demo_from_joints(xarm, path), xarm)
     assert report.feasible and report.first_failure is None and report.reason == ""
+    assert report.verdict == "feasible" and report.summary()["failure"] is None
     assert report.position_error.max() < 1e-4
     assert (report.margin >= 0).all()
     # the tracked joints reproduce the poses
@@ -71,6 +72,10 @@ def test_too_fast_a_path_fails_on_velocity(xarm):
     # the same path, slowed down by the factor reported, executes; by the one before, not
     s = report.slowdown
     assert s in SLOWDOWNS and f"slowed down {s:g}×" in report.reason
+    assert report.verdict == "too fast"
+    assert report.summary()["failure"] == {"kind": "velocity", "joint": "joint1",
+                                           "row": report.first_failure,
+                                           "measure": report.failure.measure}
     assert report.summary()["slowdown"] == s
     demo = demo_from_joints(xarm, path)
 
@@ -89,7 +94,7 @@ def test_a_path_out_of_reach_gets_no_slowdown(xarm):
     far[25:] += [2.0, 0.0, 0.0]
     report = check_feasibility(demo.with_(position=far), xarm)
     assert not report.feasible and report.slowdown is None
-    assert "out of reach" in report.reason
+    assert "out of reach" in report.reason and report.verdict == "out of reach"
 
 
 def test_jaco_continuous_joints_wrap_across_pi(jaco):
@@ -186,6 +191,7 @@ def test_a_tool_inside_an_obstacle_is_a_collision_at_row_0(xarm):
     assert not report.feasible and report.first_failure == 0
     assert report.reason.startswith("collision: ") and "'block'" in report.reason
     assert report.clearance[0] < 0 and report.summary()["min_clearance_m"] < 0
+    assert report.verdict == "collision" and report.failure.joint is not None
     clear = check_feasibility(demo, xarm, scene=_block_through_the_tool(xarm, -0.05))
     assert clear.feasible and clear.clearance.min() > 0.04  # 5 cm below: no collision
 
@@ -200,4 +206,5 @@ def test_check_cli_takes_a_scene(tmp_path, xarm, capsys):
         {"name": "block", "type": "box", "size": list(block.size), "xyz": list(block.xyz)}]}))
     assert main(["check", str(demo_file), "--robot", "xarm7", "--scene", str(scene_file),
                  "--json"]) == 3
-    assert json_.loads(capsys.readouterr().out)["reason"].startswith("collision")
+    data = json_.loads(capsys.readouterr().out)
+    assert data["reason"].startswith("collision") and data["verdict"] == "collision"
