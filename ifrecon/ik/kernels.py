@@ -4,9 +4,10 @@ Pinocchio is the kinematic model; everything around it — the pose error, the S
 Jacobian, the JParse treatment, the QP's terms and bounds, the exact box-QP solve, the
 integration and the singularity measure — runs in ``_ik``, compiled once when ifrecon is
 installed (setuptools builds it with the platform's C compiler), so no IK use ever waits for
-a compiler and a step costs a few calls instead of dozens of numpy operations. Until
-ifrecon 0.1 these were numba functions: their first use compiled for 30–90 s on this
-2-core machine and every process loaded ≈ 100 MB of LLVM (issue 14).
+a compiler and a step costs a few calls instead of dozens of numpy operations. Before issue
+14 these were numba functions: their first use compiled for 27–44 s on this 2-core machine
+(``tools/bench_e2e.py``), and ``ifrecon check`` of a 60 s demo peaked at 282 MB, numba's
+LLVM among it, against 126 MB now.
 
 The functions below expose single kernels on ordinary arrays, for tests and small callers;
 the IK stage calls the phases of :mod:`ifrecon.ik.workspace` and the whole-trajectory loops
