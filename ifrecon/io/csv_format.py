@@ -406,6 +406,8 @@ def read_table(path: str | Path, required: tuple[str, ...] = REQUIRED) -> CsvTab
             row = int(np.flatnonzero(bad)[0])
             raise table.error(name, row, plain(values[row]), "a finite number"
                               if name != "clearance" else "a distance [m] or inf")
+    for block in blocks.values():  # read-only: the demonstration takes them without a copy
+        block.flags.writeable = False
     return table
 
 
