@@ -25,3 +25,14 @@ def assert_finds_the_exact_box_minimiser(solver, atol):
         np.testing.assert_allclose(x, exact, atol=atol)
         active += int(np.isclose(exact, lo).any() or np.isclose(exact, hi).any())
     assert active > 100  # the bounds were in play, not just the unconstrained optimum
+
+
+INDEFINITE = (-np.eye(3), np.ones(3), -np.ones(3), np.ones(3))
+"""A box QP whose Hessian is negative definite: no minimiser to find."""
+INCONSISTENT = (np.eye(3), np.ones(3), np.ones(3), -np.ones(3))
+"""A box QP whose lower bounds lie above its upper bounds: no feasible point."""
+
+
+def solves_to(solver, problem):
+    """What the backend ``solver`` returns for a 3-variable ``problem`` (H, g, lo, hi)."""
+    return make_qp(solver, 3).solve(*problem)

@@ -1,12 +1,10 @@
 """ProxQP (proxsuite, dense) through its own API, set up once and warm-started."""
 
-import numpy as np
 import pytest
 
 pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
 
-from ifrecon.ik.solvers import make_qp
-from tests.ik.solvers.helpers import assert_finds_the_exact_box_minimiser
+from tests.ik.solvers.helpers import INDEFINITE, assert_finds_the_exact_box_minimiser, solves_to
 
 
 def test_proxqp_finds_the_exact_box_minimiser():
@@ -20,5 +18,4 @@ def test_proxqp_finds_the_exact_box_minimiser():
                    "stationary point (1, 1, 1) of an indefinite H, the maximiser, instead of None")
 def test_proxqp_gives_none_for_an_indefinite_hessian():
     pytest.importorskip("proxsuite")
-    qp = make_qp("proxqp", 3)
-    assert qp.solve(-np.eye(3), np.ones(3), -np.ones(3), np.ones(3)) is None
+    assert solves_to("proxqp", INDEFINITE) is None

@@ -6,7 +6,12 @@ import pytest
 pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
 
 from ifrecon.ik.solvers import make_qp
-from tests.ik.solvers.helpers import assert_finds_the_exact_box_minimiser
+from tests.ik.solvers.helpers import (
+    INCONSISTENT,
+    INDEFINITE,
+    assert_finds_the_exact_box_minimiser,
+    solves_to,
+)
 
 
 def test_quadprog_finds_the_exact_box_minimiser():
@@ -17,14 +22,12 @@ def test_quadprog_finds_the_exact_box_minimiser():
 
 def test_quadprog_gives_none_for_an_indefinite_hessian():
     pytest.importorskip("quadprog")
-    qp = make_qp("quadprog", 3)
-    assert qp.solve(-np.eye(3), np.ones(3), -np.ones(3), np.ones(3)) is None
+    assert solves_to("quadprog", INDEFINITE) is None
 
 
 def test_quadprog_gives_none_for_inconsistent_bounds():
     pytest.importorskip("quadprog")
-    qp = make_qp("quadprog", 3)
-    assert qp.solve(np.eye(3), np.ones(3), np.ones(3), -np.ones(3)) is None
+    assert solves_to("quadprog", INCONSISTENT) is None
 
 
 def test_quadprog_reuses_its_constraint_rows_for_new_bounds():
