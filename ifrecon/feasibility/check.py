@@ -660,6 +660,10 @@ def check_feasibility(
         The report, with the tracked joint trajectory and the verdict.
     """
     robot = load_robot(robot)
+    if self_collision is not False:
+        # built before the tracking's arrays exist, the meshes it reads and frees take no
+        # room above a long check's peak (an hour of CSV: 237-251 MB before, 229-232 after)
+        self_collision = self_model(robot, self_collision, table)
     tol = tolerances or Tolerances()
     ik = DifferentialIK(robot, frame, settings, solver)
     failure: Failure | None = None
@@ -749,20 +753,30 @@ def check_feasibility(
 _SELF_MODELS: dict[tuple[int, float | None], SelfCollisionModel] = {}
 
 
+def self_model(robot: Robot, model: bool | SelfCollisionModel, table: float | None
+               ) -> SelfCollisionModel:
+    """The self-collision model to check with: ``model`` itself, or the robot's own.
+
+    For ``model`` True, the robot's model for a table at ``table`` [m] (None: no table),
+    built once per robot and table height (0.3 s).
+    """
+    if isinstance(model, SelfCollisionModel):
+        return model
+    key = (id(robot), table)
+    cached = _SELF_MODELS.get(key)
+    if cached is None or cached.robot is not robot:
+        cached = _SELF_MODELS[key] = SelfCollisionModel(robot, table=table)
+    return cached
+
+
 def self_contact(robot: Robot, model: bool | SelfCollisionModel, table: float | None,
                   joints: F64, upto: int) -> Failure | None:
     """The first self or table contact of ``joints`` [rad] in rows [0, upto), as a failure.
 
-    ``model`` is a :class:`SelfCollisionModel`, or True for the robot's own (built once per
-    robot and table height [m], None for no table).
+    ``model`` is a :class:`SelfCollisionModel`, or True for the robot's own
+    (:func:`self_model`).
     """
-    if not isinstance(model, SelfCollisionModel):
-        key = (id(robot), table)
-        cached = _SELF_MODELS.get(key)
-        if cached is None or cached.robot is not robot:  # built once per robot: 0.3 s
-            cached = _SELF_MODELS[key] = SelfCollisionModel(robot, table=table)
-        model = cached
-    found = model.along(joints[:upto]).contact
+    found = self_model(robot, model, table).along(joints[:upto]).contact
     if found is None:
         return None
     return Failure(found.row, "collision", f"collision: {found}", found.body1, found.gap)

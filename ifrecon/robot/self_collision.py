@@ -132,7 +132,7 @@ class SelfCollisionPath:
     measured: F64
     gaps: F64
     _travel: F64 = field(repr=False)  # (C, P) each pair's travel [m] at the measurements
-    _turned: F64 = field(repr=False)  # (nv, N) how far each joint has turned [rad] by a row
+    _turned: _Turned = field(repr=False)  # how far each joint has turned [rad] by a row
     _rate: F64 = field(repr=False)  # (P, nv) the pairs' motion bounds [m/rad]
 
     @property
@@ -148,7 +148,7 @@ class SelfCollisionPath:
     @cached_property
     def _bound(self) -> tuple[F64, NDArray[np.intp]]:
         if not len(self.measured):
-            n = self._turned.shape[1]
+            n = len(self._turned)
             return np.full(n, math.inf), np.zeros(n, dtype=np.intp)
         return _lower_bound(self.measured, self.gaps, self._travel, self._turned, self._rate)
 
@@ -498,15 +498,10 @@ class SelfCollisionModel:
         if n == 0 or not self.pairs:
             none = np.zeros((0, len(self.pairs)))
             return SelfCollisionPath(self.pairs, None, np.zeros(0), none, none,
-                                     np.zeros((self.robot.nv, n)), self._rate)
-        # turned[j, i]: how far joint j has turned [rad] up to row i; pair p's travel at the
-        # rows is rate[p] @ turned
-        turned = np.zeros((self.robot.nv, n))
-        for j in range(self.robot.nv):  # a joint at a time: no (N, nv) temporaries
-            row = turned[j, 1:]
-            np.subtract(path[1:, j], path[:-1, j], out=row)
-            np.abs(row, out=row)
-            np.cumsum(row, out=row)
+                                     _Turned(path), self._rate)
+        # how far each joint has turned [rad] up to a row: pair p's travel at the rows is
+        # rate[p] @ turned
+        turned = _Turned(path)
         t, gaps, travel = self._sweep(path, turned)
         contact = None
         touch = np.flatnonzero((gaps <= self.resolution).any(axis=1))
@@ -517,7 +512,7 @@ class SelfCollisionModel:
             contact = Contact(row, float(t[c] - row), *self.pairs[p], float(gaps[c, p]))
         return SelfCollisionPath(self.pairs, contact, t, gaps, travel, turned, self._rate)
 
-    def _sweep(self, path: F64, turned: F64) -> tuple[F64, F64, F64]:
+    def _sweep(self, path: F64, turned: _Turned) -> tuple[F64, F64, F64]:
         """Where the pairs are measured: path parameters (C,), gaps (C, P), travels (C, P).
 
         A gap g measured at travel s holds until the pair's travel reaches s + |g|, its
@@ -569,6 +564,64 @@ class SelfCollisionModel:
                 f"{table}, padding {self.padding} m)")
 
 
+class _Turned:
+    """How far each joint has turned [rad] along a path by each row, computed a block at a time.
+
+    ``turned[j, i]`` = Σ_{m ≤ i} |q[m, j] − q[m−1, j]| over the path's rows. An hour of rows
+    held at once would take 20 MB; this holds the value at each block's first row and
+    computes a block of rows when asked, always the same way (from the block's first row on),
+    so that every route to a row gives the same float64.
+    """
+
+    BLOCK = 1 << 13
+
+    def __init__(self, path: F64) -> None:
+        self._path = path
+        n = len(path)
+        starts = np.zeros((path.shape[1], -(-n // self.BLOCK) + 1))
+        for k in range(starts.shape[1] - 1):
+            block = self._within(k)
+            end = min((k + 1) * self.BLOCK, n - 1)  # the next block's first row, if any
+            step = np.abs(path[end] - path[end - 1]) if end > k * self.BLOCK else 0.0
+            starts[:, k + 1] = starts[:, k] + block[:, -1] + step
+        self._starts = starts
+        self._cached: tuple[int, F64] = (-1, np.zeros(0))
+
+    def __len__(self) -> int:
+        return len(self._path)
+
+    def _within(self, k: int) -> F64:
+        """How far each joint turns (nv, rows) from block k's first row to its rows."""
+        a, b = k * self.BLOCK, min((k + 1) * self.BLOCK, len(self._path))
+        out = np.zeros((self._path.shape[1], b - a))
+        steps = np.abs(np.diff(self._path[a:b], axis=0).T)
+        np.cumsum(steps, axis=1, out=out[:, 1:])
+        return out
+
+    def block(self, k: int) -> F64:
+        """Block k's rows (nv, rows) [rad]; the last block asked for is kept."""
+        if self._cached[0] != k:
+            self._cached = (k, self._within(k) + self._starts[:, k:k + 1])
+        return self._cached[1]
+
+    def column(self, i: int) -> F64:
+        """Row i (nv,) [rad]."""
+        out: F64 = self.block(i // self.BLOCK)[:, i % self.BLOCK]
+        return out
+
+    def rows(self, a: int, b: int) -> F64:
+        """Rows [a, b) (nv, b − a) [rad]."""
+        b = min(b, len(self._path))
+        first, last = a // self.BLOCK, (b - 1) // self.BLOCK
+        if first == last:
+            out: F64 = self.block(first)[:, a - first * self.BLOCK:b - first * self.BLOCK]
+            return out
+        parts = [self.block(k) for k in range(first, last + 1)]
+        parts[0] = parts[0][:, a - first * self.BLOCK:]
+        parts[-1] = parts[-1][:, :b - last * self.BLOCK]
+        return np.concatenate(parts, axis=1)
+
+
 class _Travel:
     """Each pair's travel [m] at the rows of a path (``rate @ turned``), a block at a time.
 
@@ -577,7 +630,7 @@ class _Travel:
 
     BLOCK = 1 << 13
 
-    def __init__(self, turned: F64, rate: F64) -> None:
+    def __init__(self, turned: _Turned, rate: F64) -> None:
         self._turned, self._rate = turned, rate
         self._rate_t = np.ascontiguousarray(rate.T)
         self._start, self._width = 0, 0
@@ -586,14 +639,15 @@ class _Travel:
 
     def at(self, i: int, f: float) -> F64:
         """Every pair's travel at t = i + f (rows; linear in between)."""
-        turned = self._turned
-        c = turned[:, i] if f == 0.0 else turned[:, i] + f * (turned[:, i + 1] - turned[:, i])
+        c = self._turned.column(i)
+        if f != 0.0:
+            c = c + f * (self._turned.column(i + 1) - c)
         out: F64 = c @ self._rate_t
         return out
 
     def _load(self, row: int) -> None:
         """Hold one block of rows from ``row`` on."""
-        block = _travels(self._rate, self._turned[:, row:row + self.BLOCK])  # (pairs, rows)
+        block = _travels(self._rate, self._turned.rows(row, row + self.BLOCK))  # (pairs, rows)
         # the pairs' rows laid end to end, each lifted 1 m above the end of the one before:
         # one sorted array, in which one searchsorted call finds every pair's frontier
         span = block[:, -1] - block[:, 0] + 1.0
@@ -638,7 +692,7 @@ def _travels(rate: F64, turned: F64) -> F64:
     return out
 
 
-def _lower_bound(t: F64, gaps: F64, travel: F64, turned: F64, rate: F64
+def _lower_bound(t: F64, gaps: F64, travel: F64, turned: _Turned, rate: F64
                  ) -> tuple[F64, NDArray[np.intp]]:
     """Per row, the smallest gap [m] the measurements prove, and the pair it is of.
 
@@ -647,7 +701,7 @@ def _lower_bound(t: F64, gaps: F64, travel: F64, turned: F64, rate: F64
     ``t`` (increasing, the first at row 0 and the last at the last row) come before row i
     when t_c ≤ i < t_(c+1), and after it when t_(c-1) < i ≤ t_c.
     """
-    n = turned.shape[1]
+    n = len(turned)
     before = np.repeat(np.arange(len(t)), np.diff(np.ceil(np.append(t, n))).astype(np.intp))
     after = np.repeat(np.arange(len(t)), np.diff(np.floor(t), prepend=-1.0).astype(np.intp))
     ahead = np.ascontiguousarray((gaps + travel).T)  # (pairs, measurements)
@@ -657,7 +711,7 @@ def _lower_bound(t: F64, gaps: F64, travel: F64, turned: F64, rate: F64
     chunk = 1 << 14
     for a in range(0, n, chunk):  # (pairs, rows) blocks of a few MB
         b = min(a + chunk, n)
-        x = _travels(rate, turned[:, a:b])
+        x = _travels(rate, turned.rows(a, b))
         bound = np.take(ahead, before[a:b], axis=1)
         bound -= x
         x += np.take(behind, after[a:b], axis=1)

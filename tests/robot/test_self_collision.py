@@ -181,6 +181,24 @@ def test_an_hour_of_rows_is_proven_free_from_few_configurations(robots, models, 
     assert result.evaluations < 10_000
 
 
+def test_a_contact_blocks_into_a_long_path_is_found_and_every_row_before_it_bounded(
+        xarm, models):
+    # the path's turning is summed a block of 8,192 rows at a time: a contact in the third
+    # block, after rows that wander, is found where a row-by-row search finds it
+    t = np.arange(18_000) * 0.01
+    wander = xarm.home + 0.1 * np.sin(2 * np.pi * t[:, None] / np.arange(3.0, 10.0))
+    path = np.concatenate([wander, _line(wander[-1], XARM_LOW, 400)])
+    model = models["xarm7"]
+    result = model.along(path)
+    exact_first = next(k for k in range(len(wander), len(path))
+                       if model.gaps(path[k]).min() <= model.resolution)
+    contact = result.contact
+    assert contact is not None and len(wander) <= contact.row <= exact_first
+    rows = np.r_[np.arange(0, len(path), 97), 8191, 8192, 16383, 16384, exact_first]
+    exact = np.array([model.gaps(path[k]).min() for k in rows])
+    assert np.all(result.clearance[rows] <= exact + 1e-5)
+
+
 def test_a_row_in_contact_is_the_contact_row(models):
     path = np.array([XARM_LOW, XARM_LOW])
     contact = models["xarm7"].along(path).contact
