@@ -13,9 +13,14 @@ sample interval, and records what the arm did. A sample fails when
   the IK step keeps both, except where braking for a position limit needs more;
 * the arm is singular there (σ_min/σ_max of the scaled Jacobian below
   ``Tolerances.singular``);
-* the recorded start configuration lies outside the joint limits.
+* the recorded start configuration lies outside the joint limits;
+* the arm touches itself or the table (:mod:`ifrecon.robot.self_collision`), or — with a
+  scene — an obstacle.
 
-The verdict names the first failing sample and its reason. The tracked joint trajectory is
+A tracker's failure is no proof: before the check says infeasible it searches for a joint
+path (:mod:`ifrecon.feasibility.path_search`, keeping clear of contact), for contact too, and
+asks pointwise IK from many seeds whether any configuration reaches the pose (free of
+contact). The verdict names the first failing sample and its reason. The tracked joint trajectory is
 part of the report, so a feasible demonstration comes back with the joints that execute it.
 """
 
@@ -41,7 +46,7 @@ from ifrecon.ik.differential_ik import DifferentialIK, IKSettings
 from ifrecon.ik.path_tracking import Tracking, measure_path, track_path
 from ifrecon.robot.model import Robot, load_robot, pin
 from ifrecon.robot.scene import ClearanceModel, Scene, load_scene
-from ifrecon.robot.self_collision import SelfCollisionModel
+from ifrecon.robot.self_collision import Contact, SelfCollisionModel
 
 F64 = NDArray[np.float64]
 
@@ -688,19 +693,14 @@ def check_feasibility(
                         poses=(demo.position, demo.orientation), frame=frame, settings=settings,
                         time=demo.time, moved=moved)
     search = None
+    fixed = q0 is not None or demo.joints is not None
+    avoid = self_collision if isinstance(self_collision, SelfCollisionModel) else None
     if failure is not None and failure.kind in SEARCHED and own is None and search_paths:
         search = search_path(robot, demo.position, demo.orientation, demo.time, start,
-                             q0 is not None or demo.joints is not None, tr, failure.row,
-                             frame=ik.frame, tolerances=tol, settings=ik.settings,
-                             acceleration=robot.acceleration)
-        contact = None
-        if search.found and search.joints is not None and self_collision is not False:
-            contact = self_contact(robot, self_collision, table, search.joints,
-                                    len(search.joints))
-        if contact is not None:  # the search knows no collisions: its path is no proof
-            failure = replace(failure, reason=f"{failure.reason}; a path search "
-                              f"({search.method}) found a path, but on it {contact.reason}")
-        elif search.found and search.joints is not None:  # verified by the search; judged
+                             fixed, tr, failure.row, frame=ik.frame, tolerances=tol,
+                             settings=ik.settings, acceleration=robot.acceleration,
+                             avoid=avoid)
+        if search.found and search.joints is not None:  # verified by the search; judged
             tr = measured(search.joints, demo, robot, frame)
             moved = motion(tr.joints, demo.time, robot.acceleration)
             failure = judge_recorded(tr, robot, tol, moved, demo.time)
@@ -708,6 +708,22 @@ def check_feasibility(
             failure = replace(failure, reason=f"{failure.reason}; a path search "
                               f"({', '.join(t.method for t in search.tries)}) broke off at "
                               f"row {search.broke_at}: {search.cause}")
+    if avoid is not None:
+        touch = first_contact(avoid, tr.joints,
+                              len(tr.joints) if failure is None else failure.row + 1)
+        if touch is not None and (failure is None or touch.row < failure.row):
+            failure = _contact_failure(touch)
+            at_start = (touch.row == 0 and touch.fraction == 0 and fixed) or len(demo.time) < 2
+            if own is None and search_paths and not at_start:
+                # one tracked path in contact is no proof: search for one free of it, and
+                # say "collision" only when no configuration on the pose is free of it
+                found, failure = _free_path(avoid, demo, robot, start, fixed, tr, touch,
+                                            failure, ik, tol)
+                search = found
+                if found.found and found.joints is not None:
+                    tr = measured(found.joints, demo, robot, frame)
+                    moved = motion(tr.joints, demo.time, robot.acceleration)
+                    failure = judge_recorded(tr, robot, tol, moved, demo.time)
     clearance = None
     if scene is not None:
         model = scene if isinstance(scene, ClearanceModel) else \
@@ -721,18 +737,19 @@ def check_feasibility(
             failure = Failure(r, "collision", f"collision: {part} inside {obstacle!r} at row "
                               f"{r} (clearance {1e3 * clearance[r]:.1f} mm)", part,
                               float(clearance[r]))
-    if self_collision is not False:
-        contact = self_contact(robot, self_collision, table, tr.joints,
-                                len(tr.joints) if failure is None else failure.row + 1)
-        if contact is not None and (failure is None or contact.row < failure.row):
-            failure = contact
     slowdown = None
     if failure is not None and failure.kind in TIMING and own is None:
-        slowdown = slowest_needed(ik, start, demo, tol, search=search_paths,
-                                  fixed_start=q0 is not None or demo.joints is not None)
+        slowdown = slowest_needed(ik, start, demo, tol, search=search_paths, fixed_start=fixed,
+                                  avoid=avoid)
         if slowdown is not None:
             failure = replace(failure, reason=f"{failure.reason}; too fast: the same path "
                               f"executes slowed down {slowdown:g}× ({slowdown:g}× the duration)")
+        elif failure.kind == "lag" and search_paths:
+            # searched and slowed down up to the largest factor, still no path: each pose is
+            # reachable, a continuous path to it was not found
+            failure = replace(failure, kind="reconfiguration", reason=f"needs "
+                              f"reconfiguration: {failure.reason}; no slower timing (up to "
+                              f"{SLOWDOWNS[-1]:g}×) executes either")
     flagged = np.flatnonzero(tr.ratio < tol.singular)
     return FeasibilityReport(
         robot=robot.name, frame=ik.frame, source=demo.source, feasible=failure is None,
@@ -782,16 +799,71 @@ def self_contact(robot: Robot, model: bool | SelfCollisionModel, table: float | 
     return Failure(found.row, "collision", f"collision: {found}", found.body1, found.gap)
 
 
+def first_contact(model: SelfCollisionModel, joints: F64, upto: int) -> Contact | None:
+    """The first self or table contact of ``joints`` [rad] in rows [0, upto), or None."""
+    return model.along(joints[:upto]).contact
+
+
+def _contact_failure(touch: Contact) -> Failure:
+    return Failure(touch.row, "collision", f"collision: {touch}", touch.body1, touch.gap)
+
+
+def _free_path(model: SelfCollisionModel, demo: Demonstration | PoseTrajectory, robot: Robot,
+               start: F64, fixed: bool, tr: Tracking, touch: Contact, failure: Failure,
+               ik: DifferentialIK, tol: Tolerances) -> tuple[PathSearch, Failure]:
+    """A path free of contact where the tracked one touches, or the verdict with evidence.
+
+    The path search avoids contact from the row of ``touch`` on. Found, the failure is
+    returned unchanged (the caller judges the path). Not found: when IK from many seeds
+    finds a configuration free of contact on the pose where the contact is, the failure is
+    ``reconfiguration`` (the poses can be held apart from the table and the arm, the path
+    found cannot); else ``collision``, with the count of IK solutions found, all touching.
+    """
+    found = search_path(robot, demo.position, demo.orientation, demo.time, start, fixed, tr,
+                        touch.row, frame=ik.frame,
+                        tolerances=tol, settings=ik.settings, acceleration=robot.acceleration,
+                        avoid=model)
+    if found.found:
+        return found, failure
+    row = min(touch.row + (1 if touch.fraction > 0 else 0), len(demo.time) - 1)
+    at = tr.joints[min(row, len(tr.joints) - 1)]
+    if found.broke_at is not None and found.broke_at > row and found.cause.startswith(
+            "collision"):
+        # the search got past the tracked path's contact and met another: that one is the
+        # question (the configuration the tracker had there is no better seed than any)
+        row, at = min(found.broke_at, len(demo.time) - 1), None
+    free = reach(robot, demo.position[row], demo.orientation[row], frame=ik.frame,
+                 position_tolerance=tol.position, orientation_tolerance=tol.orientation,
+                 start=at, settings=ik.settings,
+                 accept=lambda a: model.at(a).gap > model.resolution)
+    tries = ", ".join(dict.fromkeys(t.method for t in found.tries)) or "none"
+    broke = (f"a path search ({tries}) broke off at row {found.broke_at}: {found.cause}")
+    if free.reachable:
+        return found, Failure(
+            row, "reconfiguration", f"needs reconfiguration: on the tracked path "
+            f"{touch}; IK from seed {free.seeds} of up to {SEEDS} reaches the pose at row "
+            f"{row} free of contact, but {broke}", touch.body1, touch.gap)
+    return found, Failure(row, "collision", f"collision at row {row}: every configuration "
+                          f"found on its pose touches the arm or the table (IK from "
+                          f"{free.seeds} seeds within the limits reached it {free.refused} "
+                          f"times, each in contact); on the tracked path {touch}; {broke}",
+                          touch.body1, touch.gap)
+
+
 VERDICTS = {"unreachable": "out of reach", "outside": "joint limit", "limit": "joint limit",
             "joint limit": "joint limit",
             "velocity": "too fast", "acceleration": "too fast", "lag": "tracking lag",
             "reconfiguration": "needs reconfiguration", "collision": "collision",
             "singular": "singular"}
-"""The verdict class of each failure kind (issue 15's classes; a failure on speed or lag that
-a slower timing cures is ``too fast``). ``joint limit`` is a pose that no configuration within
-the limits reaches but one beyond them does (kind ``"joint limit"``), recorded joints outside
+"""The verdict class of each failure kind (issue 15's classes).
+
+A failure on speed or lag that a slower timing cures is ``too fast``; lag that neither the
+search nor slower timings cure is ``needs reconfiguration``, so ``tracking lag`` is left only
+by checks that do not search. ``joint limit`` is a pose that no configuration within the
+limits reaches but one beyond them does (kind ``"joint limit"``), recorded joints outside
 their limits (``"outside"``), or, in checks that do not search (no poses given to
-:func:`judge`), a joint the tracker held at its limit (``"limit"``)."""
+:func:`judge`), a joint the tracker held at its limit (``"limit"``).
+"""
 
 TIMING = ("velocity", "acceleration", "lag")
 """Failures a slower timing of the same path may cure."""
@@ -802,25 +874,31 @@ SLOWDOWNS = (1.25, 1.5, 2.0, 3.0, 4.0)
 
 
 def slowest_needed(ik: DifferentialIK, start: F64, demo: Demonstration | PoseTrajectory,
-                   tol: Tolerances, *, search: bool = True, fixed_start: bool = True
-                   ) -> float | None:
+                   tol: Tolerances, *, search: bool = True, fixed_start: bool = True,
+                   avoid: SelfCollisionModel | None = None) -> float | None:
     """The smallest of :data:`SLOWDOWNS` at which the demo's path, retimed, executes.
 
     The same poses at times t₀ + s (t − t₀): every speed divided by s. Each try tracks the
     whole demonstration from ``start`` (stopping at its first failure), and when tracking
-    fails searches for a path as the check does (``fixed_start``). None when none does.
+    fails — or, with ``avoid``, its path touches the arm itself or the table — searches for
+    a path as the check does (``fixed_start``). None when none does.
     """
     for s in SLOWDOWNS:
         time = demo.time[0] + s * (demo.time - demo.time[0])
         tr = track(ik, start, demo.position, demo.orientation, time, stop_at=tol)
         failure = judge(tr, ik.robot, tol, ik.settings.limit_margin, time=time)
-        if failure is None and tr.complete:
+        if failure is None and not tr.complete:
+            continue  # stopped at a row judge does not fail: no search to anchor
+        row = None if failure is None else failure.row
+        if avoid is not None:
+            touch = first_contact(avoid, tr.joints, len(tr.joints) if row is None else row + 1)
+            if touch is not None:
+                row = touch.row
+        if row is None:
             return s
-        if failure is None:  # stopped at a row judge does not fail: no search to anchor
-            continue
-        if search and failure.kind in SEARCHED and search_path(
+        if search and (failure is None or failure.kind in SEARCHED) and search_path(
                 ik.robot, demo.position, demo.orientation, time, start, fixed_start, tr,
-                failure.row, frame=ik.frame, tolerances=tol, settings=ik.settings,
-                acceleration=ik.robot.acceleration).found:
+                row, frame=ik.frame, tolerances=tol, settings=ik.settings,
+                acceleration=ik.robot.acceleration, avoid=avoid).found:
             return s
     return None

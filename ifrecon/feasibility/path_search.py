@@ -13,7 +13,9 @@ the demonstration. :func:`search_path` looks for a joint path θ₀ … θₙ₋
 * starts at the given configuration when the start is fixed (recorded joints), else at any
   configuration that reaches the first pose,
 
-or reports where the best path it found breaks off and what broke it. A found path is verified
+and, given a self-collision model (``avoid``), keeps the arm clear of its own links and the
+table at every row and on the motions between rows, or reports where the best path it found
+breaks off and what broke it. A found path is verified
 independently (:func:`verify_path`: Pinocchio's forward kinematics at every row, the limits,
 the speeds and accelerations) before it is returned.
 
@@ -82,6 +84,7 @@ from ifrecon.ik import kernels as K
 from ifrecon.ik.differential_ik import DifferentialIK, IKSettings
 from ifrecon.ik.path_tracking import Tracking, track_path
 from ifrecon.robot.model import Robot, pin
+from ifrecon.robot.self_collision import SelfCollisionModel
 
 F64 = NDArray[np.float64]
 
@@ -105,6 +108,8 @@ CARRIED = 4
 ROUNDS = 8
 """Rounds of repair (a window around the current failure, the rest tracked again)."""
 SLACK = 1e-6
+NEAR = 0.03
+"""Avoiding contact, the gap [m] above which the beam's motion bound spares a measurement."""
 """Relative slack on a speed or acceleration limit: rounding, not motion."""
 BUDGET_S = 5.0
 """Wall time [s] a search may take, plus :data:`BUDGET_PER_ROW_S` a row: a demonstration that
@@ -304,13 +309,14 @@ def _pose_cause(dp: float, dr: float) -> str:
 class _Node:
     """A configuration of the beam: angles, last step, Jacobian and pose there."""
 
-    __slots__ = ("J", "R", "basis", "dq", "p", "parent", "score", "theta")
+    __slots__ = ("J", "R", "basis", "dq", "gap", "p", "parent", "score", "theta")
 
     def __init__(self, theta: F64, dq: F64 | None, J: F64, p: F64, R: F64, parent: int,
                  score: float) -> None:
         self.theta, self.dq, self.J, self.p, self.R = theta, dq, J, p, R
         self.parent, self.score = parent, score
         self.basis: F64 | None = None
+        self.gap = math.inf  # a lower bound of its smallest self/table gap [m], when avoided
 
 
 class _Stepper:
@@ -503,9 +509,11 @@ class _Search:
 
     def __init__(self, robot: Robot, position: F64, orientation: F64, time: F64, start: F64,
                  fixed_start: bool, frame: str | None, tol: PoseTolerances,
-                 settings: IKSettings, acceleration: F64 | None) -> None:
+                 settings: IKSettings, acceleration: F64 | None,
+                 avoid: SelfCollisionModel | None = None) -> None:
         self.robot, self.position, self.orientation, self.time = (robot, position,
                                                                   orientation, time)
+        self.avoid = avoid
         self.n = len(time)
         self.start, self.fixed_start = start, fixed_start
         self.tol, self.settings, self.acceleration = tol, settings, acceleration
@@ -599,10 +607,20 @@ class _Search:
         return self.judged(full, reached, why)
 
     def judged(self, joints: F64, reached: int, why: Violation | None) -> _Outcome:
-        """An outcome, cut at its first limit violation if that comes before ``reached``."""
+        """An outcome, cut at its first limit violation if that comes before ``reached``.
+
+        Avoiding contact, also at the first row in contact or whose motion from the row
+        before touches.
+        """
         over = self.limits(joints, 0)
         if over is not None and over.row < reached:
             reached, why = over.row, over
+        if self.avoid is not None and reached > 0:
+            touch = self.avoid.along(joints[:reached]).contact
+            if touch is not None:
+                row = touch.row + (1 if touch.fraction > 0 else 0)
+                if row < reached:
+                    reached, why = row, Violation(row, "collision", None, f"collision: {touch}")
         joints = joints[:reached]
         if why is None:
             return _Outcome(joints, reached, "", None)
@@ -623,9 +641,14 @@ class _Search:
         else:
             layer = [st.node(np.array(a), None, 0, -1) for a in starts]
             layer = [nd for nd in layer if nd.score <= 1.0]
+        if self.avoid is not None:
+            for nd in layer:
+                nd.gap = self.avoid.at(nd.theta).gap
+            layer = [nd for nd in layer if nd.gap > self.avoid.resolution]
         if not layer:
             return _Outcome(prefix[:s], s, "no start configuration on the first pose", None)
         history: list[list[_Node]] = [layer]
+        touched: Any = None  # the last contact a child was dropped for
         scale = 1.0 / self.robot.velocity
         redundant = self.robot.nv > 6 and any(drifts)
         for k in range(s + 1, e + 1):
@@ -637,7 +660,11 @@ class _Search:
                 for c in drifts:
                     child, binding = st.step(node, k, c, i)
                     if child is not None and child.score <= 1.0:
-                        children.append(child)
+                        near = self._near(node, child)
+                        if near is None:
+                            children.append(child)
+                            continue
+                        touched = near
                         continue
                     score = math.inf if child is None else child.score
                     if score < worst[0] or (worst[2] is None and binding[1] is not None):
@@ -646,6 +673,8 @@ class _Search:
             if not children:
                 rows = self.backtrack(history, 0)
                 cause = _cause(worst[1], worst[2], self.robot, self.acceleration, worst[3])
+                if touched is not None and worst[0] == math.inf:
+                    cause = f"collision: {touched.body1} touches {touched.body2}"
                 return _Outcome(np.concatenate((prefix[:s], rows)), k, cause, worst[2])
             chosen = self.spread(children, width, scale)
             if redundant:
@@ -660,6 +689,23 @@ class _Search:
             if outcomes[-1].reached == self.n:
                 break
         return max(outcomes, key=lambda out: out.reached)
+
+    def _near(self, parent: _Node, child: _Node) -> Any:
+        """The closest pair that touches at ``child`` (a ``Proximity``), or None when free.
+
+        None too when contact is not avoided. The gap is measured only where the motion
+        bound from the parent's cannot prove it above :data:`NEAR`: away from the table and
+        the arm's own links a child costs nothing.
+        """
+        avoid = self.avoid
+        if avoid is None:
+            return None
+        child.gap = avoid.moved_gap(parent.gap, child.theta - parent.theta)
+        if child.gap >= NEAR:
+            return None
+        near = avoid.at(child.theta)
+        child.gap = near.gap
+        return near if near.gap <= avoid.resolution else None
 
     @staticmethod
     def spread(children: list[_Node], width: int, scale: F64) -> list[_Node]:
@@ -779,8 +825,8 @@ def search_path(robot: Robot, position: F64, orientation: F64, time: F64, start:
                 fixed_start: bool, tracking: Tracking, failure_row: int, *,
                 frame: str | None = None, tolerances: PoseTolerances | None = None,
                 settings: IKSettings | None = None, acceleration: F64 | None = None,
-                strategies: Sequence[str] = STRATEGIES, budget: float | None = None
-                ) -> PathSearch:
+                strategies: Sequence[str] = STRATEGIES, budget: float | None = None,
+                avoid: SelfCollisionModel | None = None) -> PathSearch:
     """Search harder for a joint path where the differential tracker failed (module docstring).
 
     Args:
@@ -804,6 +850,9 @@ def search_path(robot: Robot, position: F64, orientation: F64, time: F64, start:
             to measure one alone.
         budget: Wall time [s] after which no new try starts (default :data:`BUDGET_S` +
             :data:`BUDGET_PER_ROW_S` a row); a search stopped by it says so in ``cause``.
+        avoid: Contact to keep out of (the arm's own links, the tool and the table): every
+            path is cut at its first contact, rows or the motions between them, and the beam
+            drops configurations in contact. None: contact is not looked at.
 
     Returns:
         The path when found (verified by :func:`verify_path`), else where the path that got
@@ -820,7 +869,7 @@ def search_path(robot: Robot, position: F64, orientation: F64, time: F64, start:
     tol = tolerances or _DefaultTolerances()
     settings = settings or IKSettings()
     search = _Search(robot, position, orientation, time, start, fixed_start, frame, tol,
-                     settings, acc)
+                     settings, acc, avoid)
     if failure_row == 0:
         dp, dr = search.stepper.errors(search.stepper.node(start, None, 0, -1), 0)
         current = _Outcome(start[None, :], 0, "the start configuration is off the first "

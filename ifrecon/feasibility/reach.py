@@ -16,6 +16,7 @@ Units: positions [m], angles [rad].
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,6 +43,8 @@ class Reach:
         position_error: Closest distance [m] to the pose's position found (of the best try).
         orientation_error: Angle [rad] to its orientation, of the same try.
         angles: The best configuration found [rad] (nv,).
+        refused: Configurations that reached the pose but were refused by the caller's
+            ``accept`` (e.g. in contact with the arm itself or the table).
     """
 
     seeds: int
@@ -49,6 +52,7 @@ class Reach:
     position_error: float
     orientation_error: float
     angles: F64
+    refused: int = 0
 
     @property
     def reachable(self) -> bool:
@@ -82,7 +86,8 @@ def seed_angles(robot: Robot, count: int, seed: int = 0) -> F64:
 def reach(robot: Robot, position: F64, orientation: F64, *, frame: str | None = None,
           position_tolerance: float = 1e-3, orientation_tolerance: float = math.radians(1.0),
           start: F64 | None = None, seeds: int = SEEDS, settings: IKSettings | None = None,
-          seed: int = 0, within_limits: bool = True) -> Reach:
+          seed: int = 0, within_limits: bool = True,
+          accept: Callable[[F64], bool] | None = None) -> Reach:
     """Pointwise IK for one pose (base frame) of ``frame`` from many seeds (module docstring).
 
     Args:
@@ -98,6 +103,9 @@ def reach(robot: Robot, position: F64, orientation: F64, *, frame: str | None = 
         seed: Seed of the random draw.
         within_limits: Hold the joints within their position limits (False: free them, to
             ask whether the limits are what keeps the pose out of reach).
+        accept: A configuration [rad] that reaches the pose counts only if this says so
+            (e.g. free of contact); the others are counted in :attr:`Reach.refused` and the
+            next seed is tried.
 
     Returns:
         The count of seeds that reached it and the best try; tries stop at the first that
@@ -112,7 +120,7 @@ def reach(robot: Robot, position: F64, orientation: F64, *, frame: str | None = 
     if start is not None:
         draws[0] = start
     best = (math.inf, math.inf, draws[0])
-    reached = 0
+    reached = refused = 0
     tried = 0
     for angles in draws:
         tried += 1
@@ -120,10 +128,14 @@ def reach(robot: Robot, position: F64, orientation: F64, *, frame: str | None = 
         ik.solve(target, max_steps=STEPS, position_tolerance=position_tolerance / 10,
                  orientation_tolerance=orientation_tolerance / 10)
         st = ik.state
+        on = st.position_error <= position_tolerance and \
+            st.orientation_error <= orientation_tolerance
+        if on and accept is not None and not accept(ik.angles):
+            refused += 1
+            continue
         if (st.position_error, st.orientation_error) < best[:2]:
             best = (st.position_error, st.orientation_error, ik.angles.copy())
-        if st.position_error <= position_tolerance and \
-                st.orientation_error <= orientation_tolerance:
+        if on:
             reached += 1
             break  # one configuration is the proof
-    return Reach(tried, reached, float(best[0]), float(best[1]), np.array(best[2]))
+    return Reach(tried, reached, float(best[0]), float(best[1]), np.array(best[2]), refused)

@@ -37,7 +37,8 @@ class MergeOutcome:
         decision: ``"accepted"`` (one merged segment), ``"rejected"`` (the pair unchanged) or
             ``"split"`` (the pair replaced by ``segments``, at least one of them merged).
         segments: What replaces the pair, in time order.
-        reason: Why a merge was rejected or split (empty when accepted).
+        reason: Why a merge was rejected or split, or what made an accepted one execute
+            (``"retimed: …"``, ``"searched: …"``); empty for a merge the tracker executes.
         detail: Structured facts behind the reason (joint, sample, measure…), JSON-ready.
     """
 

@@ -16,7 +16,8 @@ demonstration at the end.
    segment's joints where they start at the current state and tracking the rest. Where that
    fails inside a composed segment (its start state differs from the one its candidate check
    assumed), the segment is taken apart into the segments it was composed from; where it fails
-   in a raw segment, the nearest composed segment before it is. Each step removes a merge, and
+   in a raw segment, the nearest composed segment before it is; so too where the walked
+   joints bring the arm into contact with itself or the table. Each step removes a merge, and
    with none left the output carries the raw joints: it is never less feasible than the input.
    The output's joints reproduce its poses, so ``check_feasibility`` judges them as recorded
    and passes wherever the final walk did (:meth:`RobotStage.judge`, once the segments are
@@ -50,6 +51,7 @@ from ifrecon.feasibility.check import (
     Tolerances,
     check_feasibility,
     judge,
+    self_contact,
     track,
 )
 from ifrecon.feasibility.retime import Retiming, executable
@@ -150,14 +152,14 @@ class RobotStage:
         self.stretches = Stretches(self.prepared, lambda: again().joints)
         rep = self.raw_report
         raw_failure = None if rep.feasible else (int(rep.first_failure or 0), rep.reason)
-        # search=False: with the path search, merges the tracker loses are kept on the
-        # search's paths, but the final walk then tracks the raw segments after them from a
-        # swivelled elbow and put link6 on the table in 3 of the 5 joystick pick-and-place
-        # demos of `make demo` (a collision-aware walk is next; issue 15, point 7)
+        # The merger searches as the check does before it splits or rejects a merge the
+        # tracker lost. It leaves contact to the final walk (finalize), which takes back a
+        # merge whose joints touch the arm itself or the table: judged per candidate too, the
+        # lift of tools/bench_lifting.py cost 3.23× its raw check instead of 2.5×.
         self.merger = KinematicMerger(self.robot, self.frame, self.tol, settings, solver,
                                       rotation_frame, self.clearance, delta,
                                       raw_failure=raw_failure, source=self.stretches,
-                                      search=False)
+                                      search=True, self_collision=False)
 
     def _check(self, demo: Demonstration, q0: Any = None) -> FeasibilityReport:
         return check_feasibility(demo, self.robot, q0=q0, frame=self.frame, solver=self.solver,
@@ -260,6 +262,8 @@ class RobotStage:
                     r = int(close[0])
                     failure = (int(seg_of[r]), f"clearance {dist[r]:.3f} m < δ {self.delta:g} "
                                f"m between {pairs[r][0]} and {pairs[r][1]!r} at row {r}", r)
+            if failure is None and repair:
+                failure = self._contact(segments, seg_of, joints)
             if failure is None:
                 break
             j, reason, row = failure
@@ -280,6 +284,24 @@ class RobotStage:
         final = lifted.with_(joints=joints, robot=self.robot.name,
                              clearance=dist if dist is not None else lifted.clearance)
         return FinalCheck(segments, final, seg_of, starts, log, vetoed)
+
+    def _contact(self, segments: list[Segment], seg_of: NDArray[np.intp], joints: F64
+                 ) -> tuple[int, str, int] | None:
+        """The first contact of the walked ``joints`` [rad] a merge is to blame for, if any.
+
+        As (segment, reason, row). A contact in a raw stretch where the raw demonstration
+        already fails, or before any merge, is the input's own: no merge is taken back.
+        """
+        m = self.merger
+        found = self_contact(self.robot, True, m.table, joints, len(joints))
+        if found is None:
+            return None
+        j = int(seg_of[found.row])
+        seg, raw_fail = segments[j], self.raw_report.first_failure
+        if not seg.parts and (not any(s.parts for s in segments[:j]) or (
+                raw_fail is not None and len(seg.rows) > 0 and seg.rows[-1] >= raw_fail)):
+            return None
+        return j, found.reason, found.row
 
     def judge(self, demo: Demonstration) -> Judged:
         """The final check of the lifted demonstration :meth:`finalize` gave."""

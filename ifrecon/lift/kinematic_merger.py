@@ -4,8 +4,9 @@
 (:func:`ifrecon.lift.apply_constraints.apply_constraints`).
 For a candidate pair (L, R) it composes the pair (Algorithm 4), tracks the merged path with
 the IK stage from the joint state at which it begins in the reconstruction so far (the end of
-the segment before L), and checks joint position and velocity limits, singularity and —
-with a scene — clearance to the obstacles. Then:
+the segment before L), and checks joint position, velocity and acceleration limits,
+singularity, contact of the arm with itself and the table, and — with a scene — clearance to
+the obstacles. Then:
 
 * **accepted** — the merged segment executes; or it fails only on its timing (speed,
   acceleration, lag) and executes slowed down by one of the check's factors: it is then
@@ -42,6 +43,7 @@ from ifrecon.feasibility.check import (
     Tolerances,
     judge,
     self_contact,
+    self_model,
     track,
 )
 from ifrecon.feasibility.path_search import search_path
@@ -74,8 +76,13 @@ class KinematicMerger:
             since the arm's state there is not known.
         search: When tracking a candidate fails on lag, a lost pose, speed or acceleration,
             search for a joint path (:func:`~ifrecon.feasibility.path_search.search_path`)
-            before splitting or rejecting it: a tracker that lost its way is no reason. A
-            path found is taken unless it touches the arm itself or the table.
+            before splitting or rejecting it: a tracker that lost its way is no reason. The
+            search keeps clear of the arm itself and the table.
+        self_collision: Judge every merged path for contact between the arm's links, the
+            tool and the base, and with the table (as :func:`check_feasibility` does): a
+            merge that folds the arm into itself or onto the table is split or rejected,
+            with the contact as its reason.
+        table: Height [m] of the table plane in the base frame, or None for no table.
         source: The demonstration the segments are stretches of, with its raw segments
             (:class:`~ifrecon.lift.folding.Stretches`), every composed segment among them
             composed in ``rotation_frame``: the parts of each merge are then kept folded.
@@ -91,7 +98,8 @@ class KinematicMerger:
                  solver: str = "active-set", rotation_frame: str = "base",
                  clearance: ClearanceModel | None = None, delta: float = 0.02,
                  split: bool = True, raw_failure: tuple[int, str] | None = None,
-                 source: Stretches | None = None, search: bool = True) -> None:
+                 source: Stretches | None = None, search: bool = True,
+                 self_collision: bool = True, table: float | None = 0.0) -> None:
         if not isinstance(robot, Robot):
             raise BadParameter("robot", robot, "a Robot (ifrecon.load_robot(name) builds one)")
         number_parameter("delta", delta, "a finite clearance ≥ 0 [m]", lowest=0.0)
@@ -107,6 +115,10 @@ class KinematicMerger:
         self.tracked_steps = 0  # work done, for benchmarks
         self.search = search
         self.searches = 0  # path searches run (each ≈ 0.05–0.5 s)
+        # of the last execute(): the tracker's failure a path search found a way past
+        self.searched: tuple[Failure, str] | None = None
+        self.self_collision = self_collision
+        self.table = table
 
     def __repr__(self) -> str:
         return f"KinematicMerger(robot={self.robot.name!r})"
@@ -117,6 +129,7 @@ class KinematicMerger:
         Returns:
             The segment with its joints, and the first failure (None if the arm executes it).
         """
+        self.searched = None
         tr = track(self.ik, start, seg.p, seg.q, seg.t, stop_at=self.tol)
         self.tracked_steps += len(tr.joints)
         failure = judge(tr, self.robot, self.tol, self.ik.settings.limit_margin,
@@ -130,10 +143,11 @@ class KinematicMerger:
             # and take a path found unless it collides (the search knows no obstacles)
             found = search_path(self.robot, seg.p, seg.q, seg.t, start, True, tr, failure.row,
                                 frame=self.ik.frame, tolerances=self.tol,
-                                settings=self.ik.settings, acceleration=self.robot.acceleration)
+                                settings=self.ik.settings, acceleration=self.robot.acceleration,
+                                avoid=self_model(self.robot, True, self.table))
             self.searches += 1
-            if found.found and found.joints is not None and self_contact(
-                    self.robot, True, 0.0, found.joints, len(found.joints)) is None:
+            if found.found and found.joints is not None:
+                self.searched = (failure, found.method)
                 joints, failure = found.joints, None
         if failure is None and self.clearance is not None:
             dist, pairs = self.clearance.along(joints)
@@ -144,6 +158,8 @@ class KinematicMerger:
                 failure = Failure(k, "environment", f"clearance {dist[k]:.3f} m < δ "
                                   f"{self.delta:g} m between {part} and {obst!r} at row {k}",
                                   part, float(dist[k]))
+        if failure is None and self.self_collision:
+            failure = self_contact(self.robot, True, self.table, joints, len(joints))
         return replace(seg, joints=joints), failure
 
     def _start(self, left: Segment, before: Segment | None) -> F64:
@@ -177,7 +193,14 @@ class KinematicMerger:
             # hour's reconstruct --robot.
             lean = tuple(replace(p, joints=None) if isinstance(p, Segment) and p.parts else p
                          for p in merged.parts)
-            return MergeOutcome("accepted", (self._folded(replace(merged, parts=lean)),))
+            kept = self._folded(replace(merged, parts=lean))
+            if self.searched is None:
+                return MergeOutcome("accepted", (kept,))
+            lost, method = self.searched
+            return MergeOutcome("accepted", (kept,), f"searched: {lost.reason} of the merged "
+                                f"segment ({lost.row}/{merged.steps}); a path search "
+                                f"({method}) found a path", lost.to_dict() | {
+                                    "of": merged.steps, "search": method})
         detail = failure.to_dict() | {"of": merged.steps}
         reason = f"{failure.reason} of the merged segment ({failure.row}/{merged.steps})"
         if failure.kind in TIMING:  # retimed rather than split: the geometry may execute

@@ -469,6 +469,17 @@ class SelfCollisionModel:
         k = int(np.argmin(g))
         return Proximity(float(g[k]), *self.pairs[k])
 
+    def moved_gap(self, gap: float, step: F64) -> float:
+        """A lower bound [m] of the smallest gap after the joints move by ``step`` [rad] (nv,).
+
+        From a configuration whose smallest gap is ``gap`` [m], along the straight
+        joint-space segment: ``gap`` less the largest motion bound of any pair (each pair's
+        bound [m/rad] times how far each joint turns).
+        """
+        if not len(self._rate):
+            return math.inf
+        return gap - float(np.max(self._rate @ np.abs(step)))
+
     def _gaps(self, angles: F64) -> F64:
         self.robot.q_into(angles, self._q)
         pin.computeDistances(self._model, self._data, self._geom, self._gdata, self._q)

@@ -115,8 +115,10 @@ def test_too_fast_a_path_fails_on_velocity(xarm):
 
 def test_a_velocity_step_beyond_the_acceleration_limit_is_too_fast_naming_the_joint(xarm):
     # joint2 steps from rest to 1 rad/s within one 10 ms sample at row 11: 100 rad/s² > 20
-    # (a 0.5 rad/s step lags the tool by 0.9 mm for a few samples: within the 1 mm tolerance)
-    path = _ramp(xarm, 1, 1e9, 1.0, n=90)
+    # (a 0.5 rad/s step lags the tool by 0.9 mm for a few samples: within the 1 mm tolerance).
+    # It tilts back, the tool rising: tilted forward, the tool reaches the table at row 44,
+    # which no slower timing cures (the check then rightly says "collision").
+    path = _ramp(xarm, 1, 1e9, -1.0, n=90)
     report = check_feasibility(demo_from_joints(xarm, path), xarm)
     assert not report.feasible and report.verdict == "too fast"
     assert report.failure.kind == "acceleration" and report.failure.joint == "joint2"
@@ -362,3 +364,52 @@ def test_every_verdict_class_through_the_cli_and_json(tmp_path, xarm, jaco, caps
     assert verdict(table, xarm)[0] == "collision"
     assert verdict(table, xarm, "--table-height", "-0.2")[0] == "feasible"
     assert verdict(table, xarm, "--no-table")[0] == "feasible"
+
+
+def test_a_recorded_path_on_the_table_is_a_collision_but_its_poses_have_a_free_path(xarm):
+    # the simulated operator's arm puts link6 on the table: the recording's joints collide,
+    # a fact of the recording. The same poses are executable, though: the path search keeps
+    # clear of the table, and the path it finds is free of contact and within every limit.
+    from ifrecon.feasibility.motion import motion
+    from ifrecon.feasibility.path_search import verify_path
+    from ifrecon.robot.self_collision import SelfCollisionModel
+    from ifrecon.sim.simulate import simulate
+
+    demo, _, _ = simulate("pick-and-place", "sip-puff", xarm, np.random.default_rng(0))
+    recorded = check_feasibility(demo, xarm)
+    assert recorded.verdict == "collision" and "table touches link6" in recorded.reason
+    poses = demo.with_(joints=None)
+    report = check_feasibility(poses, xarm)
+    assert report.feasible, report.reason
+    assert SelfCollisionModel(xarm).along(report.joints).free
+    assert verify_path(xarm, report.joints, poses.position, poses.orientation, poses.time,
+                       acceleration=xarm.acceleration) is None
+    assert motion(report.joints, poses.time, xarm.acceleration).acceleration_ratio.max() \
+        <= 1 + 1e-6
+
+
+def test_winding_past_the_base_joints_range_needs_reconfiguration_naming_the_break(xarm):
+    # the tool circles the base 2.5 times at the home pose's radius and height, turning with
+    # it: every pose is reachable on its own, but joint1 (±360°) and the joints that can
+    # share its turn run out of range; the search swivels further than the tracker, then
+    # breaks off at joint1's limit
+    from scipy.spatial.transform import Rotation
+
+    from ifrecon.core.trajectory import PoseTrajectory
+    from ifrecon.feasibility.reach import reach
+
+    p0, q0 = xarm.fk(xarm.home)
+    n = 650
+    phi = np.linspace(0.0, 2.5 * 2 * np.pi, n)
+    radius = math.hypot(p0[0], p0[1])
+    position = np.c_[radius * np.cos(phi), radius * np.sin(phi), np.full(n, p0[2])]
+    turn = Rotation.from_rotvec(np.c_[np.zeros(n), np.zeros(n), phi])
+    demo = PoseTrajectory(time=np.arange(n) * 0.1, position=position,
+                          orientation=(turn * Rotation.from_quat(q0)).as_quat())
+    report = check_feasibility(demo, xarm)
+    assert report.verdict == "needs reconfiguration", report.reason
+    broke = int(report.reason.split("broke off at row ")[1].split(":")[0])
+    assert report.first_failure < broke < n and "joint1" in report.reason
+    # the poses where it fails and where the search broke off are each reachable
+    for row in (report.first_failure, broke):
+        assert reach(xarm, position[row], demo.orientation[row], seed=5).reachable

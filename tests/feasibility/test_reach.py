@@ -38,6 +38,23 @@ def test_a_pose_of_a_configuration_within_the_limits_is_reached(jaco):
     assert found.orientation_error <= math.radians(1.0)
 
 
+def test_solutions_the_caller_refuses_do_not_count_and_the_next_seed_is_tried(jaco):
+    angles = seed_angles(jaco, 1, seed=11)[0]
+    p, q = jaco.fk(angles)
+    seen = []
+
+    def refuse_two(a):
+        seen.append(np.array(a))
+        return len(seen) > 2
+    found = reach(jaco, p, q, start=angles, accept=refuse_two)
+    assert found.reachable and found.refused == 2 and found.seeds >= 3
+    pos, _ = jaco.fk(found.angles)
+    assert np.linalg.norm(pos - p) <= 1e-3
+    assert not any(np.array_equal(found.angles, a) for a in seen[:2])
+    none = reach(jaco, p, q, start=angles, seeds=5, accept=lambda a: False)
+    assert not none.reachable and none.refused >= 1 and none.seeds == 5
+
+
 def test_reached_from_the_start_says_so(xarm):
     p, q = xarm.fk(xarm.home + 0.05)
     found = reach(xarm, p, q, start=xarm.home + 0.049)

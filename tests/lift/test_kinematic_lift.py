@@ -39,18 +39,22 @@ def test_naive_lift_breaks_the_xarm7_joint_limit_but_the_raw_demo_does_not(xarm,
     assert searched.feasible, searched.reason
 
 
-def test_kinematics_aware_output_is_feasible_and_the_log_names_the_joint(xarm, xarm_case):
+def test_a_merge_the_tracker_loses_at_a_joint_limit_is_kept_on_the_searched_path(
+        xarm, xarm_case):
+    # the tracker alone holds joint6 at its limit on the merged tilt-and-lower (the naive
+    # check's "needs reconfiguration" above); that is no reason to split the merge: the
+    # merger searches as the check does, keeps the merge and logs what the search overcame
     _, paper, rec = xarm_case
     assert rec.feasibility.feasible
     assert check_feasibility(rec.demo, xarm).feasible
     assert rec.demo.joints is not None and rec.demo.joints.shape == (len(rec.demo), 7)
-    decided = [r for r in rec.log if r.decision in ("split", "rejected")]
-    assert decided and "joint6" in decided[0].reason
-    assert decided[0].detail["joint"] == "joint6"
-    assert decided[0].detail["kind"] == "reconfiguration"
-    # still lifted where it can be: shorter than raw, though not as short as the naive lift
-    assert paper.demo.duration <= rec.demo.duration < rec.raw.duration
-    assert "joint6" in str(rec) and json.loads(rec.to_json())["robot"]["lifted"]["feasible"]
+    assert rec.count("accepted") == paper.count("accepted") == 1
+    (record,) = [r for r in rec.log if r.decision == "accepted"]
+    assert record.reason.startswith("searched: needs reconfiguration: the tracker held joint6")
+    assert record.detail["kind"] == "reconfiguration" and record.detail["search"]
+    assert rec.demo.duration == pytest.approx(paper.demo.duration)
+    assert rec.demo.duration < rec.raw.duration
+    assert (xarm.margins(rec.demo.joints) >= 0).all()
 
 
 def test_the_same_script_lifts_fully_on_jaco2(jaco):
@@ -105,7 +109,7 @@ def test_cli_reconstruct_with_robot_writes_joints_that_check_passes(tmp_path, xa
     out = tmp_path / "out.csv"
     assert main(["reconstruct", str(src), "-o", str(out), "--robot", "xarm7"]) == 0
     text = capsys.readouterr().out
-    assert "split" in text and "joint6" in text
+    assert "1 merges accepted" in text and "lifted on xarm7: feasible" in text
     header = next(line for line in out.read_text().splitlines() if not line.startswith("#"))
     assert "joint_7" in header
     assert main(["check", str(out), "--robot", "xarm7"]) == 0
@@ -220,8 +224,8 @@ def test_a_merge_too_fast_for_the_arm_is_retimed_rather_than_split(jaco):
 
 
 def test_a_lifted_demo_too_fast_for_the_arm_is_retimed_with_toppra_and_checked(jaco):
-    d = _from_home(jaco, [{"wy": -0.7784}, {"wy": 0.8716}, {"vx": -0.0601}], speed=0.05,
-                   angular_speed=0.5)
+    d = _from_home(jaco, [{"wz": 0.39}, {"vx": 0.0969}, {"wy": -1.047}, {"vz": 0.0556}],
+                   speed=0.05, angular_speed=0.5)
     rec = reconstruct(d, robot=jaco)
     assert rec.retiming is not None and rec.feasibility.feasible
     assert rec.demo.duration == pytest.approx(rec.retiming.duration)
@@ -232,3 +236,17 @@ def test_a_lifted_demo_too_fast_for_the_arm_is_retimed_with_toppra_and_checked(j
     # the output as written: its joints keep every limit, its poses are theirs
     again = check_feasibility(rec.demo, jaco)
     assert again.feasible and again.summary()["max_acceleration_ratio"] <= 1 + 1e-6
+
+
+def test_a_merge_that_puts_the_arm_on_the_table_is_taken_back_with_that_reason(xarm):
+    # found by the property test's draws: tilting twice, then moving in y and x; merged,
+    # link6 comes down onto the table the arm stands on
+    d = _from_home(xarm, [{"wy": -1.0426}, {"wy": -0.8594}, {"vy": -0.1444}, {"vx": 0.2056}],
+                   np.array([0.0174, 0.0455, -0.014]), speed=0.04, angular_speed=0.25,
+                   pause=5)
+    assert check_feasibility(d, xarm).feasible
+    rec = reconstruct(d, robot=xarm, epsilon=20)
+    assert rec.feasibility.feasible
+    assert any(r.decision == "rejected" and "collision: table touches link6" in r.reason
+               for r in rec.log)
+    assert check_feasibility(rec.demo, xarm).feasible
