@@ -41,7 +41,7 @@ from ifrecon.core.trajectory import PoseTrajectory
 from ifrecon.exceptions import BadDemonstration
 from ifrecon.feasibility.motion import SLACK, Motion, acceleration_at, motion
 from ifrecon.feasibility.path_search import PathSearch, search_path
-from ifrecon.feasibility.reach import SEEDS, reach
+from ifrecon.feasibility.reach import SEEDS, Reach, reach
 from ifrecon.ik.differential_ik import DifferentialIK, IKSettings
 from ifrecon.ik.path_tracking import Tracking, measure_path, track_path
 from ifrecon.robot.model import Robot, load_robot, pin
@@ -719,8 +719,8 @@ def check_feasibility(
                 # say "collision" only when no configuration on the pose is free of it
                 found, failure = _free_path(avoid, demo, robot, start, fixed, tr, touch,
                                             failure, ik, tol)
-                search = found
-                if found.found and found.joints is not None:
+                search = found or search
+                if found is not None and found.found and found.joints is not None:
                     tr = measured(found.joints, demo, robot, frame)
                     moved = motion(tr.joints, demo.time, robot.acceleration)
                     failure = judge_recorded(tr, robot, tol, moved, demo.time)
@@ -810,44 +810,60 @@ def _contact_failure(touch: Contact) -> Failure:
 
 def _free_path(model: SelfCollisionModel, demo: Demonstration | PoseTrajectory, robot: Robot,
                start: F64, fixed: bool, tr: Tracking, touch: Contact, failure: Failure,
-               ik: DifferentialIK, tol: Tolerances) -> tuple[PathSearch, Failure]:
+               ik: DifferentialIK, tol: Tolerances) -> tuple[PathSearch | None, Failure]:
     """A path free of contact where the tracked one touches, or the verdict with evidence.
 
-    The path search avoids contact from the row of ``touch`` on. Found, the failure is
-    returned unchanged (the caller judges the path). Not found: when IK from many seeds
-    finds a configuration free of contact on the pose where the contact is, the failure is
-    ``reconfiguration`` (the poses can be held apart from the table and the arm, the path
-    found cannot); else ``collision``, with the count of IK solutions found, all touching.
+    First pointwise IK from many seeds on the pose where the contact is: when no
+    configuration that reaches it is free of contact, the failure is ``collision``, with the
+    count of solutions found, all touching, and no search is needed. Else the path search
+    avoids contact from the row of ``touch`` on. Found, the failure is returned unchanged
+    (the caller judges the path). Not found, the question is asked again where the search's
+    best path broke off on a contact: ``reconfiguration`` when a configuration free of
+    contact reaches that pose (the poses can be held apart from the table and the arm, the
+    paths found cannot), else ``collision`` there.
     """
+    row = min(touch.row + (1 if touch.fraction > 0 else 0), len(demo.time) - 1)
+    free = _free_on_pose(model, demo, robot, row, tr.joints[min(row, len(tr.joints) - 1)],
+                         ik, tol)
+    if not free.reachable:
+        return None, _touching(row, free, touch, "no path search is needed")
     found = search_path(robot, demo.position, demo.orientation, demo.time, start, fixed, tr,
-                        touch.row, frame=ik.frame,
-                        tolerances=tol, settings=ik.settings, acceleration=robot.acceleration,
-                        avoid=model)
+                        touch.row, frame=ik.frame, tolerances=tol, settings=ik.settings,
+                        acceleration=robot.acceleration, avoid=model)
     if found.found:
         return found, failure
-    row = min(touch.row + (1 if touch.fraction > 0 else 0), len(demo.time) - 1)
-    at = tr.joints[min(row, len(tr.joints) - 1)]
+    tries = ", ".join(dict.fromkeys(t.method for t in found.tries)) or "none"
+    broke = f"a path search ({tries}) broke off at row {found.broke_at}: {found.cause}"
     if found.broke_at is not None and found.broke_at > row and found.cause.startswith(
             "collision"):
         # the search got past the tracked path's contact and met another: that one is the
         # question (the configuration the tracker had there is no better seed than any)
-        row, at = min(found.broke_at, len(demo.time) - 1), None
-    free = reach(robot, demo.position[row], demo.orientation[row], frame=ik.frame,
+        row = min(found.broke_at, len(demo.time) - 1)
+        free = _free_on_pose(model, demo, robot, row, None, ik, tol)
+        if not free.reachable:
+            return found, _touching(row, free, touch, broke)
+    return found, Failure(
+        row, "reconfiguration", f"needs reconfiguration: on the tracked path {touch}; IK from "
+        f"seed {free.seeds} of up to {SEEDS} reaches the pose at row {row} free of contact, "
+        f"but {broke}", touch.body1, touch.gap)
+
+
+def _free_on_pose(model: SelfCollisionModel, demo: Demonstration | PoseTrajectory,
+                  robot: Robot, row: int, start: F64 | None, ik: DifferentialIK,
+                  tol: Tolerances) -> Reach:
+    """Pointwise IK for the pose at ``row`` counting only configurations free of contact."""
+    return reach(robot, demo.position[row], demo.orientation[row], frame=ik.frame,
                  position_tolerance=tol.position, orientation_tolerance=tol.orientation,
-                 start=at, settings=ik.settings,
+                 start=start, settings=ik.settings,
                  accept=lambda a: model.at(a).gap > model.resolution)
-    tries = ", ".join(dict.fromkeys(t.method for t in found.tries)) or "none"
-    broke = (f"a path search ({tries}) broke off at row {found.broke_at}: {found.cause}")
-    if free.reachable:
-        return found, Failure(
-            row, "reconfiguration", f"needs reconfiguration: on the tracked path "
-            f"{touch}; IK from seed {free.seeds} of up to {SEEDS} reaches the pose at row "
-            f"{row} free of contact, but {broke}", touch.body1, touch.gap)
-    return found, Failure(row, "collision", f"collision at row {row}: every configuration "
-                          f"found on its pose touches the arm or the table (IK from "
-                          f"{free.seeds} seeds within the limits reached it {free.refused} "
-                          f"times, each in contact); on the tracked path {touch}; {broke}",
-                          touch.body1, touch.gap)
+
+
+def _touching(row: int, free: Reach, touch: Contact, then: str) -> Failure:
+    """The ``collision`` failure at ``row``, where every configuration found touches."""
+    return Failure(row, "collision", f"collision at row {row}: every configuration found on "
+                   f"its pose touches the arm or the table (IK from {free.seeds} seeds within "
+                   f"the limits reached it {free.refused} times, each in contact); on the "
+                   f"tracked path {touch}; {then}", touch.body1, touch.gap)
 
 
 VERDICTS = {"unreachable": "out of reach", "outside": "joint limit", "limit": "joint limit",

@@ -147,11 +147,16 @@ def test_a_feasibility_report_needs_its_demonstration(swept):
         show(report, "xarm7")
 
 
+ATTEMPTS = 5
+
+
 def _screenshot(page: Path, budget_ms: int, out: Path) -> np.ndarray:
     from PIL import Image  # matplotlib brings pillow
 
     hung = 0
-    for _ in range(3):  # headless Chromium's virtual-time budget now and then never expires
+    # headless Chromium's virtual-time budget now and then never expires (about 1 run in 8
+    # here); a run that renders takes 2.5-4.5 s, so one that takes 15 s is given up on
+    for _ in range(ATTEMPTS):
         # a browser killed on timeout leaves helpers writing to its profile for a moment:
         # removing it may find a file still being written (CI saw "Directory not empty")
         with tempfile.TemporaryDirectory(ignore_cleanup_errors=True) as profile:
@@ -161,16 +166,16 @@ def _screenshot(page: Path, budget_ms: int, out: Path) -> np.ndarray:
                      "--disable-background-networking", "--disable-component-update",
                      "--disable-sync", f"--user-data-dir={profile}", "--window-size=800,600",
                      f"--virtual-time-budget={budget_ms}", f"--screenshot={out}",
-                     page.as_uri()], capture_output=True, timeout=60, check=False)
+                     page.as_uri()], capture_output=True, timeout=15, check=False)
             except subprocess.TimeoutExpired:
                 hung += 1
                 continue
         if out.is_file():
             break
-    if hung == 3:
+    if hung == ATTEMPTS:
         # a browser that never finishes says nothing about the page; one that renders it
         # wrong still fails the pixel checks below
-        pytest.skip("headless Chromium hung three times (its virtual-time budget never "
+        pytest.skip(f"headless Chromium hung {ATTEMPTS} times (its virtual-time budget never "
                     "expired); the page was not judged")
     assert out.is_file(), "Chromium wrote no screenshot"
     return np.asarray(Image.open(out).convert("RGB"), dtype=float)
