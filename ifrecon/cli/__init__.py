@@ -20,6 +20,7 @@ from typing import Any
 
 from ifrecon.cli import (
     check,
+    convert,
     demo,
     evaluate,
     export,
@@ -55,7 +56,8 @@ def _show_warning(message: Warning | str, category: type[Warning], filename: str
     print(f"ifrecon: warning: {message}", file=sys.stderr)
 
 
-COMMANDS = (reconstruct, metrics, check, simulate, view, export, demo, train, evaluate)
+COMMANDS = (reconstruct, metrics, check, convert, simulate, view, export, demo, train,
+            evaluate)
 
 
 class _Commands:

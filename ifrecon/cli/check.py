@@ -57,6 +57,9 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--no-search", action="store_true",
                    help="judge the differential tracker alone: no path search before "
                    "calling a demonstration infeasible (faster, and less true)")
+    p.add_argument("--topics", metavar="MAP.toml",
+                   help="the inputs are ROS bags, read through this topic map (as `ifrecon "
+                   "convert` reads them): each episode is checked")
     add_solver_arg(p)
     p.add_argument("--write-joints", "-o", "--output", dest="write_joints", metavar="OUT",
                    help="write each demonstration with its tracked joints (a file for one "
@@ -80,8 +83,11 @@ def run(args: argparse.Namespace) -> int:
         from ifrecon.robot.scene import ClearanceModel, load_scene
 
         scene = ClearanceModel(robot, load_scene(args.scene), args.frame)
-    files = input_files(args.inputs)
+    files = [Path(p) for p in args.inputs] if args.topics else input_files(args.inputs)
     out = Path(args.write_joints) if args.write_joints else None
+    if args.topics and out is not None:
+        raise BadInput("--write-joints with --topics: convert the bag first (ifrecon convert "
+                       "BAG -o OUT --topics MAP), then check OUT --write-joints")
     many = len(files) > 1
     if out is not None:
         if many and out.suffix.lower() in (".csv", ".npz"):
@@ -109,9 +115,26 @@ def run(args: argparse.Namespace) -> int:
         del report
         return checked, None if out is None else demo.with_(joints=joints, robot=name)
 
+    def check_bag(path: Path) -> list[Checked]:
+        """Each of a bag's episodes checked (read through --topics)."""
+        from ifrecon.cli.convert import read_episodes
+
+        out = []
+        for demo in read_episodes(str(path), args.topics, robot, args.frame,
+                                  args.interface):
+            report = check_feasibility(demo, robot, frame=args.frame, solver=args.solver,
+                                       scene=scene, search_paths=not args.no_search,
+                                       self_collision=not args.no_self_collision,
+                                       table=None if args.no_table else args.table_height)
+            out.append(Checked.of(report, args.json))
+        return out
+
     def check_all(folder: Path | None) -> None:
         for path in batch:
             with batch.each(path):
+                if args.topics:
+                    reports.extend(check_bag(path))
+                    continue
                 checked, written = check_one(path)
                 if out is not None:
                     save_joints(written, folder / path.name if folder is not None else out,
@@ -128,7 +151,7 @@ def run(args: argparse.Namespace) -> int:
         check_all(None)
     if args.json:
         data = [r.data for r in reports] + [f.to_dict() for f in batch.failures]
-        print(json.dumps(data if many else data[0], indent=2))
+        print(json.dumps(data if many or len(data) != 1 else data[0], indent=2))
     else:
         print(f"robot {robot.name}, frame {args.frame or robot.tool_frame}, solver {args.solver}")
         if reports:

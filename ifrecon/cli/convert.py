@@ -1,0 +1,92 @@
+"""``ifrecon convert BAG -o OUT --topics MAP.toml``: a ROS bag's episodes as demonstrations."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from ifrecon.cli.common import add_force_arg, claim, note
+from ifrecon.exceptions import BadInput
+from ifrecon.io import save
+from ifrecon.io.atomic import atomic_directory
+
+FORMATS = ("csv", "npz")
+
+
+def add_parser(sub: Any) -> None:
+    """Register the command."""
+    p = sub.add_parser(
+        "convert", help="read a ROS bag (ROS 1, ROS 2 sqlite3 or MCAP) into demonstrations",
+        description="Read a ROS 1 .bag, a ROS 2 bag folder, or a .db3 or .mcap file through a "
+        "topic map (TOML: which topic gives the pose, gripper, mode, joints) and write its "
+        "episodes as demonstrations, resampled onto one grid: positions, joints and the "
+        "gripper linearly, orientations by SLERP, the mode held from its last message. "
+        "Exit status 0: written; 2: bad input.",
+    )
+    p.add_argument("input", metavar="BAG", help="the bag: a .bag/.db3/.mcap file or a ROS 2 "
+                   "bag folder")
+    p.add_argument("-o", "--output", required=True, metavar="OUT",
+                   help="a .csv or .npz file for a bag of one episode, else a folder "
+                   "(episode_000.csv, …)")
+    p.add_argument("--topics", required=True, metavar="MAP.toml",
+                   help="the topic map: where each field comes from (README, 'ROS bags')")
+    p.add_argument("--robot", metavar="xarm7|jaco2|NAME|FILE.toml",
+                   help="the arm whose joint states the bag records (needed with 'joints' in "
+                   "the map; without 'pose' the pose is its forward kinematics)")
+    p.add_argument("--frame", metavar="NAME",
+                   help="with --robot and no pose topic: the frame whose pose to compute "
+                   "(default: the robot's tool frame)")
+    p.add_argument("--interface", metavar="NAME|FILE.toml",
+                   help="the interface the recording used (overrides the map's)")
+    p.add_argument("--format", choices=FORMATS, default="csv",
+                   help="the files' format in an output folder (default csv)")
+    add_force_arg(p)
+    p.set_defaults(run=run)
+
+
+def read_episodes(bag: str, topics_file: str, robot_name: Any, frame: str | None,
+                  interface: str | None) -> list[Any]:
+    """The bag's episodes (:func:`ifrecon.io.bag_format.read_bag`).
+
+    ``robot_name`` is a robot's name or TOML path, a loaded robot, or None.
+    """
+    from ifrecon.io.bag_format import read_bag
+    from ifrecon.io.topic_map import load_topic_map
+
+    topics = load_topic_map(topics_file)
+    names = forward = None
+    name = None
+    if robot_name is not None:
+        from ifrecon.robot.model import load_robot
+
+        robot = load_robot(robot_name)
+        robot.frame_id(frame)
+        names, name = list(robot.joint_names), robot.name
+
+        def forward(angles: Any) -> Any:
+            return robot.poses(angles, frame)
+    return read_bag(bag, topics, interface=interface, joint_names=names, forward=forward,
+                    robot=name)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Execute the command."""
+    out = Path(args.output)
+    single = out.suffix.lower() in (".csv", ".npz")
+    claim(out, args, [args.input, args.topics, args.interface], folder=not single)
+    episodes = read_episodes(args.input, args.topics, args.robot, args.frame, args.interface)
+    if single:
+        if len(episodes) > 1:
+            raise BadInput(f"{args.input}: holds {len(episodes)} episodes; -o {out} names one "
+                           "file: give a folder instead")
+        save(episodes[0], out, overwrite=args.force)
+        note(f"{args.input}: 1 episode, {len(episodes[0])} samples → {out}")
+        return 0
+    with atomic_directory(out, "demonstrations converted from a bag",
+                          overwrite=args.force) as stage:
+        for k, demo in enumerate(episodes):
+            save(demo, stage / f"episode_{k:03d}.{args.format}")
+    total = sum(len(d) for d in episodes)
+    note(f"{args.input}: {len(episodes)} episodes, {total} samples → {out}/")
+    return 0
