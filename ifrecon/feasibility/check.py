@@ -744,9 +744,10 @@ def check_feasibility(
         if slowdown is not None:
             failure = replace(failure, reason=f"{failure.reason}; too fast: the same path "
                               f"executes slowed down {slowdown:g}× ({slowdown:g}× the duration)")
-        elif failure.kind == "lag" and search_paths:
+        elif search_paths:
             # searched and slowed down up to the largest factor, still no path: each pose is
-            # reachable, a continuous path to it was not found
+            # reachable, a continuous path through them was not found at any timing tried
+            # ("too fast" would claim one exists)
             failure = replace(failure, kind="reconfiguration", reason=f"needs "
                               f"reconfiguration: {failure.reason}; no slower timing (up to "
                               f"{SLOWDOWNS[-1]:g}×) executes either")
@@ -873,9 +874,9 @@ VERDICTS = {"unreachable": "out of reach", "outside": "joint limit", "limit": "j
             "singular": "singular"}
 """The verdict class of each failure kind (issue 15's classes).
 
-A failure on speed or lag that a slower timing cures is ``too fast``; lag that neither the
-search nor slower timings cure is ``needs reconfiguration``, so ``tracking lag`` is left only
-by checks that do not search. ``joint limit`` is a pose that no configuration within the
+A failure on speed, acceleration or lag that a slower timing cures is ``too fast``; one that
+neither the search nor slower timings cure is ``needs reconfiguration``, so ``tracking lag``
+(and ``too fast`` without a slow-down factor) is left only by checks that do not search. ``joint limit`` is a pose that no configuration within the
 limits reaches but one beyond them does (kind ``"joint limit"``), recorded joints outside
 their limits (``"outside"``), or, in checks that do not search (no poses given to
 :func:`judge`), a joint the tracker held at its limit (``"limit"``).
