@@ -635,9 +635,9 @@ def test_npz_decompression_bomb_is_refused_before_it_is_allocated(tmp_path, caps
     with zipfile.ZipFile(f, "a", compression=zipfile.ZIP_DEFLATED) as z, \
             z.open("joints.npy", "w", force_zip64=True) as member:
         np.lib.format.write_array_header_1_0(
-            member, {"descr": "<f8", "fortran_order": False, "shape": (10, 26_214_400)})
+            member, {"descr": "<f8", "fortran_order": False, "shape": (10, 5_242_880)})
         block = bytes(1 << 20)
-        for _ in range(2000):  # 2 GB of zeros, a couple of MB compressed
+        for _ in range(400):  # 400 MiB of zeros, some 400 kB compressed: over 64× the file
             member.write(block)
     assert f.stat().st_size < 10_000_000
     tracemalloc.start()

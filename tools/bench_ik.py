@@ -10,7 +10,10 @@ Three systems track the same target streams of the tool frame (100 Hz) on the sa
   are checked against Pinocchio's at random configurations.
 
 All three start from the same configuration, take one QP per step and are given the same
-limits: joint positions shrunk by the same 1° margin and the robot's joint speeds. pink and
+limits: joint positions shrunk by the same 1° margin and the robot's joint speeds. ifrecon's
+acceleration limits (issue 15), which pink and mink have no counterpart for, are lifted for
+the comparison: with them the tool lags by up to 0.7 mm where a path's speed changes faster
+than the arm can follow, a limit of the arm and not of the solver. pink and
 mink keep their own default limit gains (pink 0.5, mink 0.95: the fraction of the distance
 to a position bound a step may cover); ifrecon's bound is the distance itself. pink and
 mink weigh position 1.0 and orientation 0.3 (ifrecon's length scale, 0.3 m).
@@ -277,6 +280,9 @@ def rotation_error(R: F64, target: Any) -> float:
 def run_ifrecon(robot: Robot, path: TargetPath, solver: str) -> Run:
     """Run ifrecon's DifferentialIK along ``path`` with QP solver ``solver``."""
     ik = DifferentialIK(robot, solver=solver)
+    # pink and mink know no acceleration limits: ifrecon's (20 rad/s² on the xArm7) are
+    # lifted here so that all three keep the same limits (module docstring)
+    ik.set_acceleration_limits(np.full(robot.nv, np.inf))
     ik.reset(path.start)
     n = len(path.dts)
     times, pe, oe, ratio = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)

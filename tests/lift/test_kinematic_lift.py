@@ -161,13 +161,15 @@ def scripts(draw):
 def test_property_every_robot_aware_output_passes_check(name):
     robot = load_robot(name)
 
-    @settings(max_examples=10, deadline=None, derandomize=True,
+    @settings(max_examples=25, deadline=None, derandomize=True,
               suppress_health_check=[HealthCheck.too_slow])
     @given(scripts())
     def run(script):
         moves, offset = script
         d = _from_home(robot, moves, offset, speed=0.04, angular_speed=0.25, pause=5)
-        assume(check_feasibility(d, robot).feasible)  # the raw demo ran on the arm
+        # the raw demo ran on the arm: the tracker alone executes it (a raw demo only the
+        # path search executes is left out; judging the others' searches costs seconds)
+        assume(check_feasibility(d, robot, search_paths=False).feasible)
         rec = reconstruct(d, robot=robot, epsilon=20)
         assert rec.feasibility.feasible
         report = check_feasibility(rec.demo, robot)
