@@ -60,6 +60,9 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--topics", metavar="MAP.toml",
                    help="the inputs are ROS bags, read through this topic map (as `ifrecon "
                    "convert` reads them): each episode is checked")
+    p.add_argument("--features", metavar="MAP.toml",
+                   help="the inputs are LeRobot datasets, read through this feature map: "
+                   "each episode is checked")
     add_solver_arg(p)
     p.add_argument("--write-joints", "-o", "--output", dest="write_joints", metavar="OUT",
                    help="write each demonstration with its tracked joints (a file for one "
@@ -83,11 +86,12 @@ def run(args: argparse.Namespace) -> int:
         from ifrecon.robot.scene import ClearanceModel, load_scene
 
         scene = ClearanceModel(robot, load_scene(args.scene), args.frame)
-    files = [Path(p) for p in args.inputs] if args.topics else input_files(args.inputs)
+    episodic = bool(args.topics or args.features)
+    files = [Path(p) for p in args.inputs] if episodic else input_files(args.inputs)
     out = Path(args.write_joints) if args.write_joints else None
-    if args.topics and out is not None:
-        raise BadInput("--write-joints with --topics: convert the bag first (ifrecon convert "
-                       "BAG -o OUT --topics MAP), then check OUT --write-joints")
+    if episodic and out is not None:
+        raise BadInput("--write-joints with --topics or --features: convert the recording "
+                       "first (ifrecon convert IN -o OUT …), then check OUT --write-joints")
     many = len(files) > 1
     if out is not None:
         if many and out.suffix.lower() in (".csv", ".npz"):
@@ -116,12 +120,12 @@ def run(args: argparse.Namespace) -> int:
         return checked, None if out is None else demo.with_(joints=joints, robot=name)
 
     def check_bag(path: Path) -> list[Checked]:
-        """Each of a bag's episodes checked (read through --topics)."""
+        """Each episode of a bag (--topics) or a LeRobot dataset (--features), checked."""
         from ifrecon.cli.convert import read_episodes
 
         out = []
         for demo in read_episodes(str(path), args.topics, robot, args.frame,
-                                  args.interface):
+                                  args.interface, args.features):
             report = check_feasibility(demo, robot, frame=args.frame, solver=args.solver,
                                        scene=scene, search_paths=not args.no_search,
                                        self_collision=not args.no_self_collision,
@@ -132,7 +136,7 @@ def run(args: argparse.Namespace) -> int:
     def check_all(folder: Path | None) -> None:
         for path in batch:
             with batch.each(path):
-                if args.topics:
+                if episodic:
                     reports.extend(check_bag(path))
                     continue
                 checked, written = check_one(path)

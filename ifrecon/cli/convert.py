@@ -1,4 +1,8 @@
-"""``ifrecon convert BAG -o OUT --topics MAP.toml``: a ROS bag's episodes as demonstrations."""
+"""``ifrecon convert IN -o OUT``: a recording's episodes as demonstrations.
+
+A ROS bag read through a topic map (``--topics``), or a LeRobot dataset through a feature
+map (``--features``).
+"""
 
 from __future__ import annotations
 
@@ -17,20 +21,26 @@ FORMATS = ("csv", "npz")
 def add_parser(sub: Any) -> None:
     """Register the command."""
     p = sub.add_parser(
-        "convert", help="read a ROS bag (ROS 1, ROS 2 sqlite3 or MCAP) into demonstrations",
+        "convert", help="read a ROS bag (ROS 1, ROS 2 sqlite3 or MCAP) or a LeRobot dataset "
+        "into demonstrations",
         description="Read a ROS 1 .bag, a ROS 2 bag folder, or a .db3 or .mcap file through a "
         "topic map (TOML: which topic gives the pose, gripper, mode, joints) and write its "
         "episodes as demonstrations, resampled onto one grid: positions, joints and the "
-        "gripper linearly, orientations by SLERP, the mode held from its last message. "
-        "Exit status 0: written; 2: bad input.",
+        "gripper linearly, orientations by SLERP, the mode held from its last message. Or "
+        "read a LeRobot v3 dataset's episodes through a feature map (which features hold "
+        "them). Exit status 0: written; 2: bad input.",
     )
-    p.add_argument("input", metavar="BAG", help="the bag: a .bag/.db3/.mcap file or a ROS 2 "
-                   "bag folder")
+    p.add_argument("input", metavar="IN", help="the bag (a .bag/.db3/.mcap file or a ROS 2 "
+                   "bag folder) or a LeRobot v3 dataset folder")
     p.add_argument("-o", "--output", required=True, metavar="OUT",
                    help="a .csv or .npz file for a bag of one episode, else a folder "
                    "(episode_000.csv, …)")
-    p.add_argument("--topics", required=True, metavar="MAP.toml",
-                   help="the topic map: where each field comes from (README, 'ROS bags')")
+    p.add_argument("--topics", metavar="MAP.toml",
+                   help="for a bag: the topic map, where each field comes from (README, 'ROS "
+                   "bags')")
+    p.add_argument("--features", metavar="MAP.toml",
+                   help="for a LeRobot dataset: the feature map, which features hold the "
+                   "pose, gripper, mode and joints (README, 'LeRobot datasets')")
     p.add_argument("--robot", metavar="xarm7|jaco2|NAME|FILE.toml",
                    help="the arm whose joint states the bag records (needed with 'joints' in "
                    "the map; without 'pose' the pose is its forward kinematics)")
@@ -45,16 +55,21 @@ def add_parser(sub: Any) -> None:
     p.set_defaults(run=run)
 
 
-def read_episodes(bag: str, topics_file: str, robot_name: Any, frame: str | None,
-                  interface: str | None) -> list[Any]:
-    """The bag's episodes (:func:`ifrecon.io.bag_format.read_bag`).
+def read_episodes(source: str, topics_file: str | None, robot_name: Any, frame: str | None,
+                  interface: str | None, features_file: str | None = None) -> list[Any]:
+    """The episodes of a bag (``topics_file``) or a LeRobot dataset (``features_file``).
 
     ``robot_name`` is a robot's name or TOML path, a loaded robot, or None.
     """
-    from ifrecon.io.bag_format import read_bag
-    from ifrecon.io.topic_map import load_topic_map
+    from ifrecon.io.lerobot_dataset import is_lerobot_dataset
 
-    topics = load_topic_map(topics_file)
+    dataset = is_lerobot_dataset(source)
+    if dataset and features_file is None:
+        raise BadInput(f"{source}: a LeRobot dataset; give --features MAP.toml (which "
+                       "features hold the pose, gripper, mode and joints)")
+    if not dataset and topics_file is None:
+        raise BadInput(f"{source}: give --topics MAP.toml for a ROS bag (or --features for a "
+                       "LeRobot dataset folder, which has a meta/info.json)")
     names = forward = None
     name = None
     if robot_name is not None:
@@ -66,16 +81,29 @@ def read_episodes(bag: str, topics_file: str, robot_name: Any, frame: str | None
 
         def forward(angles: Any) -> Any:
             return robot.poses(angles, frame)
-    return read_bag(bag, topics, interface=interface, joint_names=names, forward=forward,
-                    robot=name)
+    if dataset:
+        from ifrecon.io.feature_map import load_feature_map
+        from ifrecon.io.lerobot_dataset import read_lerobot
+
+        assert features_file is not None
+        return list(read_lerobot(source, load_feature_map(features_file),
+                                 interface=interface, forward=forward, robot=name))
+    from ifrecon.io.bag_format import read_bag
+    from ifrecon.io.topic_map import load_topic_map
+
+    assert topics_file is not None
+    return list(read_bag(source, load_topic_map(topics_file), interface=interface,
+                         joint_names=names, forward=forward, robot=name))
 
 
 def run(args: argparse.Namespace) -> int:
     """Execute the command."""
     out = Path(args.output)
     single = out.suffix.lower() in (".csv", ".npz")
-    claim(out, args, [args.input, args.topics, args.interface], folder=not single)
-    episodes = read_episodes(args.input, args.topics, args.robot, args.frame, args.interface)
+    claim(out, args, [args.input, args.topics, args.features, args.interface],
+          folder=not single)
+    episodes = read_episodes(args.input, args.topics, args.robot, args.frame, args.interface,
+                             args.features)
     if single:
         if len(episodes) > 1:
             raise BadInput(f"{args.input}: holds {len(episodes)} episodes; -o {out} names one "

@@ -8,7 +8,11 @@ byte is a ``ValueError`` and one with a component over 255 bytes an ``OSError``,
 
 from __future__ import annotations
 
+import tomllib
 from pathlib import Path
+from typing import Any
+
+from ifrecon.exceptions import BadInput
 
 PARSE_ERRORS: tuple[type[Exception], ...] = (ValueError, RecursionError)
 """Everything ``json.loads`` and ``tomllib.loads`` raise on hostile text (their decode errors
@@ -29,3 +33,24 @@ def is_file(path: str | Path) -> bool:
         return Path(path).is_file()
     except PATH_ERRORS:
         return False
+
+
+def read_toml(path: str | Path, what: str) -> dict[str, Any]:
+    """A TOML file's table, or BadInput naming the file and what is wrong with it.
+
+    ``what`` says what the file should be (``"a TOML topic map"``), for the message.
+    """
+    source = str(path)
+    try:
+        raw = Path(path).read_bytes()
+    except PATH_ERRORS as err:
+        raise BadInput(f"{source}: cannot be read ({err}); expected {what}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise BadInput(f"{source}: not UTF-8 text ({err}); expected {what}") from None
+    try:
+        return tomllib.loads(text)
+    except PARSE_ERRORS as err:
+        raise BadInput(f"{source}: not valid TOML ({type(err).__name__}: {err}); expected "
+                       f"{what}") from None

@@ -876,8 +876,9 @@ VERDICTS = {"unreachable": "out of reach", "outside": "joint limit", "limit": "j
 
 A failure on speed, acceleration or lag that a slower timing cures is ``too fast``; one that
 neither the search nor slower timings cure is ``needs reconfiguration``, so ``tracking lag``
-(and ``too fast`` without a slow-down factor) is left only by checks that do not search. ``joint limit`` is a pose that no configuration within the
-limits reaches but one beyond them does (kind ``"joint limit"``), recorded joints outside
+(and ``too fast`` without a slow-down factor) is left only by checks that do not search.
+``joint limit`` is a pose that no configuration within the limits reaches but one beyond
+them does (kind ``"joint limit"``), recorded joints outside
 their limits (``"outside"``), or, in checks that do not search (no poses given to
 :func:`judge`), a joint the tracker held at its limit (``"limit"``).
 """

@@ -41,10 +41,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ifrecon.core.demonstration import Demonstration
-from ifrecon.core.interface import Interface, load_interface
+from ifrecon.core.interface import Interface
 from ifrecon.core.trajectory import PoseTrajectory
 from ifrecon.exceptions import BadInput, MissingDependency
 from ifrecon.io import resample
+from ifrecon.io.recording import Forward, recording_interface
 from ifrecon.io.topic_map import JointGripper, TfSource, TopicMap
 
 F64 = NDArray[np.float64]
@@ -57,9 +58,6 @@ INT_TYPES = tuple(f"std_msgs/msg/{t}" for t in ("Int8", "UInt8", "Int16", "UInt1
                                                   "UInt32", "Int64", "UInt64"))
 STRING_TYPE = "std_msgs/msg/String"
 BAG_SUFFIXES = (".bag", ".db3", ".mcap")
-
-Forward = Callable[[F64], tuple[F64, F64]]
-"""Forward kinematics: joint angles (N, nv) [rad] → positions (N, 3) [m], quaternions (N, 4)."""
 
 
 class BadBag(BadInput):
@@ -359,16 +357,10 @@ def read_bag(path: str | Path, topics: TopicMap, *, interface: str | Interface |
     if topics.joints is not None and not joint_names:
         raise BadBag(f"{source}: the topic map reads joints from {topics.joints}; give the "
                      "robot (--robot) whose joint names they are")
-    if topics.pose is None and forward is None:
-        raise BadBag(f"{source}: the topic map gives joints but no pose; the pose is the "
-                     "robot's forward kinematics of the joints: give the robot (--robot)")
-    iface = interface if interface is not None else topics.interface
     lifts = topics.mode is not None and topics.gripper is not None
-    if lifts and iface is None:
-        raise BadBag(f"{source}: the topic map ({topics.source}) gives mode and gripper but "
-                     "no interface; add interface = \"sip-puff\" (or a TOML path) or pass "
-                     "--interface")
-    loaded = load_interface(iface) if lifts and iface is not None else None
+    loaded = recording_interface(source, "topic map", topics.source,
+                                 pose=topics.pose is not None, forward=forward, lifts=lifts,
+                                 interface=interface, map_interface=topics.interface)
     wanted = _wanted(topics)
     streams, _ = _read_streams(path, topics, wanted)
     series: dict[str, _Series] = {}
@@ -469,4 +461,4 @@ def _episode(name: str, series: dict[str, _Series], a: int, b: int, topics: Topi
                          **fields)
 
 
-__all__ = ["BadBag", "BagWarning", "Forward", "is_bag", "read_bag"]
+__all__ = ["BadBag", "BagWarning", "is_bag", "read_bag"]

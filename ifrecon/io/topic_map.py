@@ -27,12 +27,11 @@ positions as the bag has them (radians for revolute joints).
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ifrecon.core.untrusted import PATH_ERRORS
+from ifrecon.core.untrusted import read_toml
 from ifrecon.exceptions import BadInput
 
 DEFAULT_RATE = 100.0
@@ -190,16 +189,7 @@ def topic_map(data: dict[str, Any], source: str = "topic map") -> TopicMap:
 def load_topic_map(path: str | Path) -> TopicMap:
     """Read a topic map from a TOML file (module docstring), or BadInput naming the problem."""
     source = str(path)
-    try:
-        raw = Path(path).read_bytes()
-    except PATH_ERRORS as err:
-        raise BadInput(f"{source}: cannot be read ({err})") from err
-    try:
-        data = tomllib.loads(raw.decode("utf-8"))
-    except UnicodeDecodeError as err:
-        raise BadInput(f"{source}: not UTF-8 text ({err}); expected a TOML topic map") from err
-    except tomllib.TOMLDecodeError as err:
-        raise BadInput(f"{source}: not valid TOML ({err})") from err
+    data = read_toml(path, "a TOML topic map")
     return topic_map(data, source)
 
 
