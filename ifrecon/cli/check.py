@@ -18,6 +18,7 @@ from ifrecon.cli.common import (
     input_files,
     require_distinct_names,
 )
+from ifrecon.cli.convert import add_recording_args
 from ifrecon.core.table import format_table
 from ifrecon.exceptions import BadInput
 from ifrecon.io import file_format, load_trajectory, save
@@ -57,12 +58,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--no-search", action="store_true",
                    help="judge the differential tracker alone: no path search before "
                    "calling a demonstration infeasible (faster, and less true)")
-    p.add_argument("--topics", metavar="MAP.toml",
-                   help="the inputs are ROS bags, read through this topic map (as `ifrecon "
-                   "convert` reads them): each episode is checked")
-    p.add_argument("--features", metavar="MAP.toml",
-                   help="the inputs are LeRobot datasets, read through this feature map: "
-                   "each episode is checked")
+    add_recording_args(p, "each episode is checked")
     add_solver_arg(p)
     p.add_argument("--write-joints", "-o", "--output", dest="write_joints", metavar="OUT",
                    help="write each demonstration with its tracked joints (a file for one "

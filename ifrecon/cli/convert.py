@@ -35,12 +35,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("-o", "--output", required=True, metavar="OUT",
                    help="a .csv or .npz file for a bag of one episode, else a folder "
                    "(episode_000.csv, …)")
-    p.add_argument("--topics", metavar="MAP.toml",
-                   help="for a bag: the topic map, where each field comes from (README, 'ROS "
-                   "bags')")
-    p.add_argument("--features", metavar="MAP.toml",
-                   help="for a LeRobot dataset: the feature map, which features hold the "
-                   "pose, gripper, mode and joints (README, 'LeRobot datasets')")
+    add_recording_args(p, "its episodes are written")
     p.add_argument("--robot", metavar="xarm7|jaco2|NAME|FILE.toml",
                    help="the arm whose joint states the bag records (needed with 'joints' in "
                    "the map; without 'pose' the pose is its forward kinematics)")
@@ -96,25 +91,48 @@ def read_episodes(source: str, topics_file: str | None, robot_name: Any, frame: 
                          joint_names=names, forward=forward, robot=name))
 
 
+def add_recording_args(p: argparse.ArgumentParser, what: str) -> None:
+    """``--topics`` and ``--features``: the input is a bag or a LeRobot dataset."""
+    p.add_argument("--topics", metavar="MAP.toml",
+                   help=f"IN is a ROS bag, read through this topic map (README, 'ROS bags'): "
+                   f"{what}")
+    p.add_argument("--features", metavar="MAP.toml",
+                   help=f"IN is a LeRobot v3 dataset, read through this feature map (README, "
+                   f"'LeRobot datasets'): {what}")
+
+
+def episode_output(out: Path, args: argparse.Namespace, inputs: list[str | None]) -> bool:
+    """Claim ``out`` for a recording's episodes; True when it names one file (.csv/.npz)."""
+    single = out.suffix.lower() in (".csv", ".npz")
+    claim(out, args, inputs, folder=not single)
+    return single
+
+
+def write_episodes(source: str, episodes: list[Any], out: Path, single: bool, fmt: str,
+                   force: bool, what: str) -> None:
+    """Write a recording's episodes: one file, or a folder of ``episode_000.<fmt>`` and on."""
+    if single:
+        if len(episodes) > 1:
+            raise BadInput(f"{source}: holds {len(episodes)} episodes; -o {out} names one "
+                           "file: give a folder instead")
+        save(episodes[0], out, overwrite=force)
+        return
+    with atomic_directory(out, what, overwrite=force) as stage:
+        for k, demo in enumerate(episodes):
+            save(demo, stage / f"episode_{k:03d}.{fmt}")
+
+
 def run(args: argparse.Namespace) -> int:
     """Execute the command."""
     out = Path(args.output)
-    single = out.suffix.lower() in (".csv", ".npz")
-    claim(out, args, [args.input, args.topics, args.features, args.interface],
-          folder=not single)
+    single = episode_output(out, args, [args.input, args.topics, args.features,
+                                        args.interface])
     episodes = read_episodes(args.input, args.topics, args.robot, args.frame, args.interface,
                              args.features)
-    if single:
-        if len(episodes) > 1:
-            raise BadInput(f"{args.input}: holds {len(episodes)} episodes; -o {out} names one "
-                           "file: give a folder instead")
-        save(episodes[0], out, overwrite=args.force)
-        note(f"{args.input}: 1 episode, {len(episodes[0])} samples → {out}")
-        return 0
-    with atomic_directory(out, "demonstrations converted from a bag",
-                          overwrite=args.force) as stage:
-        for k, demo in enumerate(episodes):
-            save(demo, stage / f"episode_{k:03d}.{args.format}")
+    write_episodes(args.input, episodes, out, single, args.format, args.force,
+                   "demonstrations converted from a recording")
     total = sum(len(d) for d in episodes)
-    note(f"{args.input}: {len(episodes)} episodes, {total} samples → {out}/")
+    where = str(out) if single else f"{out}/"
+    note(f"{args.input}: {len(episodes)} episode{'s' if len(episodes) > 1 else ''}, "
+         f"{total} samples → {where}")
     return 0

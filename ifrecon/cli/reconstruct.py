@@ -21,6 +21,12 @@ from ifrecon.cli.common import (
     input_files,
     params_from,
 )
+from ifrecon.cli.convert import (
+    add_recording_args,
+    episode_output,
+    read_episodes,
+    write_episodes,
+)
 from ifrecon.core.demonstration import Demonstration
 from ifrecon.exceptions import BadInput
 from ifrecon.io import file_format, load, save
@@ -60,6 +66,8 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--scene", metavar="FILE",
                    help="with --robot: obstacles (TOML or JSON); merges must keep clearance δ")
     add_solver_arg(p, "with --robot: ")
+    add_recording_args(p, "each episode is lifted (OUT: a file for one episode, else a "
+                       "folder of episode_000.csv, …)")
     add_json_arg(p, "the summaries")
     add_force_arg(p)
     add_fail_fast_arg(p)
@@ -83,6 +91,8 @@ def run(args: argparse.Namespace) -> int:
         from ifrecon.robot.scene import load_scene
 
         scene = load_scene(args.scene)
+    if args.topics or args.features:
+        return _run_recording(args, params, robot, scene)
     files = input_files([args.input])
     many = Path(args.input).is_dir()
     out = Path(args.output)
@@ -139,3 +149,43 @@ def run(args: argparse.Namespace) -> int:
               "demonstrations as written (raw or lifted): see 'robot' above; exit status 3",
               file=sys.stderr)
     return batch.status(EXIT_INFEASIBLE if infeasible else 0)
+
+
+def _run_recording(args: argparse.Namespace, params: Any, robot: Any, scene: Any) -> int:
+    """Lift each episode of a bag (--topics) or a LeRobot dataset (--features) and write them.
+
+    The episodes are read and lifted before anything is written; one that cannot be lifted
+    (no mode or gripper recorded) stops the command with nothing written.
+    """
+    out = Path(args.output)
+    single = episode_output(out, args, [args.input, args.topics, args.features,
+                                        args.interface, args.scene])
+    episodes = read_episodes(args.input, args.topics, robot, args.frame, args.interface,
+                             args.features)
+    lifted, summaries, infeasible = [], [], 0
+    for k, demo in enumerate(episodes):
+        if not isinstance(demo, Demonstration):
+            raise BadInput(f"{demo.source}: no control mode and gripper read (the map gives "
+                           "none): lifting needs them; check and view take poses alone")
+        rec = reconstruct(demo, params=params, robot=robot, scene=scene, frame=args.frame,
+                          solver=args.solver)
+        if rec.feasibility is not None and not (rec.feasibility.feasible
+                                                and rec.raw_feasibility.feasible):
+            infeasible += 1
+        lifted.append(rec.demo)
+        target = str(out) if single else str(out / f"episode_{k:03d}.csv")
+        summaries.append({"input": demo.source} | rec.to_dict() | {"output": target}
+                         if args.json else str(rec))
+    write_episodes(args.input, lifted, out, single, "csv", args.force,
+                   "lifted demonstrations of a recording")
+    if args.json:
+        print(json.dumps(summaries if len(summaries) > 1 else summaries[0], indent=2))
+    else:
+        for text in summaries:
+            print(text)
+        print(f"wrote {out} ({len(lifted)} episode{'s' if len(lifted) > 1 else ''})")
+    if infeasible:
+        print(f"ifrecon reconstruct: the arm cannot execute {infeasible} of the episodes as "
+              "written (raw or lifted): see 'robot' above; exit status 3", file=sys.stderr)
+        return EXIT_INFEASIBLE
+    return 0

@@ -326,3 +326,27 @@ def test_a_truncated_bag_is_refused_naming_it(tmp_path, layout):
     cut.write_bytes(f.read_bytes()[: f.stat().st_size // 2])
     with pytest.raises(BadInput, match=rf"cut{f.suffix}: not a ROS bag that can be read"):
         read_bag(cut, topic_map(MAP))
+
+
+def test_reconstruct_lifts_a_bags_episodes_as_convert_then_reconstruct_does(tmp_path):
+    from ifrecon.cli import main
+    from ifrecon.io import load
+
+    bag = write_demo_bag(tmp_path / "demo.bag", "ros1")
+    topics = tmp_path / "map.toml"
+    topics.write_text('pose = "/tool_pose"\ngripper = "/gripper"\nmode = "/control_mode"\n'
+                      'interface = "sip-puff"\n')
+    direct = tmp_path / "direct.csv"
+    assert main(["reconstruct", str(bag), "-o", str(direct), "--topics", str(topics)]) == 0
+    converted = tmp_path / "converted.csv"
+    assert main(["convert", str(bag), "-o", str(converted), "--topics", str(topics)]) == 0
+    via = tmp_path / "via.csv"
+    assert main(["reconstruct", str(converted), "-o", str(via)]) == 0
+    a, b = load(direct), load(via)
+    np.testing.assert_array_equal(a.position, b.position)
+    np.testing.assert_array_equal(a.mode, b.mode)
+    poses = tmp_path / "poses.toml"
+    poses.write_text('pose = "/tool_pose"\n')
+    assert main(["reconstruct", str(bag), "-o", str(tmp_path / "x.csv"), "--topics",
+                 str(poses)]) == 2
+    assert not (tmp_path / "x.csv").exists()
