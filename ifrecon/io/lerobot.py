@@ -1,11 +1,28 @@
-"""LeRobot v3-layout export of a training dataset (:class:`~ifrecon.core.dataset.Dataset`).
+"""LeRobot v3 export of a training dataset (:class:`~ifrecon.core.dataset.Dataset`).
 
-``data/chunk-000/file-000.parquet`` (one row per frame: ``observation.state``, ``action``,
-``timestamp``, ``frame_index``, ``episode_index``, ``index``, ``task_index``),
-``meta/info.json`` (codebase version, fps, features with dtype, shape and names, totals,
-splits, path templates), ``meta/episodes/chunk-000/file-000.parquet`` (per episode: index,
-length, tasks, first and last frame index) and ``meta/tasks.parquet``. Written in a
-temporary folder and swapped into place; an existing output is replaced only with
+The layout and schemas are those lerobot 0.4.4 itself writes (``tests/io/data/
+lerobot-v3-reference``, made with ``LeRobotDataset.create`` … ``finalize()``):
+
+* ``data/chunk-000/file-000.parquet``: a row per frame — ``observation.state`` (float32 ×
+  8), ``observation.joints`` (float32 × nv, when every episode has joints: the kinematics-aware
+  lift's), ``observation.commanded`` (bool × 7: which of the seven control dimensions x, y, z,
+  roll, pitch, yaw, gripper the person's interface commanded at the sample, the lift's mask),
+  ``action`` (float32 × 7), ``timestamp``, ``frame_index``, ``episode_index``, ``index``,
+  ``task_index``; with the ``huggingface`` schema metadata lerobot's loader reads the
+  features from;
+* ``meta/info.json``: codebase version, integer ``fps``, totals, ``chunks_size``,
+  ``data_files_size_in_mb``, ``video_files_size_in_mb``, the path templates, the features
+  (dtype, shape, names), and an ``ifrecon`` object stating what the state and action mean
+  (the rotation convention among them);
+* ``meta/tasks.parquet``: ``task_index`` with the task strings as the (pandas) index;
+* ``meta/stats.json``: per feature min, max, mean, std, count and the 1, 10, 50, 90, 99 %
+  quantiles (NumPy's, exact: lerobot's own are approximate);
+* ``meta/episodes/chunk-000/file-000.parquet``: per episode its index, tasks, length, data
+  chunk and file, first and last frame, per-feature ``stats/…`` and where its metadata lies.
+
+Every episode must be on the fixed-rate grid ``fps`` (lerobot's check: each timestamp
+within 1e-4 s of frame_index / fps), or the export is refused naming the episode. Written in
+a temporary folder and swapped into place; an existing output is replaced only with
 ``overwrite=True`` and only when ifrecon wrote it, never onto an input.
 """
 
@@ -17,9 +34,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ifrecon.core.dataset import ACTION_NAMES, STATE_NAMES, Dataset
-from ifrecon.exceptions import MissingDependency
+from ifrecon.exceptions import BadInput, MissingDependency
 from ifrecon.io.atomic import atomic_directory
 from ifrecon.io.ownership import claim_output
 from ifrecon.version import GENERATOR
@@ -56,72 +74,170 @@ def to_lerobot(ds: Dataset, out: str | Path, robot_type: str = "", *, overwrite:
     return out
 
 
+QUANTILES = (0.01, 0.10, 0.50, 0.90, 0.99)
+"""The quantiles lerobot's stats carry (``q01`` … ``q99``)."""
+TIMESTAMP_TOLERANCE_S = 1e-4
+"""lerobot's default tolerance between a timestamp and frame_index / fps [s]."""
+COMMANDED_NAMES = ("x", "y", "z", "roll", "pitch", "yaw", "gripper")
+
+
+def _fps(ds: Dataset) -> int:
+    """The dataset's frame rate as lerobot wants it (an integer [Hz]), checked on every episode.
+
+    Raises:
+        BadInput: a rate that is not a whole number of hertz, or an episode off its grid.
+    """
+    fps = round(ds.fps)
+    if fps < 1 or abs(ds.fps - fps) > 1e-6 * fps:
+        raise BadInput(f"LeRobot export: the dataset's rate is {ds.fps:g} Hz; lerobot needs a "
+                       "whole number of frames a second")
+    for e in ds.episodes:
+        t = e.demo.time - e.demo.time[0]
+        off = np.flatnonzero(np.abs(t - np.arange(len(t)) / fps) > TIMESTAMP_TOLERANCE_S)
+        if len(off):
+            k = int(off[0])
+            raise BadInput(f"LeRobot export: episode {e.source or e.task!r} sample {k} is at "
+                           f"{t[k]:.6f} s, not on the {fps} Hz grid ({k / fps:.6f} s); lerobot "
+                           f"allows {TIMESTAMP_TOLERANCE_S:g} s")
+    return fps
+
+
+def _stats(values: NDArray[Any]) -> dict[str, list[Any]]:
+    """Lerobot's per-feature statistics of ``values`` (N, d) or (N,), element by element."""
+    v = np.asarray(values)
+    v = v.reshape(len(v), -1)
+    x = v.astype(np.float64)
+    out: dict[str, list[Any]] = {
+        "min": x.min(axis=0).tolist(), "max": x.max(axis=0).tolist(),
+        "mean": x.mean(axis=0).tolist(), "std": x.std(axis=0).tolist(),
+        "count": [len(v)]}
+    if v.dtype.kind in "iu":
+        out["min"], out["max"] = v.min(axis=0).tolist(), v.max(axis=0).tolist()
+    for q in QUANTILES:
+        out[f"q{round(q * 100):02d}"] = np.quantile(x, q, axis=0).tolist()
+    return out
+
+
+def _huggingface(features: dict[str, dict[str, Any]]) -> bytes:
+    """The data files' ``huggingface`` schema metadata (the features lerobot's loader reads)."""
+    hf: dict[str, Any] = {}
+    for name, f in features.items():
+        value = {"dtype": f["dtype"], "_type": "Value"}
+        hf[name] = value if f["shape"] == [1] and f["names"] is None else {
+            "feature": value, "length": f["shape"][0], "_type": "List"}
+    return json.dumps({"info": {"features": hf}}).encode()
+
+
 def _write_lerobot(ds: Dataset, tmp: Path, robot_type: str, pa: Any, pq: Any) -> None:
+    fps = _fps(ds)
     n = len(ds.states)
     frame_index = np.zeros(n, dtype=np.int64)
-    timestamps = np.zeros(n)
     tasks = sorted({e.task for e in ds.episodes})
     task_index = np.zeros(n, dtype=np.int64)
+    commanded = np.zeros((n, len(COMMANDED_NAMES)), dtype=bool)
+    with_joints = all(e.demo.joints is not None for e in ds.episodes) and len(ds.episodes)
+    nv = ds.episodes[0].demo.joints.shape[1] if with_joints else 0  # type: ignore[union-attr]
+    joints = np.zeros((n, nv), dtype=np.float32)
     for k, e in enumerate(ds.episodes):
         rows = np.flatnonzero(ds.episode_index == k)
         frame_index[rows] = np.arange(len(rows))
-        timestamps[rows] = e.demo.time - e.demo.time[0]
         task_index[rows] = tasks.index(e.task)
-    table = pa.table({
-        "observation.state": pa.array(ds.states.astype(np.float32).tolist(),
-                                      pa.list_(pa.float32(), len(STATE_NAMES))),
-        "action": pa.array(ds.actions.astype(np.float32).tolist(),
-                           pa.list_(pa.float32(), len(ACTION_NAMES))),
-        "timestamp": pa.array(timestamps.astype(np.float32)),
-        "frame_index": pa.array(frame_index),
-        "episode_index": pa.array(ds.episode_index),
-        "index": pa.array(np.arange(n, dtype=np.int64)),
-        "task_index": pa.array(task_index),
-    })
+        commanded[rows] = e.demo.mask[:len(rows)]
+        if with_joints:
+            joints[rows] = np.asarray(e.demo.joints)[:len(rows)]
+    timestamps = (frame_index / fps).astype(np.float32)
+    columns: dict[str, NDArray[Any]] = {"observation.state": ds.states.astype(np.float32)}
+    if with_joints:
+        columns["observation.joints"] = joints
+    columns |= {"observation.commanded": commanded, "action": ds.actions.astype(np.float32),
+                "timestamp": timestamps, "frame_index": frame_index,
+                "episode_index": ds.episode_index.astype(np.int64),
+                "index": np.arange(n, dtype=np.int64), "task_index": task_index}
+    names = {"observation.state": list(STATE_NAMES), "action": list(ACTION_NAMES),
+             "observation.commanded": list(COMMANDED_NAMES),
+             "observation.joints": [f"joint{j + 1}" for j in range(nv)]}
+    features: dict[str, dict[str, Any]] = {}
+    arrays = {}
+    for name, v in columns.items():
+        dtype = {"f": "float32", "i": "int64", "b": "bool"}[v.dtype.kind]
+        if v.ndim == 2:
+            features[name] = {"dtype": dtype, "shape": [v.shape[1]], "names": names[name]}
+            arrays[name] = pa.FixedSizeListArray.from_arrays(
+                pa.array(v.reshape(-1)), v.shape[1])
+        else:
+            features[name] = {"dtype": dtype, "shape": [1], "names": None}
+            arrays[name] = pa.array(v)
+    table = pa.table(arrays).replace_schema_metadata({b"huggingface": _huggingface(features)})
     (tmp / "data" / "chunk-000").mkdir(parents=True)
     pq.write_table(table, tmp / "data" / "chunk-000" / "file-000.parquet")
     (tmp / "meta" / "episodes" / "chunk-000").mkdir(parents=True)
     lengths = np.bincount(ds.episode_index, minlength=len(ds.episodes))
     starts = np.concatenate(([0], np.cumsum(lengths)[:-1]))
-    pq.write_table(pa.table({
+    zeros = np.zeros(len(ds.episodes), dtype=np.int64)
+    episodes: dict[str, Any] = {
         "episode_index": pa.array(np.arange(len(ds.episodes), dtype=np.int64)),
-        "length": pa.array(lengths.astype(np.int64)),
         "tasks": pa.array([[e.task] for e in ds.episodes], pa.list_(pa.string())),
+        "length": pa.array(lengths.astype(np.int64)),
+        "data/chunk_index": pa.array(zeros), "data/file_index": pa.array(zeros),
         "dataset_from_index": pa.array(starts.astype(np.int64)),
         "dataset_to_index": pa.array((starts + lengths).astype(np.int64)),
-        "feasible": pa.array([e.feasible for e in ds.episodes], pa.bool_()),
-        "source": pa.array([str(e.source or "") for e in ds.episodes]),
-    }), tmp / "meta" / "episodes" / "chunk-000" / "file-000.parquet")
-    pq.write_table(pa.table({"task_index": pa.array(np.arange(len(tasks), dtype=np.int64)),
-                             "task": pa.array(tasks)}), tmp / "meta" / "tasks.parquet")
-
-    def feature(dtype: str, names: tuple[str, ...] | None) -> dict[str, object]:
-        return {"dtype": dtype, "shape": [len(names) if names else 1], "names": list(names)
-                if names else None}
-
+    }
+    per_episode = [{name: _stats(v[a:a + m]) for name, v in columns.items()}
+                   for a, m in zip(starts.tolist(), lengths.tolist(), strict=True)]
+    for name in columns:
+        for stat in per_episode[0][name] if per_episode else ():
+            typ = pa.int64() if stat == "count" or (
+                stat in ("min", "max") and columns[name].dtype.kind in "iu") else pa.float64()
+            episodes[f"stats/{name}/{stat}"] = pa.array(
+                [p[name][stat] for p in per_episode], pa.list_(typ))
+    episodes |= {"meta/episodes/chunk_index": pa.array(zeros),
+                 "meta/episodes/file_index": pa.array(zeros),
+                 "feasible": pa.array([e.feasible for e in ds.episodes], pa.bool_()),
+                 "source": pa.array([str(e.source or "") for e in ds.episodes])}
+    pq.write_table(pa.table(episodes), tmp / "meta" / "episodes" / "chunk-000" /
+                   "file-000.parquet")
+    # the tasks as the index, as pandas (lerobot's writer) stores it
+    index_meta: dict[str, Any] = {"index_columns": ["__index_level_0__"], "column_indexes": [
+        {"name": None, "field_name": None, "pandas_type": "unicode", "numpy_type": "str",
+         "metadata": {"encoding": "UTF-8"}}], "columns": [
+        {"name": "task_index", "field_name": "task_index", "pandas_type": "int64",
+         "numpy_type": "int64", "metadata": None},
+        {"name": None, "field_name": "__index_level_0__", "pandas_type": "object",
+         "numpy_type": "str", "metadata": None}], "attributes": {},
+        "creator": {"library": "pyarrow", "version": pa.__version__}}
+    tasks_table = pa.table({"task_index": pa.array(np.arange(len(tasks), dtype=np.int64)),
+                            "__index_level_0__": pa.array(tasks, pa.large_string())})
+    pq.write_table(tasks_table.replace_schema_metadata(
+        {b"pandas": json.dumps(index_meta).encode()}), tmp / "meta" / "tasks.parquet")
+    stats = {name: _stats(v) for name, v in columns.items()} if n else {}
+    (tmp / "meta" / "stats.json").write_text(json.dumps(stats, indent=4), encoding="utf-8")
     info = {
         "codebase_version": CODEBASE_VERSION,
         "robot_type": robot_type,
-        "fps": ds.fps,
         "total_episodes": len(ds.episodes),
         "total_frames": n,
         "total_tasks": len(tasks),
         "chunks_size": 1000,
-        "data_path": "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet",
+        "data_files_size_in_mb": 100,
+        "video_files_size_in_mb": 200,
+        "fps": fps,
         "splits": {"train": f"0:{len(ds.episodes)}"},
-        "features": {
-            "observation.state": feature("float32", STATE_NAMES),
-            "action": feature("float32", ACTION_NAMES),
-            "timestamp": feature("float32", None),
-            "frame_index": feature("int64", None),
-            "episode_index": feature("int64", None),
-            "index": feature("int64", None),
-            "task_index": feature("int64", None),
-        },
+        "data_path": "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet",
+        "video_path": None,
+        "features": features,
         "ifrecon": {"generator": GENERATOR, "lift": ds.lift, "horizon": ds.horizon,
-                    "state": "tool position [m] (base frame), rotation vector [rad] from the "
-                    "episode's first orientation, gripper command, phase",
-                    "action": f"pose change [m, rad] to the sample {ds.horizon} ahead and "
-                    "the gripper command there"},
+                    "state": "tool position [m] (base frame), rotation vector [rad] of the "
+                    "rotation from the episode's first orientation (base frame, kept free of "
+                    "2π jumps), gripper command in [0, 1] (1 closed), phase in [0, 1]",
+                    "action": f"delta, base frame: the pose change [m; rotation vector, rad] "
+                    f"to the sample {ds.horizon} ahead, and the absolute gripper command there",
+                    "observation.commanded": "true where the person's interface commanded "
+                    "the dimension at the sample (the lift's mask); false where the lift "
+                    "inferred it",
+                    "observation.joints": "joint angles [rad] that execute the sample on the "
+                    "robot (the kinematics-aware lift's)" if with_joints else None},
     }
-    (tmp / "meta" / "info.json").write_text(json.dumps(info, indent=2), encoding="utf-8")
+    (tmp / "meta" / "info.json").write_text(json.dumps(info, indent=4), encoding="utf-8")
+
+
+__all__ = ["CODEBASE_VERSION", "episode_sources", "to_lerobot"]

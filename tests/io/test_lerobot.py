@@ -1,6 +1,7 @@
 """ifrecon/io/lerobot.py: the LeRobot v3-layout export."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -63,7 +64,8 @@ def test_tasks_are_indexed_in_name_order(two, tmp_path):
 
     out = to_lerobot(two, tmp_path / "lr")
     tasks = pq.read_table(out / "meta" / "tasks.parquet").to_pydict()
-    assert tasks == {"task_index": [0, 1], "task": ["another", "pick"]}
+    # the task strings are the (pandas) index, as lerobot writes and reads them
+    assert tasks == {"task_index": [0, 1], "__index_level_0__": ["another", "pick"]}
     table = pq.read_table(out / "data" / "chunk-000" / "file-000.parquet").to_pydict()
     n0 = len(two.episodes[0].demo)
     assert table["task_index"] == [1] * n0 + [0] * 30
@@ -89,7 +91,9 @@ def test_info_records_the_robot_type_and_the_folder_is_marked_as_ifrecon_s(two, 
 
     out = to_lerobot(two, tmp_path / "lr", robot_type="jaco2")
     info = json.loads((out / "meta" / "info.json").read_text())
-    assert info["robot_type"] == "jaco2" and info["fps"] == two.fps
+    # lerobot wants an integer rate; the dataset's median is 100 Hz up to rounding
+    assert info["robot_type"] == "jaco2" and info["fps"] == 100 == round(two.fps)
+    assert isinstance(info["fps"], int)
     assert info["splits"] == {"train": "0:2"} and written_by_ifrecon(out)
 
 
@@ -104,3 +108,82 @@ def test_an_export_onto_an_episodes_own_file_is_refused(tmp_path):
     with pytest.raises(OutputRefused, match="is the input"):
         to_lerobot(ds, src, overwrite=True)
     assert load(src).equals(simple_demo(20))
+
+
+REFERENCE = Path(__file__).parent / "data" / "lerobot-v3-reference"
+
+
+def _schema(path):
+    pq = pytest.importorskip("pyarrow.parquet")
+    return {f.name: str(f.type) for f in pq.read_schema(path)}
+
+
+def test_the_export_has_the_schema_lerobot_itself_writes(two, tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet")
+    from ifrecon.io.lerobot import to_lerobot
+
+    out = to_lerobot(two, tmp_path / "lr", robot_type="xarm7")
+    ref_info = json.loads((REFERENCE / "meta" / "info.json").read_text())
+    info = json.loads((out / "meta" / "info.json").read_text())
+    for key, value in ref_info.items():  # every key lerobot writes, of its type
+        assert key in info and type(info[key]) is type(value), key
+    for name in ("timestamp", "frame_index", "episode_index", "index", "task_index",
+                 "observation.state", "action"):
+        assert info["features"][name] == ref_info["features"][name], name
+    # the tasks: the same columns, types and pandas index metadata
+    ref_tasks = pq.read_schema(REFERENCE / "meta" / "tasks.parquet")
+    tasks = pq.read_schema(out / "meta" / "tasks.parquet")
+    assert _schema(out / "meta" / "tasks.parquet") == _schema(REFERENCE / "meta" /
+                                                              "tasks.parquet")
+    assert json.loads(tasks.metadata[b"pandas"])["index_columns"] == json.loads(
+        ref_tasks.metadata[b"pandas"])["index_columns"]
+    # the episodes: every column lerobot writes for the features both have, same types
+    ref_eps = _schema(REFERENCE / "meta" / "episodes" / "chunk-000" / "file-000.parquet")
+    eps = _schema(out / "meta" / "episodes" / "chunk-000" / "file-000.parquet")
+    shared = [c for c in ref_eps if not c.startswith("stats/observation.joints")]
+    assert {c: eps.get(c) for c in shared} == {c: ref_eps[c] for c in shared}
+    # the frames: the same column types, and the huggingface features lerobot's loader reads
+    ref_data = REFERENCE / "data" / "chunk-000" / "file-000.parquet"
+    data = out / "data" / "chunk-000" / "file-000.parquet"
+    assert {c: t for c, t in _schema(data).items() if c in _schema(ref_data)} == {
+        c: t for c, t in _schema(ref_data).items() if c != "observation.joints"}
+    hf = json.loads(pq.read_schema(data).metadata[b"huggingface"])["info"]["features"]
+    ref_hf = json.loads(pq.read_schema(ref_data).metadata[b"huggingface"])["info"]["features"]
+    assert {k: hf[k] for k in ref_hf if k != "observation.joints"} == {
+        k: v for k, v in ref_hf.items() if k != "observation.joints"}
+    assert set(hf) == set(info["features"])
+    # stats for every feature, with every statistic lerobot writes
+    ref_stats = json.loads((REFERENCE / "meta" / "stats.json").read_text())
+    stats = json.loads((out / "meta" / "stats.json").read_text())
+    assert set(stats) == set(info["features"])
+    for name, s in stats.items():
+        assert set(s) == set(ref_stats["timestamp"]), name
+        width = info["features"][name]["shape"][0]
+        assert all(len(s[k]) == width for k in s if k != "count"), name
+    table = pq.read_table(data).to_pydict()
+    state = np.array(table["observation.state"])
+    np.testing.assert_allclose(stats["observation.state"]["mean"], state.mean(axis=0),
+                               rtol=1e-6, atol=1e-7)
+    assert stats["observation.state"]["count"] == [len(state)]
+    # every frame on the fixed-rate grid within lerobot's tolerance
+    ts, fi = np.array(table["timestamp"]), np.array(table["frame_index"])
+    assert np.abs(ts - fi / info["fps"]).max() <= 1e-4
+    # which dimensions the person commanded: the lift's mask, per frame
+    commanded = np.array(table["observation.commanded"])
+    n0 = len(two.episodes[0].demo)
+    np.testing.assert_array_equal(commanded[:n0], two.episodes[0].demo.mask)
+
+
+def test_the_kinematic_lifts_joints_are_exported(tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet")
+    from ifrecon.io.lerobot import to_lerobot
+
+    d = simple_demo(40)
+    joints = np.linspace(0.0, 1.0, 40)[:, None] * np.ones(7)
+    ds = build([Episode(d.with_(joints=joints), None, True, task="t")], "kinematic")
+    out = to_lerobot(ds, tmp_path / "lr")
+    info = json.loads((out / "meta" / "info.json").read_text())
+    assert info["features"]["observation.joints"]["shape"] == [7]
+    table = pq.read_table(out / "data" / "chunk-000" / "file-000.parquet").to_pydict()
+    np.testing.assert_allclose(np.array(table["observation.joints"]),
+                               joints[:len(table["observation.joints"])], atol=1e-7)
