@@ -63,8 +63,40 @@ def test_env_args_name_the_environment_and_the_dataset_settings(checked, tmp_pat
     with h5py.File(out, "r") as f:
         env = json.loads(f["data"].attrs["env_args"])
         assert f.attrs["generator"].startswith("ifrecon")
-    assert env == {"env_name": "kitchen", "type": 0,
-                   "env_kwargs": {"lift": "paper", "fps": checked.fps, "horizon": 4}}
+    assert env["env_name"] == "kitchen"
+    assert env["type"] == 2  # robomimic's EnvType.GYM_TYPE: 1 robosuite, 2 gym (0 is none)
+    kwargs = env["env_kwargs"]
+    assert (kwargs["lift"], kwargs["fps"], kwargs["horizon"]) == ("paper", checked.fps, 4)
+    assert "rotation vector" in kwargs["actions"] and "delta" in kwargs["actions"]
+
+
+def test_every_demo_has_what_robomimics_loaders_read(checked, tmp_path):
+    # robomimic's SequenceDataset (without caching) reads obs, next_obs, actions, rewards and
+    # dones of each demo and num_samples; get_dataset_info the env_args and the mask keys
+    h5py = pytest.importorskip("h5py")
+    from ifrecon.io.robomimic import to_robomimic
+
+    out = to_robomimic(checked, tmp_path / "rm.hdf5")
+    with h5py.File(out, "r") as f:
+        for k in range(3):
+            g = f[f"data/demo_{k}"]
+            n = g.attrs["num_samples"]
+            assert set(g) == {"obs", "next_obs", "actions", "rewards", "dones", "states"}
+            assert set(g["obs"]) == set(g["next_obs"]) == {
+                "eef_pos", "eef_rotvec", "gripper", "phase", "commanded"}
+            for key in g["obs"]:
+                assert len(g["obs"][key]) == len(g["next_obs"][key]) == n
+                np.testing.assert_array_equal(g["next_obs"][key][:-1], g["obs"][key][1:])
+            rewards, dones = g["rewards"][()], g["dones"][()]
+            assert rewards.shape == dones.shape == (n,)
+            assert rewards[-1] == 1 and dones[-1] == 1 and not rewards[:-1].any()
+            assert not dones[:-1].any() and g["states"].shape == (n, 8)
+            np.testing.assert_array_equal(g["obs/commanded"][()],
+                                          checked.episodes[k].demo.mask[:n])
+        masks = {key: [m.decode() for m in f["mask"][key][()]] for key in f["mask"]}
+        assert sorted(masks["train"] + masks["valid"]) == masks["all"]
+        assert masks["valid"] == ["demo_2"] and not set(masks["train"]) & set(masks["valid"])
+        assert json.loads(f["data"].attrs["tasks"]) == [""]
 
 
 def test_an_earlier_export_is_replaced_only_with_overwrite(checked, tmp_path):
