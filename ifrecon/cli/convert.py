@@ -92,19 +92,32 @@ def read_episodes(source: str, topics_file: str | None, robot_name: Any, frame: 
 
 
 def add_recording_args(p: argparse.ArgumentParser, what: str) -> None:
-    """``--topics`` and ``--features``: the input is a bag or a LeRobot dataset."""
-    p.add_argument("--topics", metavar="MAP.toml",
-                   help=f"IN is a ROS bag, read through this topic map (README, 'ROS bags'): "
-                   f"{what}")
-    p.add_argument("--features", metavar="MAP.toml",
-                   help=f"IN is a LeRobot v3 dataset, read through this feature map (README, "
-                   f"'LeRobot datasets'): {what}")
+    """``--topics`` or ``--features``: the input is a bag or a LeRobot dataset."""
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--topics", metavar="MAP.toml",
+                       help=f"IN is a ROS bag, read through this topic map (README, 'ROS "
+                       f"bags'): {what}")
+    group.add_argument("--features", metavar="MAP.toml",
+                       help=f"IN is a LeRobot v3 dataset, read through this feature map "
+                       f"(README, 'LeRobot datasets'): {what}")
 
 
 def episode_output(out: Path, args: argparse.Namespace, inputs: list[str | None]) -> bool:
-    """Claim ``out`` for a recording's episodes; True when it names one file (.csv/.npz)."""
+    """Claim ``out`` for a recording's episodes; True when it names one file (.csv/.npz).
+
+    A bag's single file read from its ROS 2 folder makes the folder an input too: nothing
+    is written into a bag.
+    """
     single = out.suffix.lower() in (".csv", ".npz")
-    claim(out, args, inputs, folder=not single)
+    folders = []
+    for name in inputs:
+        try:
+            p = Path(name) if name else None
+            if p is not None and p.is_file() and (p.parent / "metadata.yaml").is_file():
+                folders.append(str(p.parent))
+        except (OSError, ValueError):
+            pass
+    claim(out, args, [*inputs, *folders], folder=not single)
     return single
 
 

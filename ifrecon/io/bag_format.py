@@ -58,6 +58,9 @@ INT_TYPES = tuple(f"std_msgs/msg/{t}" for t in ("Int8", "UInt8", "Int16", "UInt1
                                                   "UInt32", "Int64", "UInt64"))
 STRING_TYPE = "std_msgs/msg/String"
 BAG_SUFFIXES = (".bag", ".db3", ".mcap")
+MAX_SAMPLES = 100_000_000
+"""The most samples a bag's episodes may resample to in all (10 days at 100 Hz; 2.4 GB as
+float64 poses)."""
 
 
 class BadBag(BadInput):
@@ -122,12 +125,26 @@ def _reader(path: Path) -> Any:
 
 
 def _reader_errors() -> tuple[type[Exception], ...]:
+    import sqlite3
+    import struct
+
     from rosbags.highlevel import AnyReaderError
     from rosbags.rosbag1 import ReaderError as Reader1Error
     from rosbags.rosbag2 import ReaderError as Reader2Error
     from rosbags.serde import SerdeError
-    return (AnyReaderError, Reader1Error, Reader2Error, SerdeError, KeyError, ValueError,
-            EOFError, OSError)
+
+    # what a damaged file makes rosbags' parsers raise, besides their own errors (seen:
+    # AssertionError in a ROS 1 index, OverflowError and MemoryError from a damaged MCAP
+    # record length, apsw's CorruptError from a damaged database)
+    errors: tuple[type[Exception], ...] = (
+        AnyReaderError, Reader1Error, Reader2Error, SerdeError, KeyError, ValueError, EOFError,
+        OSError, AssertionError, OverflowError, MemoryError, IndexError, struct.error,
+        sqlite3.Error, UnicodeDecodeError)
+    try:  # rosbags reads sqlite3 bags with apsw when it is installed
+        import apsw
+    except ImportError:
+        return errors
+    return (*errors, apsw.Error)
 
 
 @dataclass
@@ -269,6 +286,10 @@ def _joint_series(source: str, stream: _Stream, names: Sequence[str], what: str
     def value(msg: Any) -> list[float]:
         have = list(msg.name)
         where = {n: i for i, n in enumerate(have)}
+        if len(where) != len(have):
+            twice = next(n for n in have if have.count(n) > 1)
+            raise BadBag(f"{source}: topic {stream.topic} ({what}): the JointState names "
+                         f"{twice} twice; expected each joint once")
         missing = [n for n in names if n not in where]
         if missing:
             raise BadBag(f"{source}: topic {stream.topic} ({what}): the JointState names "
@@ -282,8 +303,14 @@ def _joint_series(source: str, stream: _Stream, names: Sequence[str], what: str
     return _series(source, stream, what, value)
 
 
+MODE_LIMIT = 2**31
+"""Modes at or above this are refused before they are stored (a UInt64 message may hold
+2⁶⁴ − 1)."""
+
+
 def _mode_value(msg: Any) -> int:
-    return int(msg.data)
+    value = int(msg.data)
+    return value if 0 <= value < MODE_LIMIT else -1
 
 
 def _episode_value(msg: Any) -> Any:
@@ -369,6 +396,14 @@ def read_bag(path: str | Path, topics: TopicMap, *, interface: str | Interface |
                                                    topics.pose), "pose", lambda v: v)
     elif topics.pose is not None:
         series["pose"] = _series(source, streams[topics.pose], "pose", _pose_value)
+    if "pose" in series:
+        poses = series["pose"]
+        zero = np.flatnonzero(np.linalg.norm(poses.values[:, 3:], axis=1) < 1e-6)
+        if len(zero):
+            k = int(zero[0])
+            raise BadBag(f"{source}: topic {poses.topic}, message {poses.index[k]}: "
+                         f"orientation {poses.values[k, 3:].tolist()}; expected a quaternion "
+                         "of non-zero length")
     if topics.joints is not None and joint_names:
         series["joints"] = _joint_series(source, streams[topics.joints], joint_names,
                                          "joints")
@@ -378,16 +413,29 @@ def read_bag(path: str | Path, topics: TopicMap, *, interface: str | Interface |
         scaled = np.clip((raw.values[:, 0] - g.open) / (g.closed - g.open), 0.0, 1.0)
         series["gripper"] = _Series(raw.topic, raw.stamps, scaled, raw.index)
     elif topics.gripper is not None:
-        series["gripper"] = _series(source, streams[topics.gripper], "gripper",
-                                    lambda m: float(m.data))
+        grip = series["gripper"] = _series(source, streams[topics.gripper], "gripper",
+                                           lambda m: float(m.data))
+        out_of = np.flatnonzero((grip.values < 0.0) | (grip.values > 1.0))
+        if len(out_of):
+            k = int(out_of[0])
+            raise BadBag(f"{source}: topic {grip.topic}, message {grip.index[k]}: gripper "
+                         f"{grip.values[k]:g}; expected a gripper in [0, 1] (0 open, 1 closed; "
+                         "or read it from a joint: {{ topic, joint, open, closed }})")
     if topics.mode is not None:
         series["mode"] = _series(source, streams[topics.mode], "mode", _mode_value,
                                  dtype=np.int64)
-        low = np.flatnonzero(series["mode"].values < 1)
+        modes = series["mode"]
+        top = loaded.n_modes if loaded is not None else MODE_LIMIT - 1
+        low = np.flatnonzero((modes.values < 1) | (modes.values > top))
         if len(low):
-            s = series["mode"]
-            raise BadBag(f"{source}: topic {s.topic}, message {s.index[int(low[0])]}: mode "
-                         f"{int(s.values[low[0]])}; expected a 1-based control mode (≥ 1)")
+            k = int(low[0])
+            sent = streams[modes.topic]
+            found = next(int(m.data) for m, i in zip(sent.values, sent.index, strict=True)
+                         if i == modes.index[k])
+            expected = (f"a mode of interface '{loaded.name}' in 1 … {loaded.n_modes}"
+                        if loaded is not None else "a 1-based control mode (≥ 1)")
+            raise BadBag(f"{source}: topic {modes.topic}, message {modes.index[k]}: mode "
+                         f"{found}; expected {expected}")
     episode = None
     if topics.episode is not None:
         episode = _series(source, streams[topics.episode], "episode", _episode_value,
@@ -395,15 +443,23 @@ def read_bag(path: str | Path, topics: TopicMap, *, interface: str | Interface |
     primary = series["pose"] if "pose" in series else series["joints"]
     out: list[Demonstration | PoseTrajectory] = []
     windows = _split(primary, episode, topics.gap)
+    span = sum(b - a for a, b in windows) / 1e9
+    if span * topics.rate > MAX_SAMPLES:
+        raise BadBag(f"{source}: {span:.6g} s at {topics.rate:g} Hz would be "
+                     f"{span * topics.rate:.3g} samples; expected at most {MAX_SAMPLES:.0e} "
+                     f"(give a lower 'rate' in {topics.source})")
+    skipped = []
     for k, (a, b) in enumerate(windows):
         name = source if len(windows) == 1 else f"{source}#episode{k}"
         demo = _episode(name, series, a, b, topics, loaded, forward, robot)
         if demo is None:
-            warnings.warn(f"{name}: fewer than two samples at {topics.rate:g} Hz where every "
-                          "stream has messages; the episode is skipped", BagWarning,
-                          stacklevel=2)
+            skipped.append(k)
             continue
         out.append(demo)
+    if skipped and out:
+        warnings.warn(f"{source}: {len(skipped)} of {len(windows)} episodes (from episode "
+                      f"{skipped[0]}) have fewer than two samples at {topics.rate:g} Hz where "
+                      "every stream has messages; they are skipped", BagWarning, stacklevel=2)
     if not out:
         raise BadBag(f"{source}: no episode has two samples where every stream of the topic "
                      f"map has messages ({', '.join(s.topic for s in series.values())})")

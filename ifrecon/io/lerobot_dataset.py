@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import json
 import math
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -77,6 +78,29 @@ def _info(root: Path) -> dict[str, Any]:
     return info
 
 
+MAX_ELEMENTS = 4096
+"""The most elements a feature read here may have (images are videos, not read)."""
+
+
+def feature_width(info: dict[str, Any], source: Path, name: str) -> int:
+    """How many elements feature ``name`` of ``info`` has (its shape's product).
+
+    Raises:
+        BadInput: a shape that is not a list of positive whole numbers of at most
+            :data:`MAX_ELEMENTS` elements in all.
+    """
+    shape = info["features"][name].get("shape", [1])
+    if not isinstance(shape, list) or not shape or not all(
+            isinstance(d, int) and not isinstance(d, bool) and d > 0 for d in shape):
+        raise BadInput(f"{source / 'meta' / 'info.json'}: feature {name!r} has shape "
+                       f"{shape!r}; expected a list of positive whole numbers")
+    width = math.prod(shape)
+    if width > MAX_ELEMENTS:
+        raise BadInput(f"{source / 'meta' / 'info.json'}: feature {name!r} has shape {shape} "
+                       f"({width} elements); expected at most {MAX_ELEMENTS}")
+    return width
+
+
 def _columns(info: dict[str, Any], source: Path, elements: Elements, what: str
              ) -> list[int]:
     """The element indices of a feature that a map entry takes."""
@@ -86,8 +110,7 @@ def _columns(info: dict[str, Any], source: Path, elements: Elements, what: str
         have = ", ".join(sorted(info["features"])) or "none"
         raise BadInput(f"{f}: no feature {elements.feature!r} ({what}); the dataset's "
                        f"features: {have}")
-    shape = feature.get("shape")
-    width = int(np.prod(shape)) if isinstance(shape, list) and shape else 1
+    width = feature_width(info, source, elements.feature)
     names = feature.get("names")
     if isinstance(names, dict):  # some datasets write {"motors": [...]}
         names = next(iter(names.values()), None)
@@ -99,7 +122,12 @@ def _columns(info: dict[str, Any], source: Path, elements: Elements, what: str
         if missing:
             raise BadInput(f"{f}: feature {elements.feature!r} ({what}) has no element "
                            f"{missing[0]!r}; its elements: {', '.join(map(str, names))}")
-        return [names.index(n) for n in elements.names]
+        index = [names.index(n) for n in elements.names]
+        if max(index) >= width:
+            raise BadInput(f"{f}: feature {elements.feature!r} ({what}) names "
+                           f"{len(names)} elements but has shape {width}; expected one name "
+                           "an element")
+        return index
     if elements.index is not None:
         bad = [i for i in elements.index if i >= width]
         if bad:
@@ -109,36 +137,88 @@ def _columns(info: dict[str, Any], source: Path, elements: Elements, what: str
     return list(range(width))
 
 
+def _column(pa: Any, f: Path, name: str, col: Any) -> NDArray[Any]:
+    """One column as numbers (rows, width): a plain column is one element wide.
+
+    Raises:
+        BadInput: nulls, lists of differing lengths, or values that are not numbers.
+    """
+    if col.null_count:
+        row = int(np.flatnonzero(np.asarray(col.is_null().to_numpy(zero_copy_only=False)))[0])
+        raise BadInput(f"{f}: column {name!r} row {row} is null; expected a value in every "
+                       "frame")
+    typ = col.type
+    if pa.types.is_fixed_size_list(typ) or pa.types.is_list(typ) or \
+            pa.types.is_large_list(typ):
+        item = typ.value_type
+        lengths = np.asarray(col.value_lengths().to_numpy(zero_copy_only=False)) \
+            if not pa.types.is_fixed_size_list(typ) else np.full(len(col), typ.list_size)
+        if len(lengths) and (lengths != lengths[0]).any():
+            row = int(np.flatnonzero(lengths != lengths[0])[0])
+            raise BadInput(f"{f}: column {name!r} row {row} holds {int(lengths[row])} "
+                           f"elements, row 0 {int(lengths[0])}; expected the same in every "
+                           "frame")
+        if not (pa.types.is_integer(item) or pa.types.is_floating(item) or
+                pa.types.is_boolean(item)) or col.flatten().null_count:
+            raise BadInput(f"{f}: column {name!r} holds lists of {item}; expected numbers")
+        width = int(lengths[0]) if len(lengths) else 0
+        flat = np.asarray(col.flatten().to_numpy(zero_copy_only=False))
+        return flat.reshape(len(col), width)
+    if not (pa.types.is_integer(typ) or pa.types.is_floating(typ) or pa.types.is_boolean(typ)):
+        raise BadInput(f"{f}: column {name!r} holds {typ}; expected numbers")
+    return np.asarray(col.to_numpy(zero_copy_only=False)).reshape(len(col), 1)
+
+
 def _frames(root: Path, features: list[str]) -> dict[str, NDArray[Any]]:
-    """Every frame's ``features`` and its episode and frame index, from all data files."""
+    """Every frame's ``features`` (rows, width), episode, frame index and timestamp (rows, 1).
+
+    From all data files, checked (numbers, one width a column, whole indices, finite times).
+    """
     try:
         import pyarrow as pa
         import pyarrow.parquet as pq
     except ImportError as err:
         raise MissingDependency("reading LeRobot datasets", "learn") from err
-    files = sorted((root / "data").glob("chunk-*/file-*.parquet"))
+    files = sorted(f for f in (root / "data").glob("chunk-*/file-*.parquet") if f.is_file())
     if not files:
-        raise BadInput(f"{root / 'data'}: no chunk-*/file-*.parquet; expected the dataset's "
-                       "frames")
+        raise BadInput(f"{root / 'data'}: no chunk-*/file-*.parquet file; expected the "
+                       "dataset's frames")
     wanted = [*dict.fromkeys(features), "episode_index", "frame_index", "timestamp"]
     parts: dict[str, list[NDArray[Any]]] = {k: [] for k in wanted}
     for f in files:
         try:
             table = pq.read_table(f)
-        except (pa.ArrowException, OSError) as err:
+        except (pa.ArrowException, OSError, ValueError) as err:
             raise BadInput(f"{f}: not a readable Parquet file ({err})") from None
         for k in wanted:
             if k not in table.column_names:
                 raise BadInput(f"{f}: no column {k!r}; its columns: "
-                               f"{', '.join(table.column_names)}")
-            col = table.column(k).combine_chunks()
-            if pa.types.is_fixed_size_list(col.type) or pa.types.is_list(col.type):
-                values = np.asarray(col.flatten().to_numpy(zero_copy_only=False),
-                                    dtype=np.float64).reshape(len(col), -1)
-            else:
-                values = col.to_numpy(zero_copy_only=False)
+                               f"{', '.join(table.column_names) or 'none'}")
+            values = _column(pa, f, k, table.column(k).combine_chunks())
+            if parts[k] and values.shape[1] != parts[k][0].shape[1]:
+                raise BadInput(f"{f}: column {k!r} holds {values.shape[1]} elements a frame, "
+                               f"{files[0]} {parts[k][0].shape[1]}; expected the same")
             parts[k].append(values)
-    return {k: np.concatenate(v) for k, v in parts.items()}
+    out = {k: np.concatenate(v) for k, v in parts.items()}
+    if not len(out["frame_index"]):
+        raise BadInput(f"{root / 'data'}: no frames; expected at least one episode")
+    for k in ("episode_index", "frame_index", "timestamp"):
+        if out[k].shape[1] != 1:
+            raise BadInput(f"{files[0]}: column {k!r} holds {out[k].shape[1]} elements a "
+                           "frame; expected one number")
+    for k in ("episode_index", "frame_index"):
+        v = out[k][:, 0]
+        bad = np.flatnonzero(~np.isfinite(v.astype(float)) | (v.astype(float) != np.round(
+            v.astype(float))) | (v.astype(float) < 0))
+        if len(bad):
+            raise BadInput(f"{root}: {k} of row {int(bad[0])} is {float(v[bad[0]]):g}; "
+                           "expected a whole number ≥ 0")
+    ts = out["timestamp"][:, 0].astype(float)
+    bad = np.flatnonzero(~np.isfinite(ts))
+    if len(bad):
+        raise BadInput(f"{root}: timestamp of row {int(bad[0])} is {ts[bad[0]]}; expected a "
+                       "finite time [s]")
+    return out
 
 
 def _orientation(values: F64, rotation: str) -> F64:
@@ -185,32 +265,44 @@ def read_lerobot(path: str | Path, features: FeatureMap, *,
                                                  "joints") if getattr(features, k) is not None}
     cols = {k: _columns(info, root, e, k) for k, e in entries.items()}
     frames = _frames(root, [e.feature for e in entries.values()])
-    values = {k: frames[e.feature][:, cols[k]] for k, e in entries.items()}
+    for e in entries.values():
+        width = feature_width(info, root, e.feature)
+        if frames[e.feature].shape[1] != width:
+            raise BadInput(f"{root / 'data'}: column {e.feature!r} holds "
+                           f"{frames[e.feature].shape[1]} elements a frame; meta/info.json "
+                           f"gives it shape {width}")
+    episode = frames["episode_index"][:, 0].astype(np.int64)
+    frame = frames["frame_index"][:, 0].astype(np.int64)
+    values = {k: frames[e.feature][:, cols[k]].astype(np.float64) for k, e in entries.items()}
     for k, v in values.items():
         bad = np.flatnonzero(~np.isfinite(v).all(axis=1))
         if len(bad):
             i = int(bad[0])
             raise BadInput(f"{root}: feature {entries[k].feature!r} ({k}) of episode "
-                           f"{int(frames['episode_index'][i])}, frame "
-                           f"{int(frames['frame_index'][i])}: {v[i].tolist()}; expected "
-                           "finite numbers")
-    episode, frame = frames["episode_index"].astype(np.int64), frames["frame_index"]
+                           f"{int(episode[i])}, frame {int(frame[i])}: {v[i].tolist()}; "
+                           "expected finite numbers")
+    _check_values(root, values, entries, episode, frame, loaded)
     order = np.lexsort((frame, episode))
     out: list[Demonstration | PoseTrajectory] = []
     for e in np.unique(episode):
         rows = order[episode[order] == e]
-        f = frame[rows].astype(np.int64)
+        f = frame[rows]
+        if (np.diff(f) <= 0).any():
+            j = int(np.flatnonzero(np.diff(f) <= 0)[0])
+            raise BadInput(f"{root}: episode {int(e)} has frame {int(f[j])} twice; expected "
+                           "each frame index once")
+        if len(rows) < 2:
+            warnings.warn(f"{root}: episode {int(e)} has one frame; it is skipped (a "
+                          "trajectory needs two)", DatasetWarning, stacklevel=2)
+            continue
         time = (f - f[0]) / fps
-        stamp = frames["timestamp"][rows].astype(np.float64)
+        stamp = frames["timestamp"][rows, 0].astype(np.float64)
         off = np.flatnonzero(np.abs((stamp - stamp[0]) - time) > 0.5 / fps)
         if len(off):
             j = int(off[0])
             raise BadInput(f"{root}: episode {int(e)}, frame {int(f[j])}: timestamp "
                            f"{stamp[j]:.6g} s is not its frame's {f[j] / fps:.6g} s at "
                            f"{fps:g} fps; expected one frame every 1/fps")
-        if len(rows) < 2 or (np.diff(f) <= 0).any():
-            raise BadInput(f"{root}: episode {int(e)} has {len(rows)} frames with repeated "
-                           "frame indices or fewer than two; expected increasing frames")
         joints = values["joints"][rows] if "joints" in values else None
         if "position" in values:
             assert features.orientation is not None and features.orientation.rotation
@@ -229,8 +321,39 @@ def read_lerobot(path: str | Path, features: FeatureMap, *,
             out.append(PoseTrajectory(**fields))
             continue
         out.append(Demonstration(gripper=values["gripper"][rows, 0],
-                                 mode=values["mode"][rows, 0], interface=loaded, **fields))
+                                 mode=values["mode"][rows, 0].astype(np.int64),
+                                 interface=loaded, **fields))
+    if not out:
+        raise BadInput(f"{root}: no episode has two frames; expected at least one")
     return out
 
 
-__all__ = ["is_lerobot_dataset", "read_lerobot"]
+class DatasetWarning(UserWarning):
+    """A part of a dataset that was skipped (an episode of one frame)."""
+
+
+def _check_values(root: Path, values: dict[str, F64], entries: dict[str, Elements],
+                  episode: NDArray[np.int64], frame: NDArray[np.int64],
+                  interface: Interface | None) -> None:
+    """Gripper in [0, 1], modes whole numbers of the interface, orientations not zero."""
+    def bad(k: str, rows: NDArray[np.intp], expected: str) -> None:
+        if len(rows):
+            i = int(rows[0])
+            raise BadInput(f"{root}: feature {entries[k].feature!r} ({k}) of episode "
+                           f"{int(episode[i])}, frame {int(frame[i])}: "
+                           f"{values[k][i].tolist()}; expected {expected}")
+    if "gripper" in values:
+        g = values["gripper"][:, 0]
+        bad("gripper", np.flatnonzero((g < -1e-9) | (g > 1 + 1e-9)), "a gripper in [0, 1]")
+    if "mode" in values and interface is not None:
+        m = values["mode"][:, 0]
+        bad("mode", np.flatnonzero((m != np.round(m)) | (m < 1) | (m > interface.n_modes)),
+            f"a mode of interface '{interface.name}' in 1 … {interface.n_modes}")
+    if "orientation" in values:
+        o = values["orientation"]
+        if entries["orientation"].rotation == "quaternion":
+            bad("orientation", np.flatnonzero(np.linalg.norm(o, axis=1) < 1e-6),
+                "a quaternion of non-zero length")
+
+
+__all__ = ["DatasetWarning", "is_lerobot_dataset", "read_lerobot"]

@@ -97,8 +97,9 @@ class TopicMap:
 
 def _topic(source: str, key: str, value: Any) -> str:
     if not isinstance(value, str) or not value.startswith("/") or len(value) < 2:
+        example = "/" + key.split(".")[0].replace("pose", "tool_pose")
         raise BadInput(f"{source}: '{key}' is {value!r}; expected a topic name such as "
-                       f"'/{key}'")
+                       f"'{example}'")
     return value
 
 
@@ -108,6 +109,17 @@ def _number(source: str, key: str, value: Any, lowest: float = 0.0) -> float:
         raise BadInput(f"{source}: '{key}' is {value!r}; expected a finite number above "
                        f"{lowest:g}")
     return float(value)
+
+
+MAX_RATE = 10_000.0
+"""The highest resampling rate [Hz] a map may ask for (a recorder's rates are below it)."""
+
+
+def _rate(source: str, value: Any) -> float:
+    rate = _number(source, "rate", value)
+    if rate > MAX_RATE:
+        raise BadInput(f"{source}: 'rate' is {value!r}; expected at most {MAX_RATE:g} Hz")
+    return rate
 
 
 def _table(source: str, key: str, value: dict[str, Any], known: tuple[str, ...]) -> None:
@@ -182,7 +194,7 @@ def topic_map(data: dict[str, Any], source: str = "topic map") -> TopicMap:
         episode=None if data.get("episode") is None else _topic(source, "episode",
                                                                data["episode"]),
         gap=_number(source, "gap", data.get("gap", DEFAULT_GAP)),
-        rate=_number(source, "rate", data.get("rate", DEFAULT_RATE)),
+        rate=_rate(source, data.get("rate", DEFAULT_RATE)),
         interface=interface, source=source)
 
 

@@ -197,9 +197,38 @@ def test_bad_bags_and_maps_name_the_bag_the_topic_and_the_message(tmp_path):
     w.number(0.0, "/control_mode", "std_msgs/msg/Int32", 0)
     w.number(0.0, "/gripper", "std_msgs/msg/Float64", 0.0)
     w.number(0.1, "/gripper", "std_msgs/msg/Float64", 0.0)
-    with pytest.raises(BadInput, match=r"/control_mode, message 0: mode 0; expected a "
-                                       r"1-based"):
-        read_bag(w.write(tmp_path / "mode0"), topic_map(MAP))
+    w.number(0.1, "/control_mode", "std_msgs/msg/Int32", 2)
+    mode0 = w.write(tmp_path / "mode0")
+    with pytest.raises(BadInput, match=r"/control_mode, message 0: mode 0; expected a mode "
+                                       r"of interface 'sip-puff' in 1 … 7"):
+        read_bag(mode0, topic_map(MAP))
+    # a gripper out of range, a huge UInt64 mode, a zero quaternion, a joint named twice, a
+    # rate no recorder has: each named at its topic and message
+    w = BagWriter("mcap")
+    for k in range(20):
+        t = k / 10
+        p, q = true_pose(t)
+        w.pose_stamped(t, "/tool_pose", t, p, q)
+        w.pose_stamped(t, "/bad_pose", t, p, [0.0, 0.0, 0.0, 0.0] if k == 7 else q)
+        w.number(t, "/gripper", "std_msgs/msg/Float64", 1.5 if k == 4 else 0.5)
+        w.number(t, "/big_mode", "std_msgs/msg/UInt64", 2**64 - 1)
+        w.number(t, "/control_mode", "std_msgs/msg/Int32", 1)
+        w.joint_state(t, "/joints", t, ["a", "b", "a"], [0.0, 1.0, 3.0])
+    odd = w.write(tmp_path / "odd")
+    with pytest.raises(BadInput, match=r"/gripper, message 4: gripper 1.5; expected a gripper "
+                                       r"in \[0, 1\]"):
+        read_bag(odd, topic_map(MAP))
+    with pytest.raises(BadInput, match=r"/big_mode, message 0: mode 18446744073709551615"):
+        read_bag(odd, topic_map({"pose": "/tool_pose", "mode": "/big_mode"}))
+    with pytest.raises(BadInput, match=r"/bad_pose, message 7: orientation \[0.0, 0.0, 0.0, "
+                                       r"0.0\]; expected a quaternion of non-zero length"):
+        read_bag(odd, topic_map({"pose": "/bad_pose"}))
+    with pytest.raises(BadInput, match=r"/joints \(joints\): the JointState names a twice"):
+        read_bag(odd, topic_map({"joints": "/joints"}), joint_names=["a", "b"],
+                 forward=lambda j: (np.zeros((len(j), 3)), np.tile([0, 0, 0, 1.0],
+                                                                   (len(j), 1))))
+    with pytest.raises(BadInput, match=r"'rate' is 1000000000.0; expected at most 10000 Hz"):
+        topic_map({"pose": "/tool_pose", "rate": 1e9})
 
 
 @pytest.mark.parametrize("text, match", [
@@ -350,3 +379,20 @@ def test_reconstruct_lifts_a_bags_episodes_as_convert_then_reconstruct_does(tmp_
     assert main(["reconstruct", str(bag), "-o", str(tmp_path / "x.csv"), "--topics",
                  str(poses)]) == 2
     assert not (tmp_path / "x.csv").exists()
+
+
+def test_nothing_is_written_into_a_bag_read_by_its_single_file(tmp_path, capsys):
+    from ifrecon.cli import main
+
+    folder = write_demo_bag(tmp_path / "demo", "sqlite3")
+    (db3,) = folder.glob("*.db3")
+    topics = tmp_path / "map.toml"
+    topics.write_text('pose = "/tool_pose"\n')
+    before = sorted(p.name for p in folder.iterdir())
+    assert main(["convert", str(db3), "-o", str(folder / "out.csv"), "--topics",
+                 str(topics)]) == 2
+    assert sorted(p.name for p in folder.iterdir()) == before
+    with pytest.raises(SystemExit) as exit_:  # one map or the other
+        main(["check", str(db3), "--robot", "xarm7", "--topics", str(topics), "--features",
+              str(topics)])
+    assert exit_.value.code == 2 and "not allowed with" in capsys.readouterr().err

@@ -202,3 +202,41 @@ def test_convert_and_check_read_a_dataset_through_the_feature_map(tmp_path, caps
                  "--json", "--no-search"]) in (0, 3)
     reports = json.loads(capsys.readouterr().out)
     assert len(reports) == 2 and all(r["samples"] == 30 for r in reports)
+
+
+def test_columns_are_checked_before_they_are_read(tmp_path):
+    # a plain column is one element; lists of differing lengths and duplicate frames are
+    # refused naming the column or the episode; an episode of one frame is skipped
+    root, _, _, gripper = _variant(tmp_path / "a", rows=lambda t: t.set_column(
+        t.column_names.index("observation.gripper"), "observation.gripper",
+        pa.array(np.linspace(0.0, 1.0, t.num_rows))))
+    eps = read_lerobot(root, feature_map(LIFTABLE))
+    np.testing.assert_array_equal(np.concatenate([e.gripper for e in eps]), gripper)
+
+    def ragged(t):
+        state = [list(r) for r in t.column("observation.state").to_pylist()]
+        state[3] = state[3] + [0.0]
+        return t.set_column(t.column_names.index("observation.state"), "observation.state",
+                            pa.array(state, pa.list_(pa.float32())))
+    root, *_ = _variant(tmp_path / "b", rows=ragged)
+    with pytest.raises(BadInput, match=r"column 'observation.state' row 3 holds 9 elements, "
+                                       r"row 0 8"):
+        read_lerobot(root, feature_map(POSE))
+
+    def twice(t):
+        fi = np.array(t.column("frame_index").to_pylist())
+        fi[5] = 4
+        return t.set_column(t.column_names.index("frame_index"), "frame_index", pa.array(fi))
+    root, *_ = _variant(tmp_path / "c", rows=twice)
+    with pytest.raises(BadInput, match="episode 0 has frame 4 twice"):
+        read_lerobot(root, feature_map(POSE))
+
+    def lonely(t):
+        ep = np.array(t.column("episode_index").to_pylist())
+        ep[-1] = 2
+        return t.set_column(t.column_names.index("episode_index"), "episode_index",
+                            pa.array(ep))
+    root, *_ = _variant(tmp_path / "d", rows=lonely)
+    with pytest.warns(UserWarning, match="episode 2 has one frame; it is skipped"):
+        eps = read_lerobot(root, feature_map(POSE))
+    assert [len(e) for e in eps] == [30, 29]
