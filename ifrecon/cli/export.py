@@ -68,8 +68,13 @@ def run(args: argparse.Namespace) -> int:
         ds = prepare_dataset(demos, robot=args.robot, lift=lift,  # type: ignore[arg-type]
                              task=args.task, params=params, progress=step)
     given = existing(inputs)
+    names: list[str] = []
+    if args.robot:
+        from ifrecon.robot.model import load_robot
+
+        names = list(load_robot(args.robot).joint_names)
     out = EXPORTERS[args.format].write(ds, args.output, overwrite=args.force, inputs=given,
-                                       robot_type=args.robot or "")
+                                       robot_type=args.robot or "", joint_names=names)
     feasible = sum(1 for e in ds.episodes if e.feasible)
     if args.json:
         import json

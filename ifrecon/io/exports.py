@@ -1,17 +1,18 @@
 """The registry of dataset exports: one name, one writer, what it writes.
 
 To add a format: a module in ``ifrecon/io/`` with a writer ``(dataset, out, *, overwrite,
-inputs, robot_type) -> Path`` and one entry here; ``ifrecon export --format`` reads its
-choices from :data:`EXPORTERS`.
+inputs, robot_type, joint_names) -> Path`` and one entry here; ``ifrecon export --format``
+reads its choices from :data:`EXPORTERS`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 from ifrecon.core.dataset import Dataset
+from ifrecon.io.joint_trajectory import to_joint_csv, to_joint_trajectory_bag
 from ifrecon.io.lerobot import to_lerobot
 from ifrecon.io.robomimic import to_robomimic
 
@@ -34,16 +35,34 @@ class Exporter:
 
 
 def _lerobot(ds: Dataset, out: str | Path, *, overwrite: bool, inputs: Iterable[str | Path],
-             robot_type: str = "") -> Path:
+             robot_type: str = "", joint_names: Sequence[str] = ()) -> Path:
     return to_lerobot(ds, out, robot_type, overwrite=overwrite, inputs=inputs)
 
 
 def _robomimic(ds: Dataset, out: str | Path, *, overwrite: bool,
-               inputs: Iterable[str | Path], robot_type: str = "") -> Path:
+               inputs: Iterable[str | Path], robot_type: str = "",
+               joint_names: Sequence[str] = ()) -> Path:
     return to_robomimic(ds, out, overwrite=overwrite, inputs=inputs)
+
+
+def _trajectory_bag(ds: Dataset, out: str | Path, *, overwrite: bool,
+                    inputs: Iterable[str | Path], robot_type: str = "",
+                    joint_names: Sequence[str] = ()) -> Path:
+    return to_joint_trajectory_bag(ds, out, joint_names=joint_names, overwrite=overwrite,
+                                   inputs=inputs)
+
+
+def _joint_csv(ds: Dataset, out: str | Path, *, overwrite: bool, inputs: Iterable[str | Path],
+               robot_type: str = "", joint_names: Sequence[str] = ()) -> Path:
+    return to_joint_csv(ds, out, joint_names=joint_names, overwrite=overwrite, inputs=inputs)
 
 
 EXPORTERS: dict[str, Exporter] = {
     "lerobot": Exporter(_lerobot, True, None, "a LeRobot v3 dataset folder"),
     "robomimic": Exporter(_robomimic, False, ".hdf5", "a robomimic HDF5 file"),
+    "joint-trajectory": Exporter(_trajectory_bag, True, None, "a ROS 2 bag folder of "
+                                 "trajectory_msgs/JointTrajectory, one an episode (needs the "
+                                 "joints: --robot)"),
+    "joint-csv": Exporter(_joint_csv, True, None, "a folder of CSV files of time and joint "
+                          "angles, one an episode (needs the joints: --robot)"),
 }
