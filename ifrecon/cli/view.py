@@ -8,6 +8,8 @@ import time
 from typing import Any
 
 from ifrecon.cli.common import seconds
+from ifrecon.cli.convert import add_recording_args
+from ifrecon.exceptions import BadInput
 
 
 def add_parser(sub: Any) -> None:
@@ -30,6 +32,10 @@ def add_parser(sub: Any) -> None:
                    help="interface of files that do not record one")
     p.add_argument("--html", "-o", "--output", dest="html", metavar="OUT.html",
                    help="write a self-contained page instead of serving")
+    add_recording_args(p, "one episode is shown (--episode)")
+    p.add_argument("--episode", type=int, default=0, metavar="K",
+                   help="with --topics or --features: the episode to show (0-based, "
+                   "default 0)")
     p.add_argument("--seconds", type=seconds, default=None,
                    help="serve for this long, then exit (default: until Ctrl-C)")
     p.add_argument("--delta", type=float, default=None,
@@ -51,7 +57,17 @@ def run(args: argparse.Namespace) -> int:
     inputs = (args.input, args.compare, args.scene, args.interface)
     if args.html:
         claim(args.html, args, inputs, kind=".html")
-    demo = load_trajectory(args.input, args.interface)
+    if args.topics or args.features:
+        from ifrecon.cli.convert import read_episodes
+
+        episodes = read_episodes(args.input, args.topics, args.robot, args.frame,
+                                 args.interface, args.features)
+        if not 0 <= args.episode < len(episodes):
+            raise BadInput(f"{args.input}: --episode {args.episode}; the recording has "
+                           f"episodes 0 … {len(episodes) - 1}")
+        demo = episodes[args.episode]
+    else:
+        demo = load_trajectory(args.input, args.interface)
     raw = load_trajectory(args.compare, args.interface) if args.compare else None
     boundaries = None
     if isinstance(demo, Demonstration) and raw is not None:

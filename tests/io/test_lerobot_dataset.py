@@ -240,3 +240,20 @@ def test_columns_are_checked_before_they_are_read(tmp_path):
     with pytest.warns(UserWarning, match="episode 2 has one frame; it is skipped"):
         eps = read_lerobot(root, feature_map(POSE))
     assert [len(e) for e in eps] == [30, 29]
+
+
+def test_view_shows_one_episode_of_a_dataset(tmp_path, capsys):
+    pytest.importorskip("meshcat")
+    from ifrecon.cli import main
+
+    features = tmp_path / "features.toml"
+    features.write_text("position = { feature = 'observation.state', names = ['x', 'y', "
+                        "'z'] }\norientation = { feature = 'observation.state', names = "
+                        "['rx', 'ry', 'rz'], rotation = 'rotvec' }\n")
+    page = tmp_path / "view.html"
+    assert main(["view", str(REFERENCE), "--robot", "xarm7", "--features", str(features),
+                 "--episode", "1", "-o", str(page)]) == 0
+    assert "MeshCat" in page.read_text()
+    assert main(["view", str(REFERENCE), "--robot", "xarm7", "--features", str(features),
+                 "--episode", "2", "-o", str(tmp_path / "no.html")]) == 2
+    assert "episodes 0 … 1" in capsys.readouterr().err
