@@ -18,7 +18,7 @@ from ifrecon.cli.common import (
     input_files,
     require_distinct_names,
 )
-from ifrecon.cli.convert import add_recording_args
+from ifrecon.cli.convert import INPUTS_HELP, add_recording_args
 from ifrecon.core.table import format_table
 from ifrecon.exceptions import BadInput
 from ifrecon.io import file_format, load_trajectory, save
@@ -35,7 +35,7 @@ def add_parser(sub: Any) -> None:
         "(with --scene: outside the obstacles). Exit status 0: all feasible; 3: some "
         "infeasible; 2: bad input.",
     )
-    p.add_argument("inputs", nargs="+", metavar="IN", help="demonstration files or directories")
+    p.add_argument("inputs", nargs="+", metavar="IN", help=INPUTS_HELP)
     p.add_argument("--robot", required=True, metavar="xarm7|jaco2|NAME|FILE.toml",
                    help="a shipped robot, an example-robot-data name or a robot TOML file")
     p.add_argument("--frame", metavar="NAME",

@@ -16,6 +16,12 @@ from ifrecon.io import save
 from ifrecon.io.atomic import atomic_directory
 
 FORMATS = ("csv", "npz")
+INPUT_HELP = ("a demonstration file (.csv, .npz) or a directory of them; a ROS bag (.bag, a ROS 2 "
+              "bag folder, .db3, .mcap: with --topics) or a LeRobot v3 dataset folder (with "
+              "--features)")
+"""What IN may be (ifrecon.io.formats.READERS; a test keeps the two in step)."""
+INPUTS_HELP = INPUT_HELP.replace("a demonstration file", "demonstration files").replace(
+    "a ROS bag", "ROS bags").replace("a LeRobot v3 dataset folder", "LeRobot v3 datasets")
 
 
 def add_parser(sub: Any) -> None:

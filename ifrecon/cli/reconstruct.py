@@ -22,6 +22,7 @@ from ifrecon.cli.common import (
     params_from,
 )
 from ifrecon.cli.convert import (
+    INPUT_HELP,
     add_recording_args,
     episode_output,
     read_episodes,
@@ -55,7 +56,7 @@ def add_parser(sub: Any) -> None:
         description="Lift a demonstration (or every .csv/.npz in a directory) with the paper's "
         "Algorithms 1-4 and write the lifted demonstration(s).",
     )
-    p.add_argument("input", metavar="IN", help="demonstration file or directory")
+    p.add_argument("input", metavar="IN", help=INPUT_HELP)
     add_output_arg(p, "output file (.csv or .npz), or a directory when IN is one")
     add_reconstruction_args(p)
     p.add_argument("--robot", metavar="xarm7|jaco2|NAME|FILE.toml",

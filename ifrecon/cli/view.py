@@ -8,7 +8,7 @@ import time
 from typing import Any
 
 from ifrecon.cli.common import seconds
-from ifrecon.cli.convert import add_recording_args
+from ifrecon.cli.convert import INPUT_HELP, add_recording_args
 from ifrecon.exceptions import BadInput
 
 
@@ -22,7 +22,7 @@ def add_parser(sub: Any) -> None:
         "reason, infeasible samples in red and the scene's obstacles. --html writes a "
         "self-contained page; otherwise a meshcat server is started and its URL printed.",
     )
-    p.add_argument("input", metavar="IN", help="demonstration file (e.g. a lifted one)")
+    p.add_argument("input", metavar="IN", help=INPUT_HELP)
     p.add_argument("--compare", metavar="RAW", help="the raw demonstration, shown as a ghost")
     p.add_argument("--robot", required=True, metavar="xarm7|jaco2|NAME|FILE.toml",
                    help="the arm: a shipped robot, an example-robot-data name or a TOML file")

@@ -34,9 +34,20 @@ def _require_file(path: Path) -> None:
         raise BadInput(f"{str(path)[:200]}: cannot be read ({err})") from err
 
 
+def _needs_map(path: Path) -> None:
+    """BadInput for a recording that is read through a map (a bag, a LeRobot dataset)."""
+    from ifrecon.io.formats import reader_of
+
+    reader = reader_of(path)
+    if reader is not None and reader.option is not None:
+        raise BadInput(f"{path}: is {reader.description}; give {reader.option} MAP.toml to "
+                       "read it (README: 'ROS bags', 'LeRobot datasets')")
+
+
 def _what_is(path: Path) -> None:
     if path.is_file():
         return
+    _needs_map(path)
     if path.exists():
         what = "a folder" if path.is_dir() else "not a regular file (a FIFO, socket or device)"
         raise BadInput(f"{path}: is {what}; expected a .csv or .npz demonstration file")
@@ -48,6 +59,7 @@ def file_format(path: str | Path) -> str:
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in FORMATS:
+        _needs_map(path)
         raise BadInput(f"{path}: unknown file type {suffix!r}; expected .csv or .npz")
     return suffix
 
@@ -123,6 +135,7 @@ def demo_files(path: str | Path) -> list[Path]:
 
 def _demo_files(path: Path) -> list[Path]:
     if path.is_dir():
+        _needs_map(path)  # a bag or dataset folder is one recording, not a folder of files
         found = sorted(p for p in path.iterdir() if p.suffix.lower() in FORMATS
                        and not p.name.startswith(".") and p.is_file())
         if not found:

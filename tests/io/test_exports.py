@@ -3,6 +3,7 @@
 import json
 import re
 
+import numpy as np
 import pytest
 
 from ifrecon.cli import command_parsers, main
@@ -11,6 +12,8 @@ from ifrecon.exceptions import MissingDependency, OutputRefused
 from ifrecon.io.exports import EXPORTERS
 from ifrecon.io.ownership import written_by_ifrecon
 from tests.conftest import simple_demo
+
+NAMES = [f"joint{k}" for k in range(1, 8)]
 
 
 def test_export_cli(tmp_path, demo_folder, capsys):
@@ -22,8 +25,9 @@ def test_export_cli(tmp_path, demo_folder, capsys):
 
 @pytest.fixture(scope="module")
 def small():
-    return build([Episode(simple_demo(20), None, None), Episode(simple_demo(30), None, None)],
-                 "raw")
+    # with joint angles, so that every exporter (the joint trajectories too) has its input
+    return build([Episode(simple_demo(n).with_(joints=np.zeros((n, 7))), None, None)
+                  for n in (20, 30)], "raw")
 
 
 def _output(tmp_path, name):
@@ -33,7 +37,8 @@ def _output(tmp_path, name):
 
 def _write(name, ds, out, **kwargs):
     try:
-        return EXPORTERS[name].write(ds, out, **{"overwrite": False, "inputs": [], **kwargs})
+        return EXPORTERS[name].write(ds, out, **{"overwrite": False, "inputs": [],
+                                                 "joint_names": NAMES, **kwargs})
     except MissingDependency as err:
         pytest.skip(f"the learn extra is not installed ({err})")
 
