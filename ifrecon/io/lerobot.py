@@ -20,8 +20,10 @@ lerobot-v3-reference``, made with ``LeRobotDataset.create`` … ``finalize()``):
 * ``meta/episodes/chunk-000/file-000.parquet``: per episode its index, tasks, length, data
   chunk and file, first and last frame, per-feature ``stats/…`` and where its metadata lies.
 
-Every episode must be on the fixed-rate grid ``fps`` (lerobot's check: each timestamp
-within 1e-4 s of frame_index / fps), or the export is refused naming the episode. Written in
+Every episode is on the fixed-rate grid ``fps`` (a whole number of hertz, as lerobot wants
+it): an episode off it — the paper's lift drops samples where it removes cycles and
+motionless stretches — is resampled onto it (states, actions and joints linearly, the mask
+held), so that each timestamp is frame_index / fps, which lerobot checks to 1e-4 s. Written in
 a temporary folder and swapped into place; an existing output is replaced only with
 ``overwrite=True`` and only when ifrecon wrote it, never onto an input.
 """
@@ -41,6 +43,8 @@ from ifrecon.exceptions import BadInput, MissingDependency
 from ifrecon.io.atomic import atomic_directory
 from ifrecon.io.ownership import claim_output
 from ifrecon.version import GENERATOR
+
+F64 = NDArray[np.float64]
 
 CODEBASE_VERSION = "v3.0"
 
@@ -82,24 +86,39 @@ COMMANDED_NAMES = ("x", "y", "z", "roll", "pitch", "yaw", "gripper")
 
 
 def _fps(ds: Dataset) -> int:
-    """The dataset's frame rate as lerobot wants it (an integer [Hz]), checked on every episode.
+    """The dataset's frame rate as lerobot wants it: a whole number [Hz].
 
     Raises:
-        BadInput: a rate that is not a whole number of hertz, or an episode off its grid.
+        BadInput: a rate below 1 Hz.
     """
     fps = round(ds.fps)
-    if fps < 1 or abs(ds.fps - fps) > 1e-6 * fps:
-        raise BadInput(f"LeRobot export: the dataset's rate is {ds.fps:g} Hz; lerobot needs a "
-                       "whole number of frames a second")
-    for e in ds.episodes:
-        t = e.demo.time - e.demo.time[0]
-        off = np.flatnonzero(np.abs(t - np.arange(len(t)) / fps) > TIMESTAMP_TOLERANCE_S)
-        if len(off):
-            k = int(off[0])
-            raise BadInput(f"LeRobot export: episode {e.source or e.task!r} sample {k} is at "
-                           f"{t[k]:.6f} s, not on the {fps} Hz grid ({k / fps:.6f} s); lerobot "
-                           f"allows {TIMESTAMP_TOLERANCE_S:g} s")
+    if fps < 1:
+        raise BadInput(f"LeRobot export: the dataset's rate is {ds.fps:g} Hz; lerobot needs at "
+                       "least one frame a second")
     return fps
+
+
+def _on_grid(time: F64, states: F64, actions: F64, mask: NDArray[np.bool_],
+             joints: F64 | None, fps: int) -> tuple[F64, F64, NDArray[np.bool_], F64 | None]:
+    """An episode's frames at t = k / fps [s] from its first sample.
+
+    Episodes already there (within lerobot's 1e-4 s) are kept as they are. Others — the
+    paper's lift drops samples where it removes cycles and motionless stretches, and a rate
+    may be off a whole number — are resampled: states, actions and joints linearly (the
+    rotation vectors are continuous along an episode), the mask held from the sample at or
+    before each frame.
+    """
+    t = time - time[0]
+    n = int(np.floor(t[-1] * fps + 1e-6)) + 1
+    grid = np.arange(n) / fps
+    if len(t) == n and np.abs(t - grid).max() <= TIMESTAMP_TOLERANCE_S:
+        return states, actions, mask, joints
+
+    def linear(v: F64) -> F64:
+        return np.column_stack([np.interp(grid, t, v[:, j]) for j in range(v.shape[1])])
+    held = np.clip(np.searchsorted(t, grid + 1e-9, side="right") - 1, 0, len(t) - 1)
+    return (linear(states), linear(actions), mask[held],
+            None if joints is None else linear(joints))
 
 
 def _stats(values: NDArray[Any]) -> dict[str, list[Any]]:
@@ -130,28 +149,33 @@ def _huggingface(features: dict[str, dict[str, Any]]) -> bytes:
 
 def _write_lerobot(ds: Dataset, tmp: Path, robot_type: str, pa: Any, pq: Any) -> None:
     fps = _fps(ds)
-    n = len(ds.states)
-    frame_index = np.zeros(n, dtype=np.int64)
     tasks = sorted({e.task for e in ds.episodes})
-    task_index = np.zeros(n, dtype=np.int64)
-    commanded = np.zeros((n, len(COMMANDED_NAMES)), dtype=bool)
-    with_joints = all(e.demo.joints is not None for e in ds.episodes) and len(ds.episodes)
-    nv = ds.episodes[0].demo.joints.shape[1] if with_joints else 0  # type: ignore[union-attr]
-    joints = np.zeros((n, nv), dtype=np.float32)
+    with_joints = bool(ds.episodes) and all(e.demo.joints is not None for e in ds.episodes)
+    per: list[tuple[F64, F64, NDArray[np.bool_], F64 | None]] = []
     for k, e in enumerate(ds.episodes):
-        rows = np.flatnonzero(ds.episode_index == k)
-        frame_index[rows] = np.arange(len(rows))
-        task_index[rows] = tasks.index(e.task)
-        commanded[rows] = e.demo.mask[:len(rows)]
-        if with_joints:
-            joints[rows] = np.asarray(e.demo.joints)[:len(rows)]
+        states, actions = ds.episode(k)
+        m = len(states)
+        joints_k = np.asarray(e.demo.joints, dtype=float)[:m] if with_joints else None
+        per.append(_on_grid(e.demo.time[:m], states, actions,
+                            np.asarray(e.demo.mask[:m], dtype=bool), joints_k, fps))
+    lengths = np.array([len(p[0]) for p in per], dtype=np.int64)
+    n = int(lengths.sum())
+    episode_index = np.repeat(np.arange(len(per), dtype=np.int64), lengths)
+    frame_index = np.concatenate([np.arange(m, dtype=np.int64) for m in lengths]) if n else \
+        np.zeros(0, dtype=np.int64)
+    task_index = np.repeat(np.array([tasks.index(e.task) for e in ds.episodes],
+                                    dtype=np.int64), lengths)
+    nv = per[0][3].shape[1] if with_joints and per[0][3] is not None else 0
     timestamps = (frame_index / fps).astype(np.float32)
-    columns: dict[str, NDArray[Any]] = {"observation.state": ds.states.astype(np.float32)}
+    columns: dict[str, NDArray[Any]] = {
+        "observation.state": np.concatenate([p[0] for p in per]).astype(np.float32)}
     if with_joints:
-        columns["observation.joints"] = joints
-    columns |= {"observation.commanded": commanded, "action": ds.actions.astype(np.float32),
+        columns["observation.joints"] = np.concatenate(
+            [p[3] for p in per if p[3] is not None]).astype(np.float32)
+    columns |= {"observation.commanded": np.concatenate([p[2] for p in per]),
+                "action": np.concatenate([p[1] for p in per]).astype(np.float32),
                 "timestamp": timestamps, "frame_index": frame_index,
-                "episode_index": ds.episode_index.astype(np.int64),
+                "episode_index": episode_index,
                 "index": np.arange(n, dtype=np.int64), "task_index": task_index}
     names = {"observation.state": list(STATE_NAMES), "action": list(ACTION_NAMES),
              "observation.commanded": list(COMMANDED_NAMES),
@@ -171,8 +195,7 @@ def _write_lerobot(ds: Dataset, tmp: Path, robot_type: str, pa: Any, pq: Any) ->
     (tmp / "data" / "chunk-000").mkdir(parents=True)
     pq.write_table(table, tmp / "data" / "chunk-000" / "file-000.parquet")
     (tmp / "meta" / "episodes" / "chunk-000").mkdir(parents=True)
-    lengths = np.bincount(ds.episode_index, minlength=len(ds.episodes))
-    starts = np.concatenate(([0], np.cumsum(lengths)[:-1]))
+    starts = np.concatenate(([0], np.cumsum(lengths)[:-1])).astype(np.int64)
     zeros = np.zeros(len(ds.episodes), dtype=np.int64)
     episodes: dict[str, Any] = {
         "episode_index": pa.array(np.arange(len(ds.episodes), dtype=np.int64)),

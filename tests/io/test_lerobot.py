@@ -187,3 +187,30 @@ def test_the_kinematic_lifts_joints_are_exported(tmp_path):
     table = pq.read_table(out / "data" / "chunk-000" / "file-000.parquet").to_pydict()
     np.testing.assert_allclose(np.array(table["observation.joints"]),
                                joints[:len(table["observation.joints"])], atol=1e-7)
+
+
+def test_an_episode_off_the_grid_is_resampled_onto_it(tmp_path):
+    # the paper's lift drops samples: its times jump; lerobot wants t = frame / fps
+    pq = pytest.importorskip("pyarrow.parquet")
+    from ifrecon.io.lerobot import to_lerobot
+
+    d = simple_demo(40)
+    time = d.time - d.time[0]
+    time[20:] += 0.05  # five samples dropped
+    d = d.with_(time=time)
+    ds = build([Episode(d, None, None, task="t")], "paper")
+    out = to_lerobot(ds, tmp_path / "lr")
+    info = json.loads((out / "meta" / "info.json").read_text())
+    table = pq.read_table(out / "data" / "chunk-000" / "file-000.parquet").to_pydict()
+    n = len(table["frame_index"])
+    assert n == 45 and info["total_frames"] == 45 and info["fps"] == 100
+    ts = np.array(table["timestamp"])
+    np.testing.assert_allclose(ts, np.arange(45) / 100, atol=1e-6)
+    state = np.array(table["observation.state"])
+    s, _ = ds.episode(0)
+    for j in range(8):
+        np.testing.assert_allclose(state[:, j], np.interp(np.arange(45) / 100, time, s[:, j]),
+                                   rtol=1e-6, atol=1e-6)
+    commanded = np.array(table["observation.commanded"])
+    held = np.searchsorted(time, np.arange(45) / 100 + 1e-9, side="right") - 1
+    np.testing.assert_array_equal(commanded, d.mask[held])
