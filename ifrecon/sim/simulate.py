@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from ifrecon.core import quaternion as quat
 from ifrecon.core.demonstration import Demonstration
 from ifrecon.core.interface import DIMENSIONS, Interface, load_interface
 from ifrecon.ik.differential_ik import DifferentialIK, IKSettings
@@ -340,7 +341,10 @@ def simulate(t: Task | str, interface: str | Interface, robot: str | Robot,
         if active:
             clearance[rows] = point_clearance([tf.obstacle(o) for o in active], xyzq[rows, :3])
     demo = Demonstration(
-        time=np.arange(len(xyzq)) * dt, position=xyzq[:, :3], orientation=xyzq[:, 3:],
+        # one hemisphere from sample to sample: the forward kinematics' sign of a quaternion
+        # is arbitrary, and learners read a flip as a full turn
+        time=np.arange(len(xyzq)) * dt, position=xyzq[:, :3],
+        orientation=quat.continuous(xyzq[:, 3:]),
         gripper=np.array(grip), mode=np.array(modes), interface=iface, clearance=clearance,
         joints=np.array(joints), robot=robot.name,
         source=f"{t.name}/{iface.name}/{robot.name}",

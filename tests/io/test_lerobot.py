@@ -214,3 +214,30 @@ def test_an_episode_off_the_grid_is_resampled_onto_it(tmp_path):
     commanded = np.array(table["observation.commanded"])
     held = np.searchsorted(time, np.arange(45) / 100 + 1e-9, side="right") - 1
     np.testing.assert_array_equal(commanded, d.mask[held])
+
+
+def test_exports_of_simulated_pours_have_continuous_rotations_on_a_fixed_grid(tmp_path, xarm):
+    # the pour turns the tool by more than half a radian: the exported rotation vectors must
+    # not jump by 2π, the quaternions not flip, and every frame must sit on the fps grid
+    pq = pytest.importorskip("pyarrow.parquet")
+    from ifrecon.io.lerobot import to_lerobot
+    from ifrecon.learn.dataset import prepare_dataset
+    from ifrecon.sim.simulate import simulate
+
+    demos = [simulate("pour", "sip-puff", xarm, np.random.default_rng(s))[0] for s in (0, 1)]
+    for lift in ("raw", "paper"):
+        ds = prepare_dataset(demos, lift=lift, task="pour")
+        out = to_lerobot(ds, tmp_path / lift)
+        info = json.loads((out / "meta" / "info.json").read_text())
+        table = pq.read_table(out / "data" / "chunk-000" / "file-000.parquet").to_pydict()
+        state = np.array(table["observation.state"])
+        episode = np.array(table["episode_index"])
+        ts, fi = np.array(table["timestamp"]), np.array(table["frame_index"])
+        assert np.abs(ts - fi / info["fps"]).max() <= 1e-4
+        for k in np.unique(episode):
+            rv = state[episode == k, 3:6]
+            assert np.abs(np.diff(rv, axis=0)).max() < 0.05, lift  # rad per frame
+            assert np.linalg.norm(rv, axis=1).max() > 0.5  # it does turn
+        for e in ds.episodes:  # the simulator's quaternions keep to one hemisphere
+            q = e.demo.orientation
+            assert (np.sum(q[1:] * q[:-1], axis=1) > 0).all(), lift
