@@ -12,15 +12,19 @@ from ifrecon.cli.common import (
     EXIT_INFEASIBLE,
     add_fail_fast_arg,
     add_force_arg,
+    add_jobs_arg,
     add_json_arg,
     add_solver_arg,
     claim,
     input_files,
+    jobs_for,
+    progress_bar,
     require_distinct_names,
 )
 from ifrecon.cli.convert import INPUTS_HELP, add_recording_args
+from ifrecon.core.parallel import run_jobs
 from ifrecon.core.table import format_table
-from ifrecon.exceptions import BadInput
+from ifrecon.exceptions import BadInput, IfreconError
 from ifrecon.io import file_format, load_trajectory, save
 from ifrecon.io.atomic import atomic_directory
 
@@ -64,6 +68,7 @@ def add_parser(sub: Any) -> None:
                    help="write each demonstration with its tracked joints (a file for one "
                    "input, else a directory)")
     add_json_arg(p, "the reports")
+    add_jobs_arg(p)
     add_force_arg(p)
     add_fail_fast_arg(p)
     p.set_defaults(run=run)
@@ -71,7 +76,7 @@ def add_parser(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Execute the command."""
-    from ifrecon.feasibility.check import check_feasibility, summary_table
+    from ifrecon.feasibility.check import summary_table
     from ifrecon.robot.model import load_robot
 
     robot = load_robot(args.robot)
@@ -100,20 +105,10 @@ def run(args: argparse.Namespace) -> int:
     batch = Batch(files, "check", args.fail_fast, args.debug)
     reports: list[Checked] = []
 
-    def check_one(path: Path) -> tuple[Checked, Any]:
-        """What is printed of ``path``'s report, and the trajectory to write (or None).
+    options = Options.of(args, out is not None)
 
-        The rest of the report (an hour's errors and speeds, ≈ 30 MB) is let go here, before
-        anything is written.
-        """
-        demo = load_trajectory(path, args.interface, keep_all=out is not None)
-        report = check_feasibility(demo, robot, frame=args.frame, solver=args.solver,
-                                   scene=scene, search_paths=not args.no_search,
-                                   self_collision=not args.no_self_collision,
-                                   table=None if args.no_table else args.table_height)
-        checked, joints, name = Checked.of(report, args.json), report.joints, report.robot
-        del report
-        return checked, None if out is None else demo.with_(joints=joints, robot=name)
+    def check_one(path: Path) -> tuple[Checked, Any]:
+        return check_file(path, robot, scene, options)
 
     def check_bag(path: Path) -> list[Checked]:
         """Each episode of a bag (--topics) or a LeRobot dataset (--features), checked."""
@@ -122,14 +117,24 @@ def run(args: argparse.Namespace) -> int:
         out = []
         for demo in read_episodes(str(path), args.topics, robot, args.frame,
                                   args.interface, args.features):
-            report = check_feasibility(demo, robot, frame=args.frame, solver=args.solver,
-                                       scene=scene, search_paths=not args.no_search,
-                                       self_collision=not args.no_self_collision,
-                                       table=None if args.no_table else args.table_height)
-            out.append(Checked.of(report, args.json))
+            out.append(Checked.of(check_demo(demo, robot, scene, options), args.json))
         return out
 
     def check_all(folder: Path | None) -> None:
+        if not episodic and jobs_for(args, files) > 1:
+            _WORKER.update(robot=robot, scene=scene)  # forked workers start with them
+            tasks = [(str(p), options, None if out is None else str(
+                folder / p.name if folder is not None else out)) for p in files]
+            with progress_bar(len(files), "check", "file") as step:
+                results = run_jobs(_check_in_worker, tasks, jobs_for(args, files), step)
+            for path, (kind, value) in zip(files, results, strict=True):
+                with batch.each(path):
+                    if kind == "bad":
+                        raise BadInput(value)
+                    if kind == "internal":
+                        raise WorkerError(value)
+                    reports.append(value)
+            return
         for path in batch:
             with batch.each(path):
                 if episodic:
@@ -158,6 +163,87 @@ def run(args: argparse.Namespace) -> int:
             print(format_table(summary_table([])[0], [r.row for r in reports]))
     batch.report()
     return batch.status(0 if all(r.feasible for r in reports) else EXIT_INFEASIBLE)
+
+
+class Options(NamedTuple):
+    """What a check of one file needs of the command line (picklable, for workers)."""
+
+    robot: str
+    frame: str | None
+    scene: str | None
+    interface: str | None
+    solver: str
+    search: bool
+    self_collision: bool
+    table: float | None
+    json: bool
+    write: bool
+    force: bool
+
+    @classmethod
+    def of(cls, args: argparse.Namespace, write: bool) -> Options:
+        """The options of ``args``."""
+        return cls(args.robot, args.frame, args.scene, args.interface, args.solver,
+                   not args.no_search, not args.no_self_collision,
+                   None if args.no_table else args.table_height, args.json, write, args.force)
+
+
+def check_demo(demo: Any, robot: Any, scene: Any, o: Options) -> Any:
+    """``check_feasibility`` of one trajectory with the command line's options."""
+    from ifrecon.feasibility.check import check_feasibility
+
+    return check_feasibility(demo, robot, frame=o.frame, solver=o.solver, scene=scene,
+                             search_paths=o.search, self_collision=o.self_collision,
+                             table=o.table)
+
+
+def check_file(path: Path, robot: Any, scene: Any, o: Options) -> tuple[Checked, Any]:
+    """What is printed of ``path``'s report, and the trajectory to write (or None).
+
+    The rest of the report (an hour's errors and speeds, ≈ 30 MB) is let go here, before
+    anything is written.
+    """
+    demo = load_trajectory(path, o.interface, keep_all=o.write)
+    report = check_demo(demo, robot, scene, o)
+    checked, joints, name = Checked.of(report, o.json), report.joints, report.robot
+    del report
+    return checked, demo.with_(joints=joints, robot=name) if o.write else None
+
+
+class WorkerError(IfreconError):
+    """What a worker process raised, other than bad input (an internal error)."""
+
+
+_WORKER: dict[str, Any] = {}
+"""The robot and scene a worker process checks with: the parent's, inherited when the
+worker is forked, else built once per worker."""
+
+
+def _check_in_worker(path: str, o: Options, target: str | None) -> tuple[str, Any]:
+    """One file checked (and its joints written to ``target``) in a worker process.
+
+    Returns ``("ok", Checked)``, ``("bad", message)`` for bad input, or ``("internal",
+    message)``: the parent records them in input order, as a serial run does.
+    """
+    try:
+        if "robot" not in _WORKER:
+            from ifrecon.robot.model import load_robot
+
+            robot = load_robot(o.robot)
+            scene = None
+            if o.scene:
+                from ifrecon.robot.scene import ClearanceModel, load_scene
+
+                scene = ClearanceModel(robot, load_scene(o.scene), o.frame)
+            _WORKER.update(robot=robot, scene=scene)
+        checked, written = check_file(Path(path), _WORKER["robot"], _WORKER["scene"], o)
+        if target is not None:
+            save_joints(written, Path(target), o.force)
+        return "ok", checked
+    except BadInput as err:
+        return "bad", str(err)
+    except Exception as err:
+        return "internal", f"{type(err).__name__}: {err}"
 
 
 class Checked(NamedTuple):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import os
 import sys
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
@@ -104,6 +105,42 @@ def add_solver_arg(parser: argparse.ArgumentParser, prefix: str = "") -> None:
     parser.add_argument("--solver", default=SOLVER_NAMES[0], metavar="NAME",
                         help=f"{prefix}QP backend of the IK step: {', '.join(SOLVER_NAMES)}, "
                         "or any installed qpsolvers backend by name")
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity; at least 1)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def add_jobs_arg(parser: argparse.ArgumentParser) -> None:
+    """``--jobs N``: files checked in N worker processes (default every usable core)."""
+    parser.add_argument("--jobs", "-j", type=positive, default=None, metavar="N",
+                        help="worker processes for a folder of files (default: every usable "
+                        f"core, {usable_cores()} here; 1: one after the other). Results and "
+                        "outputs are the same as one after the other")
+
+
+SMALL_BATCH_BYTES = 2_000_000
+"""Below this much input in all [bytes], a batch runs in this process: starting workers costs
+more than the work (a few seconds of demonstration)."""
+
+
+def jobs_for(args: argparse.Namespace, files: list[Path]) -> int:
+    """How many worker processes the files run in (``--jobs``, else every usable core)."""
+    if len(files) < 2:
+        return 1
+    if args.jobs is not None:
+        return min(int(args.jobs), len(files))
+    try:
+        total = sum(f.stat().st_size for f in files)
+    except OSError:
+        total = SMALL_BATCH_BYTES
+    if total < SMALL_BATCH_BYTES:
+        return 1
+    return min(usable_cores(), len(files))
 
 
 def add_json_arg(parser: argparse.ArgumentParser, what: str = "the results") -> None:

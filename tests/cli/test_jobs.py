@@ -1,0 +1,69 @@
+"""`--jobs`: a folder checked in worker processes gives what a serial run gives, byte for byte;
+a bad file among them is reported and the rest are done."""
+
+import json
+
+import numpy as np
+import pytest
+
+from ifrecon import save
+from ifrecon.cli import main
+from ifrecon.cli.common import SMALL_BATCH_BYTES, jobs_for, usable_cores
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory, xarm):
+    from ifrecon.sim.simulate import simulate
+
+    root = tmp_path_factory.mktemp("demos")
+    for k, task in enumerate(("pour", "stir", "peg-in-hole", "cut-food")):
+        demo, _, _ = simulate(task, "sip-puff", xarm, np.random.default_rng(k))
+        save(demo.with_(joints=None), root / f"{k}_{task}.csv")
+    return root
+
+
+def _check(folder, tmp_path, jobs, capsys, name):
+    out = tmp_path / name
+    code = main(["check", str(folder), "--robot", "xarm7", "--json", "--jobs", str(jobs),
+                 "--write-joints", str(out)])
+    return code, json.loads(capsys.readouterr().out), out
+
+
+def test_workers_give_the_serial_runs_reports_and_files(folder, tmp_path, capsys):
+    serial = _check(folder, tmp_path, 1, capsys, "serial")
+    parallel = _check(folder, tmp_path, 2, capsys, "parallel")
+    assert serial[0] == parallel[0]
+    assert serial[1] == parallel[1] and len(serial[1]) == 4
+    names = sorted(p.name for p in serial[2].glob("*.csv"))
+    assert names == sorted(p.name for p in parallel[2].glob("*.csv")) and len(names) == 4
+    for n in names:
+        assert (serial[2] / n).read_bytes() == (parallel[2] / n).read_bytes()
+
+
+def test_a_bad_file_among_them_is_reported_and_the_rest_checked(folder, tmp_path, capsys):
+    mixed = tmp_path / "mixed"
+    mixed.mkdir()
+    for f in folder.glob("*.csv"):
+        (mixed / f.name).write_bytes(f.read_bytes())
+    (mixed / "2_bad.csv").write_text("time,x\n0,1\n")
+    code = main(["check", str(mixed), "--robot", "xarm7", "--json", "--jobs", "2"])
+    data = json.loads(capsys.readouterr().out)
+    assert code == 2
+    assert sum("verdict" in d for d in data) == 4
+    (bad,) = [d for d in data if "error" in d]
+    assert bad["input"].endswith("2_bad.csv") and bad["kind"] == "bad-input"
+
+
+def test_small_batches_run_in_this_process_and_large_ones_on_every_core(tmp_path):
+    class Args:
+        jobs = None
+    small = [tmp_path / "a.csv", tmp_path / "b.csv"]
+    for f in small:
+        f.write_bytes(b"x" * 10)
+    assert jobs_for(Args(), small) == 1
+    big = [tmp_path / "c.csv", tmp_path / "d.csv"]
+    for f in big:
+        f.write_bytes(b"x" * SMALL_BATCH_BYTES)
+    assert jobs_for(Args(), big) == min(usable_cores(), 2)
+    Args.jobs = 1
+    assert jobs_for(Args(), big) == 1
