@@ -18,13 +18,12 @@ from ifrecon.cli.common import (
     claim,
     input_files,
     jobs_for,
-    progress_bar,
     require_distinct_names,
 )
 from ifrecon.cli.convert import INPUTS_HELP, add_recording_args
-from ifrecon.core.parallel import run_jobs
+from ifrecon.cli.workers import STATE, run_in_workers
 from ifrecon.core.table import format_table
-from ifrecon.exceptions import BadInput, IfreconError
+from ifrecon.exceptions import BadInput
 from ifrecon.io import file_format, load_trajectory, save
 from ifrecon.io.atomic import atomic_directory
 
@@ -122,18 +121,11 @@ def run(args: argparse.Namespace) -> int:
 
     def check_all(folder: Path | None) -> None:
         if not episodic and jobs_for(args, files) > 1:
-            _WORKER.update(robot=robot, scene=scene)  # forked workers start with them
+            STATE.update(robot=robot, scene=scene)  # forked workers start with them
             tasks = [(str(p), options, None if out is None else str(
                 folder / p.name if folder is not None else out)) for p in files]
-            with progress_bar(len(files), "check", "file") as step:
-                results = run_jobs(_check_in_worker, tasks, jobs_for(args, files), step)
-            for path, (kind, value) in zip(files, results, strict=True):
-                with batch.each(path):
-                    if kind == "bad":
-                        raise BadInput(value)
-                    if kind == "internal":
-                        raise WorkerError(value)
-                    reports.append(value)
+            run_in_workers(batch, files, _check_in_worker, tasks, jobs_for(args, files),
+                           lambda path, checked: reports.append(checked))
             return
         for path in batch:
             with batch.each(path):
@@ -210,40 +202,22 @@ def check_file(path: Path, robot: Any, scene: Any, o: Options) -> tuple[Checked,
     return checked, demo.with_(joints=joints, robot=name) if o.write else None
 
 
-class WorkerError(IfreconError):
-    """What a worker process raised, other than bad input (an internal error)."""
+def _check_in_worker(path: str, o: Options, target: str | None) -> Checked:
+    """One file checked, and its joints written to ``target``, in a worker process."""
+    if "robot" not in STATE:
+        from ifrecon.robot.model import load_robot
 
+        robot = load_robot(o.robot)
+        scene = None
+        if o.scene:
+            from ifrecon.robot.scene import ClearanceModel, load_scene
 
-_WORKER: dict[str, Any] = {}
-"""The robot and scene a worker process checks with: the parent's, inherited when the
-worker is forked, else built once per worker."""
-
-
-def _check_in_worker(path: str, o: Options, target: str | None) -> tuple[str, Any]:
-    """One file checked (and its joints written to ``target``) in a worker process.
-
-    Returns ``("ok", Checked)``, ``("bad", message)`` for bad input, or ``("internal",
-    message)``: the parent records them in input order, as a serial run does.
-    """
-    try:
-        if "robot" not in _WORKER:
-            from ifrecon.robot.model import load_robot
-
-            robot = load_robot(o.robot)
-            scene = None
-            if o.scene:
-                from ifrecon.robot.scene import ClearanceModel, load_scene
-
-                scene = ClearanceModel(robot, load_scene(o.scene), o.frame)
-            _WORKER.update(robot=robot, scene=scene)
-        checked, written = check_file(Path(path), _WORKER["robot"], _WORKER["scene"], o)
-        if target is not None:
-            save_joints(written, Path(target), o.force)
-        return "ok", checked
-    except BadInput as err:
-        return "bad", str(err)
-    except Exception as err:
-        return "internal", f"{type(err).__name__}: {err}"
+            scene = ClearanceModel(robot, load_scene(o.scene), o.frame)
+        STATE.update(robot=robot, scene=scene)
+    checked, written = check_file(Path(path), STATE["robot"], STATE["scene"], o)
+    if target is not None:
+        save_joints(written, Path(target), o.force)
+    return checked
 
 
 class Checked(NamedTuple):

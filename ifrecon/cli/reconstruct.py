@@ -13,12 +13,14 @@ from ifrecon.cli.common import (
     EXIT_INFEASIBLE,
     add_fail_fast_arg,
     add_force_arg,
+    add_jobs_arg,
     add_json_arg,
     add_output_arg,
     add_reconstruction_args,
     add_solver_arg,
     claim,
     input_files,
+    jobs_for,
     params_from,
 )
 from ifrecon.cli.convert import (
@@ -28,6 +30,7 @@ from ifrecon.cli.convert import (
     read_episodes,
     write_episodes,
 )
+from ifrecon.cli.workers import STATE, run_in_workers
 from ifrecon.core.demonstration import Demonstration
 from ifrecon.exceptions import BadInput
 from ifrecon.io import file_format, load, save
@@ -70,6 +73,7 @@ def add_parser(sub: Any) -> None:
     add_recording_args(p, "each episode is lifted (OUT: a file for one episode, else a "
                        "folder of episode_000.csv, …)")
     add_json_arg(p, "the summaries")
+    add_jobs_arg(p)
     add_force_arg(p)
     add_fail_fast_arg(p)
     p.set_defaults(run=run)
@@ -106,31 +110,35 @@ def run(args: argparse.Namespace) -> int:
     summaries: list[dict[str, Any]] = []
     infeasible: list[str] = []  # with --robot: inputs whose raw or lifted demo the arm fails
 
-    def lift(path: Path) -> Lifted:
-        """One input lifted, and all that is written or printed of it."""
-        rec = reconstruct(load(path, args.interface), params=params, robot=robot, scene=scene,
-                          frame=args.frame, solver=args.solver)
-        bad = rec.feasibility is not None and not (rec.feasibility.feasible
-                                                   and rec.raw_feasibility.feasible)
-        return Lifted(rec.demo, rec.to_dict() if args.json else str(rec), bad)
+    options = LiftOptions(args.robot, args.scene, args.interface, args.frame, args.solver,
+                          params, args.json, args.force)
+
+    def record(path: Path, target: Path, summary: dict[str, Any] | str, bad: bool,
+               folder: Path | None) -> None:
+        if bad:
+            infeasible.append(str(path))
+        if isinstance(summary, dict):
+            summaries.append({"input": str(path)} | summary | {"output": str(target)})
+        else:
+            print(summary)
+            print(f"lifted {path}\n" if folder is not None else f"wrote {target}\n")
 
     def lift_all(folder: Path | None) -> None:
+        if folder is not None and jobs_for(args, files) > 1:
+            STATE.update(robot=robot, scene=scene)  # forked workers start with them
+            tasks = [(str(p), options, str(folder / p.name)) for p in files]
+            run_in_workers(batch, files, _lift_in_worker, tasks, jobs_for(args, files),
+                           lambda path, r: record(path, out / path.name, r[0], r[1], folder))
+            return
         for path in batch:
             with batch.each(path):
                 # the raw demonstration and the rest of the reconstruction are gone by now:
                 # only the lifted one is in memory while it is written
-                lifted = lift(path)
+                lifted = lift_file(path, robot, scene, options)
                 target = out / path.name if folder is not None else out
                 save(lifted.demo, folder / path.name if folder is not None else out,
                      overwrite=args.force)
-                if lifted.infeasible:
-                    infeasible.append(str(path))
-                if isinstance(lifted.summary, dict):
-                    summaries.append({"input": str(path)} | lifted.summary
-                                     | {"output": str(target)})
-                else:
-                    print(lifted.summary)
-                    print(f"lifted {path}\n" if folder is not None else f"wrote {target}\n")
+                record(path, target, lifted.summary, lifted.infeasible, folder)
                 del lifted
 
     if many:
@@ -150,6 +158,46 @@ def run(args: argparse.Namespace) -> int:
               "demonstrations as written (raw or lifted): see 'robot' above; exit status 3",
               file=sys.stderr)
     return batch.status(EXIT_INFEASIBLE if infeasible else 0)
+
+
+class LiftOptions(NamedTuple):
+    """What lifting one file needs of the command line (picklable, for workers)."""
+
+    robot: str | None
+    scene: str | None
+    interface: str | None
+    frame: str | None
+    solver: str
+    params: Any
+    json: bool
+    force: bool
+
+
+def lift_file(path: Path, robot: Any, scene: Any, o: LiftOptions) -> Lifted:
+    """One input lifted, and all that is written or printed of it."""
+    rec = reconstruct(load(path, o.interface), params=o.params, robot=robot, scene=scene,
+                      frame=o.frame, solver=o.solver)
+    bad = rec.feasibility is not None and not (rec.feasibility.feasible
+                                               and rec.raw_feasibility.feasible)
+    return Lifted(rec.demo, rec.to_dict() if o.json else str(rec), bad)
+
+
+def _lift_in_worker(path: str, o: LiftOptions, target: str) -> tuple[Any, bool]:
+    """One file lifted and written to ``target`` in a worker process: (summary, infeasible)."""
+    if "scene" not in STATE:
+        robot = scene = None
+        if o.robot:
+            from ifrecon.robot.model import load_robot
+
+            robot = load_robot(o.robot)
+        if o.scene:
+            from ifrecon.robot.scene import load_scene
+
+            scene = load_scene(o.scene)
+        STATE.update(robot=robot, scene=scene)
+    lifted = lift_file(Path(path), STATE["robot"], STATE["scene"], o)
+    save(lifted.demo, Path(target), overwrite=o.force)
+    return lifted.summary, lifted.infeasible
 
 
 def _run_recording(args: argparse.Namespace, params: Any, robot: Any, scene: Any) -> int:

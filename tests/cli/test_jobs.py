@@ -67,3 +67,19 @@ def test_small_batches_run_in_this_process_and_large_ones_on_every_core(tmp_path
     assert jobs_for(Args(), big) == min(usable_cores(), 2)
     Args.jobs = 1
     assert jobs_for(Args(), big) == 1
+
+
+def test_reconstruct_in_workers_writes_what_a_serial_run_writes(folder, tmp_path, capsys):
+    outs = []
+    for jobs in (1, 2):
+        out = tmp_path / f"lifted{jobs}"
+        assert main(["reconstruct", str(folder), "-o", str(out), "--robot", "xarm7",
+                     "--json", "--jobs", str(jobs)]) in (0, 3)
+        outs.append((out, json.loads(capsys.readouterr().out)))
+    (a, ja), (b, jb) = outs
+    strip = [{k: v for k, v in d.items() if k != "output"} for d in ja]
+    assert strip == [{k: v for k, v in d.items() if k != "output"} for d in jb]
+    names = sorted(p.name for p in a.glob("*.csv"))
+    assert len(names) == 4 and names == sorted(p.name for p in b.glob("*.csv"))
+    for n in names:
+        assert (a / n).read_bytes() == (b / n).read_bytes()
