@@ -26,6 +26,7 @@ from ifrecon.cli import (
     export,
     metrics,
     reconstruct,
+    serve,
     simulate,
     train,
     view,
@@ -57,7 +58,7 @@ def _show_warning(message: Warning | str, category: type[Warning], filename: str
 
 
 COMMANDS = (reconstruct, metrics, check, convert, simulate, view, export, demo, train,
-            evaluate)
+            evaluate, serve)
 
 
 class _Commands:

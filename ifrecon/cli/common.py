@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import os
 import sys
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import TypeVar
 
+from ifrecon.core.parallel import usable_cores
 from ifrecon.core.params import ReconstructionParams
 from ifrecon.exceptions import BadInput
 from ifrecon.io import demo_files
@@ -105,14 +105,6 @@ def add_solver_arg(parser: argparse.ArgumentParser, prefix: str = "") -> None:
     parser.add_argument("--solver", default=SOLVER_NAMES[0], metavar="NAME",
                         help=f"{prefix}QP backend of the IK step: {', '.join(SOLVER_NAMES)}, "
                         "or any installed qpsolvers backend by name")
-
-
-def usable_cores() -> int:
-    """The cores this process may run on (its CPU affinity; at least 1)."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except (AttributeError, OSError):  # not Linux
-        return max(1, os.cpu_count() or 1)
 
 
 def add_jobs_arg(parser: argparse.ArgumentParser) -> None:

@@ -1,0 +1,1 @@
+"""The reconstruction service: ``ifrecon serve`` (FastAPI on uvicorn, the ``service`` extra)."""

@@ -1,0 +1,106 @@
+"""`ifrecon serve`: a real uvicorn on loopback, a real HTTP client."""
+
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+httpx = pytest.importorskip("httpx")
+pytest.importorskip("fastapi")
+pytest.importorskip("uvicorn")
+
+TOKEN = "s3cret-token"
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def server():
+    port = _free_port()
+    log = open(Path(os.environ.get("TMPDIR", "/tmp")) / f"ifrecon-serve-{port}.log", "w")
+    exe = Path(sys.executable).parent / "ifrecon"  # the console script, as a user runs it
+    proc = subprocess.Popen([str(exe), "serve", "--port", str(port),
+                             "--workers", "1", "--token", TOKEN, "--max-body-mb", "1"],
+                            stdout=log, stderr=subprocess.STDOUT)
+    url = f"http://127.0.0.1:{port}"
+    client = httpx.Client(base_url=url, timeout=60,
+                          headers={"Authorization": f"Bearer {TOKEN}"})
+    try:
+        for _ in range(600):  # up to 60 s: Python, Pinocchio, the models
+            if proc.poll() is not None:
+                raise RuntimeError(f"the server exited with {proc.returncode}")
+            try:
+                if client.get("/readyz").status_code == 200:
+                    break
+            except httpx.TransportError:
+                pass
+            time.sleep(0.1)
+        else:
+            raise RuntimeError("the server did not become ready within 60 s")
+        yield client
+    finally:
+        client.close()
+        proc.terminate()
+        proc.wait(timeout=20)
+        log.close()
+
+
+def _home_demo(xarm, n=50):
+    p, q = xarm.fk(xarm.home)
+    t = np.arange(n) * 0.02
+    position = p + np.outer(t, [0.0, 0.0, 0.02])
+    return {"time": t.tolist(), "position": position.tolist(),
+            "orientation": np.tile(q, (n, 1)).tolist()}
+
+
+def test_health_robots_and_a_check_answer(server, xarm):
+    assert server.get("/healthz").json() == {"status": "ok"}
+    assert "xarm7" in server.get("/v1/robots").json()["robots"]
+    facts = server.get("/v1/robots/xarm7").json()
+    assert facts["joints"] == list(xarm.joint_names) and facts["acceleration"][0] == 20.0
+    assert "sip-puff" in server.get("/v1/interfaces").json()["interfaces"]
+    r = server.post("/v1/check", json={"demonstration": _home_demo(xarm), "robot": "xarm7"})
+    assert r.status_code == 200, r.text
+    body = r.json()
+    assert body["verdict"] == "feasible" and body["samples"] == 50
+    assert "/v1/check" in server.get("/openapi.json").json()["paths"]
+
+
+def test_bad_input_is_422_with_the_clis_message_and_the_server_stays_up(server, xarm):
+    demo = _home_demo(xarm)
+    demo["time"][10] = demo["time"][9]  # not increasing
+    r = server.post("/v1/check", json={"demonstration": demo, "robot": "xarm7"})
+    assert r.status_code == 422 and "time" in r.json()["detail"]
+    r = server.post("/v1/check", json={"demonstration": _home_demo(xarm),
+                                       "robot": "/etc/passwd"})
+    assert r.status_code == 422 and "not served" in r.json()["detail"]
+    assert server.post("/v1/check", content=b"{not json",
+                       headers={"content-type": "application/json"}).status_code == 422
+    assert server.get("/v1/robots/nope").status_code == 404
+    assert server.post("/v1/check", content=b"x" * (2 * 1024 * 1024)).status_code == 413
+    assert server.get("/healthz").status_code == 200
+
+
+def test_a_token_is_needed_for_all_but_health(server):
+    url = str(server.base_url)
+    with httpx.Client(base_url=url, timeout=10) as anonymous:
+        assert anonymous.get("/healthz").status_code == 200
+        assert anonymous.get("/v1/robots").status_code == 401
+        wrong = {"Authorization": "Bearer nope"}
+        assert anonymous.get("/v1/robots", headers=wrong).status_code == 401
+
+
+def test_beyond_loopback_without_a_token_it_refuses_to_start(capsys):
+    from ifrecon.cli import main
+
+    assert main(["serve", "--host", "0.0.0.0", "--port", str(_free_port())]) == 2
+    assert "needs a token" in capsys.readouterr().err
