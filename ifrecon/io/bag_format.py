@@ -176,13 +176,11 @@ def _wanted(topics: TopicMap) -> _Wanted:
     return _Wanted(fields)
 
 
-def _read_streams(path: Path, topics: TopicMap, wanted: _Wanted
-                  ) -> tuple[dict[str, _Stream], dict[str, str]]:
-    """Every wanted topic's messages, decoded; and each topic's message type."""
+def _read_streams(path: Path, topics: TopicMap, wanted: _Wanted) -> dict[str, _Stream]:
+    """Every wanted topic's messages, decoded."""
     source = str(path)
     errors = _reader_errors()
     streams = {t: _Stream(t) for t in wanted.fields}
-    types: dict[str, str] = {}
     try:
         reader = _reader(path)
         reader.open()
@@ -204,7 +202,6 @@ def _read_streams(path: Path, topics: TopicMap, wanted: _Wanted
                 if present[topic] not in accepted:
                     raise BadBag(f"{source}: topic {topic} ({what}) holds {present[topic]}; "
                                  f"expected {' or '.join(accepted)}")
-            types[topic] = present[topic]
         conns = [c for c in reader.connections if c.topic in wanted.fields]
         counts = dict.fromkeys(wanted.fields, 0)
         for conn, received, raw in reader.messages(connections=conns):
@@ -228,7 +225,7 @@ def _read_streams(path: Path, topics: TopicMap, wanted: _Wanted
             reader.close()
         except errors:
             pass
-    return streams, types
+    return streams
 
 
 def _tf_poses(source: str, stream: _Stream, tf: TfSource) -> _Stream:
@@ -389,7 +386,7 @@ def read_bag(path: str | Path, topics: TopicMap, *, interface: str | Interface |
                                  pose=topics.pose is not None, forward=forward, lifts=lifts,
                                  interface=interface, map_interface=topics.interface)
     wanted = _wanted(topics)
-    streams, _ = _read_streams(path, topics, wanted)
+    streams = _read_streams(path, topics, wanted)
     series: dict[str, _Series] = {}
     if isinstance(topics.pose, TfSource):
         series["pose"] = _series(source, _tf_poses(source, streams[topics.pose.topic],

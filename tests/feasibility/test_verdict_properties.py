@@ -6,10 +6,8 @@ no ``out of reach`` verdict stands for a pose this test's own multi-start IK rea
 seeds than the check's, and more of them).
 """
 
-import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 
 pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
 
@@ -19,21 +17,12 @@ from ifrecon.feasibility.motion import motion
 from ifrecon.feasibility.path_search import verify_path
 from ifrecon.feasibility.reach import reach
 from ifrecon.robot.model import load_robot
-from tests.lift.scripts import from_home
-
-DIMS = ["vx", "vy", "vz", "wx", "wy", "wz"]
+from tests.lift.scripts import from_home, one_axis_scripts
 
 
-@st.composite
-def scripts(draw):
-    """Two to four one-axis moves (some far enough to leave the arm's reach), an offset."""
-    moves = []
-    for _ in range(draw(st.integers(2, 4))):
-        dim = draw(st.sampled_from(DIMS))
-        scale = 0.6 if dim[0] == "v" else 1.5
-        moves.append({dim: draw(st.floats(-scale, scale).filter(lambda v: abs(v) > 0.02))})
-    offset = draw(st.tuples(*[st.floats(-0.1, 0.1)] * 3))
-    return moves, np.array(offset)
+def scripts():
+    """Moves some far enough to leave the arm's reach."""
+    return one_axis_scripts(0.6, 1.5, 0.1)
 
 
 @pytest.mark.slow

@@ -5,7 +5,6 @@ import json
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
-from hypothesis import strategies as st
 
 pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
 
@@ -15,7 +14,7 @@ from ifrecon.feasibility.check import check_feasibility
 from ifrecon.robot.model import load_robot
 from ifrecon.robot.scene import ClearanceModel, Obstacle, Scene
 from ifrecon.sim.synthetic import PICK_AND_PLACE, staircase
-from tests.lift.scripts import TILT_THEN_LOWER
+from tests.lift.scripts import TILT_THEN_LOWER, one_axis_scripts
 from tests.lift.scripts import from_home as _from_home
 
 
@@ -143,18 +142,9 @@ def test_cli_scene_file(tmp_path, xarm, capsys):
     assert "cone" not in capsys.readouterr().out
 
 
-DIMS = ["vx", "vy", "vz", "wx", "wy", "wz"]
-
-
-@st.composite
-def scripts(draw):
-    moves = []
-    for _ in range(draw(st.integers(2, 4))):
-        dim = draw(st.sampled_from(DIMS))
-        scale = 0.15 if dim[0] == "v" else 1.2
-        moves.append({dim: draw(st.floats(-scale, scale).filter(lambda v: abs(v) > 0.02))})
-    offset = draw(st.tuples(*[st.floats(-0.08, 0.08)] * 3))
-    return moves, np.array(offset)
+def scripts():
+    """Moves the arm can make from near home."""
+    return one_axis_scripts(0.15, 1.2, 0.08)
 
 
 @pytest.mark.parametrize("name", ["xarm7", "jaco2"])
