@@ -7,6 +7,7 @@ Public API: :class:`Demonstration`, :func:`load`, :func:`save`, :func:`reconstru
 
 from ifrecon.compare.baselines import bspline, butterworth, savitzky_golay, smooth
 from ifrecon.compare.metrics import compare, demo_metrics
+from ifrecon.core import batch as batch
 from ifrecon.core.demonstration import Demonstration
 from ifrecon.core.interface import DIMENSIONS, JOYSTICK, SIP_PUFF, Interface, load_interface
 from ifrecon.core.params import ReconstructionParams
@@ -56,6 +57,7 @@ __all__ = [  # noqa: RUF022 - grouped: core first, then the robot-aware names
     "ReconstructionParams",
     "Segment",
     "TaskConstraint",
+    "batch",
     "bspline",
     "butterworth",
     "compare",

@@ -44,3 +44,19 @@ def jaco():
     from ifrecon.robot.model import load_robot
 
     return load_robot("jaco2")
+
+
+@pytest.fixture(scope="session")
+def ray_local():
+    """A local Ray instance of 2 CPUs for the session (needs the cluster extra).
+
+    Skipped, saying why, only when Ray is not installed or cannot start on this machine.
+    """
+    ray = pytest.importorskip("ray", reason="the cluster extra (ray) is not installed")
+    try:
+        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False,
+                 logging_level="ERROR")
+    except Exception as err:  # pragma: no cover - depends on the machine
+        pytest.skip(f"a local Ray instance cannot start here: {type(err).__name__}: {err}")
+    yield ray
+    ray.shutdown()

@@ -16,12 +16,13 @@ from ifrecon.cli.common import (
     add_json_arg,
     add_solver_arg,
     claim,
+    in_workers,
     input_files,
     jobs_for,
     require_distinct_names,
 )
 from ifrecon.cli.convert import INPUTS_HELP, add_recording_args
-from ifrecon.cli.workers import STATE, run_in_workers
+from ifrecon.cli.workers import built, run_in_workers
 from ifrecon.core.table import format_table
 from ifrecon.exceptions import BadInput
 from ifrecon.io import file_format, load_trajectory, save
@@ -120,12 +121,13 @@ def run(args: argparse.Namespace) -> int:
         return out
 
     def check_all(folder: Path | None) -> None:
-        if not episodic and jobs_for(args, files) > 1:
-            STATE.update(robot=robot, scene=scene)  # forked workers start with them
+        if not episodic and in_workers(args, files):
             tasks = [(str(p), options, None if out is None else str(
                 folder / p.name if folder is not None else out)) for p in files]
             run_in_workers(batch, files, _check_in_worker, tasks, jobs_for(args, files),
-                           lambda path, checked: reports.append(checked))
+                           lambda path, checked: reports.append(checked),
+                           shared=(robot, scene), executor=args.executor,
+                           address=args.ray_address)
             return
         for path in batch:
             with batch.each(path):
@@ -202,22 +204,32 @@ def check_file(path: Path, robot: Any, scene: Any, o: Options) -> tuple[Checked,
     return checked, demo.with_(joints=joints, robot=name) if o.write else None
 
 
-def _check_in_worker(path: str, o: Options, target: str | None) -> Checked:
-    """One file checked, and its joints written to ``target``, in a worker process."""
-    if "robot" not in STATE:
-        from ifrecon.robot.model import load_robot
+def _check_in_worker(shared: tuple[Any, Any] | None, path: str, o: Options,
+                     target: str | None) -> Checked:
+    """One file checked, and its joints written to ``target``, in a worker.
 
-        robot = load_robot(o.robot)
-        scene = None
-        if o.scene:
-            from ifrecon.robot.scene import ClearanceModel, load_scene
-
-            scene = ClearanceModel(robot, load_scene(o.scene), o.frame)
-        STATE.update(robot=robot, scene=scene)
-    checked, written = check_file(Path(path), STATE["robot"], STATE["scene"], o)
+    ``shared`` is the parent's robot and scene (a forked worker), or None (a Ray worker
+    builds its own, once: :func:`~ifrecon.cli.workers.built`).
+    """
+    robot, scene = shared if shared is not None else built(
+        ("check", o.robot, o.scene, o.frame), lambda: _models(o))
+    checked, written = check_file(Path(path), robot, scene, o)
     if target is not None:
         save_joints(written, Path(target), o.force)
     return checked
+
+
+def _models(o: Options) -> tuple[Any, Any]:
+    """The robot and the scene's clearance model of the options."""
+    from ifrecon.robot.model import load_robot
+
+    robot = load_robot(o.robot)
+    scene = None
+    if o.scene:
+        from ifrecon.robot.scene import ClearanceModel, load_scene
+
+        scene = ClearanceModel(robot, load_scene(o.scene), o.frame)
+    return robot, scene
 
 
 class Checked(NamedTuple):

@@ -108,11 +108,18 @@ def add_solver_arg(parser: argparse.ArgumentParser, prefix: str = "") -> None:
 
 
 def add_jobs_arg(parser: argparse.ArgumentParser) -> None:
-    """``--jobs N``: files checked in N worker processes (default every usable core)."""
+    """``--jobs N``, ``--executor``, ``--ray-address``: where a folder's files run."""
     parser.add_argument("--jobs", "-j", type=positive, default=None, metavar="N",
                         help="worker processes for a folder of files (default: every usable "
                         f"core, {usable_cores()} here; 1: one after the other). Results and "
                         "outputs are the same as one after the other")
+    parser.add_argument("--executor", choices=("processes", "ray"), default="processes",
+                        help="processes: a pool on this machine (default); ray: Ray tasks "
+                        "(the cluster extra), on --ray-address or on a local Ray instance of "
+                        "--jobs CPUs")
+    parser.add_argument("--ray-address", default=None, metavar="ADDR",
+                        help="a running Ray cluster ('auto', HOST:6379 or ray://HOST:10001) "
+                        "for --executor ray; the output must be on a path every node sees")
 
 
 SMALL_BATCH_BYTES = 2_000_000
@@ -120,8 +127,17 @@ SMALL_BATCH_BYTES = 2_000_000
 more than the work (a few seconds of demonstration)."""
 
 
+def in_workers(args: argparse.Namespace, files: list[Path]) -> bool:
+    """Whether the files run as worker tasks: always with Ray, else for more than one job."""
+    if args.ray_address is not None and args.executor != "ray":
+        raise BadInput("--ray-address needs --executor ray")
+    return args.executor == "ray" or jobs_for(args, files) > 1
+
+
 def jobs_for(args: argparse.Namespace, files: list[Path]) -> int:
     """How many worker processes the files run in (``--jobs``, else every usable core)."""
+    if args.executor == "ray":
+        return int(args.jobs or usable_cores())
     if len(files) < 2:
         return 1
     if args.jobs is not None:

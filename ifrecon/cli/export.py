@@ -9,12 +9,15 @@ from ifrecon.cli.batch import Batch
 from ifrecon.cli.common import (
     add_fail_fast_arg,
     add_force_arg,
+    add_jobs_arg,
     add_json_arg,
     add_output_arg,
     add_reconstruction_args,
     claim,
     existing,
+    in_workers,
     input_files,
+    jobs_for,
     params_from,
     progress_bar,
 )
@@ -41,6 +44,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--task", default="", help="task label stored with the episodes")
     add_reconstruction_args(p)
     add_json_arg(p, "the summary")
+    add_jobs_arg(p)
     add_force_arg(p)
     add_fail_fast_arg(p)
     p.set_defaults(run=run)
@@ -66,7 +70,9 @@ def run(args: argparse.Namespace) -> int:
     lift = args.lift or ("kinematic" if args.robot else "paper")
     with progress_bar(len(demos), f"{lift} lift", "demo") as step:
         ds = prepare_dataset(demos, robot=args.robot, lift=lift,  # type: ignore[arg-type]
-                             task=args.task, params=params, progress=step)
+                             task=args.task, params=params, progress=step,
+                             jobs=jobs_for(args, files) if in_workers(args, files) else 1,
+                             executor=args.executor, address=args.ray_address)
     given = existing(inputs)
     names: list[str] = []
     if args.robot:

@@ -19,6 +19,7 @@ from ifrecon.cli.common import (
     add_reconstruction_args,
     add_solver_arg,
     claim,
+    in_workers,
     input_files,
     jobs_for,
     params_from,
@@ -30,7 +31,7 @@ from ifrecon.cli.convert import (
     read_episodes,
     write_episodes,
 )
-from ifrecon.cli.workers import STATE, run_in_workers
+from ifrecon.cli.workers import built, run_in_workers
 from ifrecon.core.demonstration import Demonstration
 from ifrecon.exceptions import BadInput
 from ifrecon.io import file_format, load, save
@@ -124,11 +125,12 @@ def run(args: argparse.Namespace) -> int:
             print(f"lifted {path}\n" if folder is not None else f"wrote {target}\n")
 
     def lift_all(folder: Path | None) -> None:
-        if folder is not None and jobs_for(args, files) > 1:
-            STATE.update(robot=robot, scene=scene)  # forked workers start with them
+        if folder is not None and in_workers(args, files):
             tasks = [(str(p), options, str(folder / p.name)) for p in files]
             run_in_workers(batch, files, _lift_in_worker, tasks, jobs_for(args, files),
-                           lambda path, r: record(path, out / path.name, r[0], r[1], folder))
+                           lambda path, r: record(path, out / path.name, r[0], r[1], folder),
+                           shared=(robot, scene), executor=args.executor,
+                           address=args.ray_address)
             return
         for path in batch:
             with batch.each(path):
@@ -182,22 +184,32 @@ def lift_file(path: Path, robot: Any, scene: Any, o: LiftOptions) -> Lifted:
     return Lifted(rec.demo, rec.to_dict() if o.json else str(rec), bad)
 
 
-def _lift_in_worker(path: str, o: LiftOptions, target: str) -> tuple[Any, bool]:
-    """One file lifted and written to ``target`` in a worker process: (summary, infeasible)."""
-    if "scene" not in STATE:
-        robot = scene = None
-        if o.robot:
-            from ifrecon.robot.model import load_robot
+def _lift_in_worker(shared: tuple[Any, Any] | None, path: str, o: LiftOptions,
+                    target: str) -> tuple[Any, bool]:
+    """One file lifted and written to ``target`` in a worker: (summary, infeasible).
 
-            robot = load_robot(o.robot)
-        if o.scene:
-            from ifrecon.robot.scene import load_scene
-
-            scene = load_scene(o.scene)
-        STATE.update(robot=robot, scene=scene)
-    lifted = lift_file(Path(path), STATE["robot"], STATE["scene"], o)
+    ``shared`` is the parent's robot and scene (a forked worker), or None (a Ray worker
+    builds its own, once: :func:`~ifrecon.cli.workers.built`).
+    """
+    robot, scene = shared if shared is not None else built(
+        ("reconstruct", o.robot, o.scene), lambda: _models(o))
+    lifted = lift_file(Path(path), robot, scene, o)
     save(lifted.demo, Path(target), overwrite=o.force)
     return lifted.summary, lifted.infeasible
+
+
+def _models(o: LiftOptions) -> tuple[Any, Any]:
+    """The robot and the scene of the options (None for those not given)."""
+    robot = scene = None
+    if o.robot:
+        from ifrecon.robot.model import load_robot
+
+        robot = load_robot(o.robot)
+    if o.scene:
+        from ifrecon.robot.scene import load_scene
+
+        scene = load_scene(o.scene)
+    return robot, scene
 
 
 def _run_recording(args: argparse.Namespace, params: Any, robot: Any, scene: Any) -> int:

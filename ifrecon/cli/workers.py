@@ -1,10 +1,10 @@
-"""A batch's files in worker processes, with what a serial run gives (``--jobs``).
+"""A batch's files in worker processes or Ray tasks, with what a serial run gives.
 
-Each file's work runs in a worker (:func:`ifrecon.core.parallel.run_jobs`); a worker reports
-``("ok", result)``, ``("bad", message)`` for bad input or ``("internal", message)``, and the
-parent replays them in input order through :meth:`Batch.each`, so that failures are
-collected, printed and counted exactly as in a serial run. A worker writes its own outputs
-(into the command's staging folder): nothing large travels back.
+Each file's work runs as one task of :func:`ifrecon.core.batch.map` (``--jobs``,
+``--executor``, ``--ray-address``); the parent replays the outcomes in input order through
+:meth:`Batch.each`, so that failures are collected, printed and counted exactly as in a serial
+run. A worker writes its own outputs (into the command's staging folder, which on a cluster
+must be on a filesystem every node mounts at the same path): nothing large travels back.
 """
 
 from __future__ import annotations
@@ -15,44 +15,47 @@ from typing import Any
 
 from ifrecon.cli.batch import Batch
 from ifrecon.cli.common import progress_bar
-from ifrecon.core.parallel import run_jobs
+from ifrecon.core.batch import map as batch_map
 from ifrecon.exceptions import BadInput, IfreconError
-
-STATE: dict[str, Any] = {}
-"""What a worker process works with (the robot, the scene): the parent's, inherited when the
-worker is forked, else built once per worker by the task."""
 
 
 class WorkerError(IfreconError):
-    """What a worker process raised, other than bad input (an internal error)."""
+    """What a worker raised, other than bad input (an internal error)."""
 
 
-def _guarded(fn: Callable[..., Any], *args: Any) -> tuple[str, Any]:
-    try:
-        return "ok", fn(*args)
-    except BadInput as err:
-        return "bad", str(err)
-    except Exception as err:
-        return "internal", f"{type(err).__name__}: {err}"
+_BUILT: dict[Any, Any] = {}
+"""In a worker that was given nothing to share (Ray): what it built, by what it was built of."""
+
+
+def built(key: Any, build: Callable[[], Any]) -> Any:
+    """``build()`` once per worker process and ``key`` (a robot model and scene of options)."""
+    if key not in _BUILT:
+        _BUILT.clear()
+        _BUILT[key] = build()
+    return _BUILT[key]
 
 
 def run_in_workers(batch: Batch, files: Sequence[Path], fn: Callable[..., Any],
                    tasks: Sequence[tuple[Any, ...]], jobs: int,
-                   done: Callable[[Path, Any], None]) -> None:
-    """``fn(*task)`` for each file's task, in ``jobs`` processes.
+                   done: Callable[[Path, Any], None], *, shared: Any = None,
+                   executor: str = "processes", address: str | None = None) -> None:
+    """``fn(shared, *task)`` for each file's task, in ``jobs`` processes or Ray tasks.
 
-    ``done(path, result)`` runs in input order for those that succeed; failures are recorded
-    by ``batch``. ``fn`` is a module-level function (it is pickled to the workers).
+    ``shared`` (the parent's robot and scene) reaches each worker process once; Ray tasks get
+    None instead and build their own, once per worker (:func:`built`). ``done(path, result)``
+    runs in input order for those that succeed; failures are recorded by ``batch``. ``fn`` is
+    a module-level function (it is pickled to the workers).
     """
     with progress_bar(len(files), batch.label, "file") as step:
-        results = run_jobs(_guarded, [(fn, *t) for t in tasks], jobs, step)
-    for path, (kind, value) in zip(files, results, strict=True):
+        outcomes = batch_map(fn, tasks, shared=shared if executor == "processes" else None,
+                             jobs=jobs, executor=executor, address=address, progress=step)
+    for path, outcome in zip(files, outcomes, strict=True):
         with batch.each(path):
-            if kind == "bad":
-                raise BadInput(value)
-            if kind == "internal":
-                raise WorkerError(value)
-            done(path, value)
+            if outcome.kind == "bad":
+                raise BadInput(outcome.message)
+            if not outcome.ok:
+                raise WorkerError(outcome.message)
+            done(path, outcome.value)
 
 
-__all__ = ["STATE", "WorkerError", "run_in_workers"]
+__all__ = ["WorkerError", "built", "run_in_workers"]

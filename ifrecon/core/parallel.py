@@ -7,7 +7,6 @@ command ends at once — ``ProcessPoolExecutor`` would wait for every submitted 
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 import signal
 from collections.abc import Callable, Sequence
@@ -24,10 +23,12 @@ def usable_cores() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _init_worker() -> None:
+def _init_worker(initializer: Callable[..., None] | None, initargs: tuple[Any, ...]) -> None:
     # A worker ends on SIGTERM (the default) and leaves Ctrl-C to the parent, which stops it.
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if initializer is not None:
+        initializer(*initargs)
 
 
 def _call(task: tuple[int, Callable[..., Any], tuple[Any, ...]]) -> tuple[int, Any]:
@@ -36,7 +37,9 @@ def _call(task: tuple[int, Callable[..., Any], tuple[Any, ...]]) -> tuple[int, A
 
 
 def run_jobs(fn: Callable[..., R], jobs: Sequence[tuple[Any, ...]], workers: int,
-             progress: Callable[[int], None] | None = None) -> list[R]:
+             progress: Callable[[int], None] | None = None,
+             initializer: Callable[..., None] | None = None,
+             initargs: tuple[Any, ...] = ()) -> list[R]:
     """``[fn(*job) for job in jobs]``, in ``workers`` processes (serially for 1).
 
     Args:
@@ -44,6 +47,10 @@ def run_jobs(fn: Callable[..., R], jobs: Sequence[tuple[Any, ...]], workers: int
         jobs: Argument tuples.
         workers: Processes, at least 1.
         progress: Called with 1 as each job finishes (in any order).
+        initializer: Called once in each worker process before its first job (not when the
+            jobs run in this process).
+        initargs: ``initializer``'s arguments; with the fork start method they are
+            inherited, not pickled.
 
     Returns:
         The results in the order of ``jobs``. A job's exception is raised here.
@@ -55,8 +62,11 @@ def run_jobs(fn: Callable[..., R], jobs: Sequence[tuple[Any, ...]], workers: int
             if progress is not None:
                 progress(1)
         return out
+    import multiprocessing  # here: `import ifrecon` need not load it
+
     results: dict[int, R] = {}
-    pool = multiprocessing.get_context().Pool(min(workers, len(jobs)), _init_worker)
+    pool = multiprocessing.get_context().Pool(min(workers, len(jobs)), _init_worker,
+                                                (initializer, initargs))
     try:
         tasks = [(k, fn, tuple(job)) for k, job in enumerate(jobs)]
         for k, result in pool.imap_unordered(_call, tasks):

@@ -8,53 +8,80 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from ifrecon.core.batch import map as batch_map
 from ifrecon.core.dataset import HORIZON, Dataset, Episode, Lift, build, lookahead
 from ifrecon.core.demonstration import Demonstration
 from ifrecon.core.interface import Interface
-from ifrecon.exceptions import BadParameter
+from ifrecon.exceptions import BadInput, BadParameter, IfreconError
 from ifrecon.lift.reconstruction import reconstruct
 
 
 def prepare_dataset(demos: Sequence[Demonstration], interface: str | Interface | None = None,
                     robot: Any = None, scene: Any = None, lift: Lift = "kinematic",
                     task: str = "", horizon: int = HORIZON,
-                    progress: Callable[[int], None] | None = None, **params: Any) -> Dataset:
+                    progress: Callable[[int], None] | None = None, *, jobs: int = 1,
+                    executor: str = "processes", address: str | None = None,
+                    **params: Any) -> Dataset:
     """Lift demonstrations and return training pairs with per-demo feasibility verdicts.
 
     Args:
         demos: Raw demonstrations.
         interface: Interface override (default: each demo's own).
-        robot: Robot for the kinematics-aware lift and the feasibility verdicts.
+        robot: Robot (or its name) for the kinematics-aware lift and the feasibility verdicts.
         scene: Obstacles for scene-aware lifting (with ``robot``).
         lift: ``"raw"`` (no lifting), ``"paper"`` (the paper's algorithm) or ``"kinematic"``
             (merges checked on ``robot``; needs a robot).
         task: Task label stored with every episode.
         horizon: Look-ahead of the actions [samples].
         progress: Called with 1 after each demonstration (a progress bar's ``update``).
+        jobs: Demonstrations lifted at once (:func:`ifrecon.core.batch.map`): worker
+            processes, or a local Ray instance's CPUs; 1 (the default) lifts them here, one
+            after the other. The dataset is the same for any ``jobs`` and executor.
+        executor: ``"processes"`` or ``"ray"`` (:mod:`ifrecon.core.batch`).
+        address: A running Ray cluster's address for ``executor="ray"``.
         **params: :class:`~ifrecon.ReconstructionParams` fields.
+
+    Raises:
+        BadInput: a demonstration could not be lifted (the first such, by its source).
     """
     if lift not in ("raw", "paper", "kinematic"):
         raise BadParameter("lift", lift, "raw, paper or kinematic")
     if lift == "kinematic" and robot is None:
         raise BadParameter("robot", None, "a robot for lift='kinematic'")
     lookahead(2, horizon)  # validates it before any lifting
-    episodes = []
-    for d in demos:
-        report = None
-        if lift == "raw":
-            out = d
-            if robot is not None:
-                from ifrecon.feasibility.check import check_feasibility
+    if isinstance(robot, str):  # built once here, and sent once to each worker
+        from ifrecon.robot.model import load_robot
 
-                report = check_feasibility(d, robot)
-        else:
-            # the paper's lift is judged on the arm as lifted (repair=False: no merge checked)
-            rec = reconstruct(d, interface, robot=robot,
-                              scene=scene if lift == "kinematic" else None,
-                              repair=lift == "kinematic", **params)
-            out, report = rec.demo, rec.feasibility
-        feasible, reason = (None, "") if report is None else (report.feasible, report.reason)
-        episodes.append(Episode(out, d.source, feasible, reason, task))
-        if progress is not None:
-            progress(1)
+        robot = load_robot(robot)
+    outcomes = batch_map(_episode, [(d, interface, lift, task, params) for d in demos],
+                         shared=(robot, scene), jobs=jobs, executor=executor,
+                         address=address, progress=progress)
+    episodes = []
+    for d, outcome in zip(demos, outcomes, strict=True):
+        if not outcome.ok:
+            cls = BadInput if outcome.kind == "bad" else IfreconError
+            raise cls(outcome.message if d.source is None or outcome.message.startswith(
+                d.source) else f"{d.source}: {outcome.message}")
+        episodes.append(outcome.value)
     return build(episodes, lift, horizon)
+
+
+def _episode(shared: tuple[Any, Any], d: Demonstration, interface: str | Interface | None,
+             lift: Lift, task: str, params: dict[str, Any]) -> Episode:
+    """One demonstration lifted (or not, ``lift="raw"``) and judged on the shared robot."""
+    robot, scene = shared
+    report = None
+    if lift == "raw":
+        out = d
+        if robot is not None:
+            from ifrecon.feasibility.check import check_feasibility
+
+            report = check_feasibility(d, robot)
+    else:
+        # the paper's lift is judged on the arm as lifted (repair=False: no merge checked)
+        rec = reconstruct(d, interface, robot=robot,
+                          scene=scene if lift == "kinematic" else None,
+                          repair=lift == "kinematic", **params)
+        out, report = rec.demo, rec.feasibility
+    feasible, reason = (None, "") if report is None else (report.feasible, report.reason)
+    return Episode(out, d.source, feasible, reason, task)

@@ -9,6 +9,7 @@ import pytest
 from ifrecon import save
 from ifrecon.cli import main
 from ifrecon.cli.common import SMALL_BATCH_BYTES, jobs_for, usable_cores
+from ifrecon.io.atomic import MARKER
 
 
 @pytest.fixture(scope="module")
@@ -22,22 +23,31 @@ def folder(tmp_path_factory, xarm):
     return root
 
 
-def _check(folder, tmp_path, jobs, capsys, name):
+def _check(folder, tmp_path, jobs, capsys, name, *more):
     out = tmp_path / name
     code = main(["check", str(folder), "--robot", "xarm7", "--json", "--jobs", str(jobs),
-                 "--write-joints", str(out)])
+                 "--write-joints", str(out), *more])
     return code, json.loads(capsys.readouterr().out), out
 
 
-def test_workers_give_the_serial_runs_reports_and_files(folder, tmp_path, capsys):
-    serial = _check(folder, tmp_path, 1, capsys, "serial")
-    parallel = _check(folder, tmp_path, 2, capsys, "parallel")
+def _same_runs(serial, parallel):
     assert serial[0] == parallel[0]
     assert serial[1] == parallel[1] and len(serial[1]) == 4
     names = sorted(p.name for p in serial[2].glob("*.csv"))
     assert names == sorted(p.name for p in parallel[2].glob("*.csv")) and len(names) == 4
     for n in names:
         assert (serial[2] / n).read_bytes() == (parallel[2] / n).read_bytes()
+
+
+def test_workers_give_the_serial_runs_reports_and_files(folder, tmp_path, capsys):
+    _same_runs(_check(folder, tmp_path, 1, capsys, "serial"),
+               _check(folder, tmp_path, 2, capsys, "parallel"))
+
+
+def test_ray_tasks_give_the_serial_runs_reports_and_files(folder, tmp_path, capsys,
+                                                          ray_local):
+    _same_runs(_check(folder, tmp_path, 1, capsys, "serial"),
+               _check(folder, tmp_path, 2, capsys, "ray", "--executor", "ray"))
 
 
 def test_a_bad_file_among_them_is_reported_and_the_rest_checked(folder, tmp_path, capsys):
@@ -54,9 +64,27 @@ def test_a_bad_file_among_them_is_reported_and_the_rest_checked(folder, tmp_path
     assert bad["input"].endswith("2_bad.csv") and bad["kind"] == "bad-input"
 
 
+def test_a_bad_file_among_ray_tasks_is_reported_and_the_rest_lifted(folder, tmp_path, capsys,
+                                                                     ray_local):
+    mixed = tmp_path / "mixed"
+    mixed.mkdir()
+    for f in folder.glob("*.csv"):
+        (mixed / f.name).write_bytes(f.read_bytes())
+    (mixed / "2_bad.csv").write_text("time,x\n0,1\n")
+    out = tmp_path / "lifted"
+    code = main(["reconstruct", str(mixed), "-o", str(out), "--json", "--executor", "ray"])
+    data = json.loads(capsys.readouterr().out)
+    assert code == 2
+    (bad,) = [d for d in data if "error" in d]
+    assert bad["input"].endswith("2_bad.csv") and bad["kind"] == "bad-input"
+    assert sorted(p.name for p in out.glob("*.csv")) == sorted(p.name for p in
+                                                               folder.glob("*.csv"))
+
+
 def test_small_batches_run_in_this_process_and_large_ones_on_every_core(tmp_path):
     class Args:
         jobs = None
+        executor = "processes"
     small = [tmp_path / "a.csv", tmp_path / "b.csv"]
     for f in small:
         f.write_bytes(b"x" * 10)
@@ -83,3 +111,23 @@ def test_reconstruct_in_workers_writes_what_a_serial_run_writes(folder, tmp_path
     assert len(names) == 4 and names == sorted(p.name for p in b.glob("*.csv"))
     for n in names:
         assert (a / n).read_bytes() == (b / n).read_bytes()
+
+
+@pytest.mark.parametrize("fmt,name", [("robomimic", "data.hdf5"), ("lerobot", "ds")])
+def test_export_in_workers_writes_what_a_serial_run_writes(folder, tmp_path, capsys, fmt,
+                                                           name):
+    outs = []
+    for jobs in (1, 2):
+        out = tmp_path / str(jobs) / name
+        out.parent.mkdir()
+        assert main(["export", str(folder), "--format", fmt, "--lift", "paper",
+                     "-o", str(out), "--jobs", str(jobs)]) == 0
+        capsys.readouterr()
+        outs.append(out)
+    # every file but the ownership manifest, which records when each file was written
+    files = [sorted(p.relative_to(o) for p in ([o] if o.is_file() else o.rglob("*"))
+                    if p.is_file() and p.name != MARKER) for o in outs]
+    assert files[0] == files[1] and files[0]
+    for rel in files[0]:
+        a, b = (outs[0] / rel, outs[1] / rel) if outs[0].is_dir() else (outs[0], outs[1])
+        assert a.read_bytes() == b.read_bytes(), rel

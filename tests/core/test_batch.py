@@ -1,0 +1,103 @@
+"""ifrecon.core.batch.map: outcomes in task order, failures kept apart, the shared object
+reaching each worker once, and the same batch on a local Ray instance — retried when a
+worker process dies mid-task."""
+
+import os
+
+import pytest
+
+from ifrecon.core.batch import RAY_RETRIES, Outcome
+from ifrecon.core.batch import map as batch_map
+from ifrecon.exceptions import BadParameter, MissingDependency
+
+
+def _scaled(shared, k):
+    return shared["factor"] * k, os.getpid()
+
+
+def _judged(shared, k):
+    if k == 1:
+        raise BadParameter("k", k, "not 1")
+    if k == 2:
+        raise MissingDependency("the thing", "extra")
+    if k == 3:
+        raise ZeroDivisionError("division by zero")
+    return k
+
+
+def _identity_of_shared(shared, k):
+    return id(shared), os.getpid()
+
+
+def _dies_once(shared, marker, k):
+    """Ends its worker process the first time it runs for ``k`` == 1 (``marker`` says so)."""
+    if k == 1 and not os.path.exists(marker):
+        open(marker, "w").close()
+        os._exit(1)
+    return k * 10
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_outcomes_in_task_order_with_the_shared_object(jobs):
+    out = batch_map(_scaled, [(k,) for k in range(6)], shared={"factor": 3}, jobs=jobs)
+    assert [o.value[0] for o in out] == [0, 3, 6, 9, 12, 15]
+    assert all(o.ok and o.kind == "ok" and o.message == "" for o in out)
+    pids = {o.value[1] for o in out}
+    assert (pids == {os.getpid()}) if jobs == 1 else (os.getpid() not in pids)
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_a_failing_task_is_its_outcome_and_the_rest_run(jobs):
+    out = batch_map(_judged, [(k,) for k in range(5)], jobs=jobs)
+    assert [o.kind for o in out] == ["ok", "bad", "error", "internal", "ok"]
+    assert [o.value for o in out] == [0, None, None, None, 4]
+    assert "k" in out[1].message and "extra" in out[2].message
+    assert out[3].message == "ZeroDivisionError: division by zero"
+
+
+def test_each_worker_gets_the_shared_object_once():
+    out = batch_map(_identity_of_shared, [(k,) for k in range(8)], shared=[1, 2], jobs=2)
+    by_pid: dict[int, set[int]] = {}
+    for o in out:
+        by_pid.setdefault(o.value[1], set()).add(o.value[0])
+    assert all(len(ids) == 1 for ids in by_pid.values())  # one object a worker, reused
+
+
+def test_progress_counts_every_task():
+    calls = []
+    batch_map(_scaled, [(k,) for k in range(5)], shared={"factor": 1}, jobs=2,
+              progress=calls.append)
+    assert calls == [1] * 5
+
+
+def test_bad_arguments_are_named():
+    with pytest.raises(BadParameter, match="executor"):
+        batch_map(_scaled, [(1,)], executor="threads")
+    with pytest.raises(BadParameter, match="jobs"):
+        batch_map(_scaled, [(1,)], jobs=0)
+    with pytest.raises(BadParameter, match="address"):
+        batch_map(_scaled, [(1,)], address="auto")
+
+
+def test_ray_gives_what_processes_give(ray_local):
+    tasks = [(k,) for k in range(6)]
+    local = batch_map(_judged, tasks, jobs=2)
+    on_ray = batch_map(_judged, tasks, executor="ray")
+    assert [(o.kind, o.value, o.message) for o in on_ray] == \
+        [(o.kind, o.value, o.message) for o in local]
+    shared = batch_map(_scaled, tasks, shared={"factor": 2}, executor="ray")
+    assert [o.value[0] for o in shared] == [0, 2, 4, 6, 8, 10]
+    assert os.getpid() not in {o.value[1] for o in shared}  # Ray's workers, not this process
+    ids = batch_map(_identity_of_shared, [(k,) for k in range(8)], shared=[1], executor="ray")
+    by_pid: dict[int, set[int]] = {}
+    for o in ids:
+        by_pid.setdefault(o.value[1], set()).add(o.value[0])
+    assert all(len(v) == 1 for v in by_pid.values())  # fetched once per Ray worker
+
+
+def test_ray_retries_a_worker_that_dies_mid_task(ray_local, tmp_path):
+    assert RAY_RETRIES >= 1
+    marker = str(tmp_path / "died")
+    out = batch_map(_dies_once, [(marker, k) for k in range(4)], executor="ray")
+    assert os.path.exists(marker)  # the worker did die, once
+    assert out == [Outcome(0), Outcome(10), Outcome(20), Outcome(30)]
