@@ -19,6 +19,7 @@ from ifrecon.cli.common import (
     add_reconstruction_args,
     add_solver_arg,
     claim,
+    existing,
     input_files,
     jobs_for,
     params_from,
@@ -35,6 +36,8 @@ from ifrecon.core.demonstration import Demonstration
 from ifrecon.exceptions import BadInput
 from ifrecon.io import file_format, load, save
 from ifrecon.io.atomic import atomic_directory
+from ifrecon.io.feature_map import load_feature_map
+from ifrecon.io.lerobot_lifted import LiftedEpisode, check_liftable, write_lifted_lerobot
 from ifrecon.lift.reconstruction import reconstruct
 
 
@@ -70,8 +73,9 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--scene", metavar="FILE",
                    help="with --robot: obstacles (TOML or JSON); merges must keep clearance δ")
     add_solver_arg(p, "with --robot: ")
-    add_recording_args(p, "each episode is lifted (OUT: a file for one episode, else a "
-                       "folder of episode_000.csv, …)")
+    add_recording_args(p, "each episode is lifted (OUT: a file for one episode; else, of a "
+                       "bag, a folder of episode_000.csv, …, of a LeRobot dataset, a LeRobot "
+                       "dataset with the input's features, the mapped ones lifted)")
     add_json_arg(p, "the summaries")
     add_jobs_arg(p)
     add_force_arg(p)
@@ -204,14 +208,20 @@ def _run_recording(args: argparse.Namespace, params: Any, robot: Any, scene: Any
     """Lift each episode of a bag (--topics) or a LeRobot dataset (--features) and write them.
 
     The episodes are read and lifted before anything is written; one that cannot be lifted
-    (no mode or gripper recorded) stops the command with nothing written.
+    (no mode or gripper recorded) stops the command with nothing written. A dataset's
+    episodes go to a LeRobot dataset with its features (:mod:`ifrecon.io.lerobot_lifted`),
+    unless OUT names one file.
     """
     out = Path(args.output)
-    single = episode_output(out, args, [args.input, args.topics, args.features,
-                                        args.interface, args.scene])
+    inputs = [args.input, args.topics, args.features, args.interface, args.scene]
+    single = episode_output(out, args, inputs)
+    as_dataset = bool(args.features) and not single
+    if as_dataset:  # refused now, not after the lift
+        check_liftable(args.input, load_feature_map(args.features), robot is not None)
     episodes = read_episodes(args.input, args.topics, robot, args.frame, args.interface,
                              args.features)
     lifted, summaries, infeasible = [], [], 0
+    back: list[LiftedEpisode] = []  # the raw and lifted episodes, for a dataset out
     for k, demo in enumerate(episodes):
         if not isinstance(demo, Demonstration):
             raise BadInput(f"{demo.source}: no control mode and gripper read (the map gives "
@@ -221,12 +231,20 @@ def _run_recording(args: argparse.Namespace, params: Any, robot: Any, scene: Any
         if rec.feasibility is not None and not (rec.feasibility.feasible
                                                 and rec.raw_feasibility.feasible):
             infeasible += 1
+        if as_dataset:
+            back.append(LiftedEpisode(demo, rec.demo, rec.source_rows, None if
+                                      rec.feasibility is None else rec.feasibility.feasible))
         lifted.append(rec.demo)
-        target = str(out) if single else str(out / f"episode_{k:03d}.csv")
+        target = str(out) if single or as_dataset else str(out / f"episode_{k:03d}.csv")
         summaries.append({"input": demo.source} | rec.to_dict() | {"output": target}
                          if args.json else str(rec))
-    write_episodes(args.input, lifted, out, single, "csv", args.force,
-                   "lifted demonstrations of a recording")
+    if as_dataset:
+        write_lifted_lerobot(args.input, load_feature_map(args.features), back, out,
+                             lift="paper" if robot is None else "kinematic",
+                             overwrite=args.force, inputs=existing(inputs))
+    else:
+        write_episodes(args.input, lifted, out, single, "csv", args.force,
+                       "lifted demonstrations of a recording")
     if args.json:
         print(json.dumps(summaries if len(summaries) > 1 else summaries[0], indent=2))
     else:

@@ -91,6 +91,8 @@ class Retiming:
         peak_velocity_ratio: Largest |θ̇|/θ̇_max of a sample, measured.
         peak_acceleration_ratio: Largest |θ̈|/θ̈_max of a sample, measured.
         seconds: Wall time of the retiming [s].
+        held: For each retimed sample, the input sample at or before its path parameter
+            (N_out,): the one whose control mode, mask and clearance it holds.
     """
 
     demo: Demonstration
@@ -102,6 +104,7 @@ class Retiming:
     peak_velocity_ratio: float
     peak_acceleration_ratio: float
     seconds: float
+    held: NDArray[np.int64]
 
     @property
     def slowdown(self) -> float:
@@ -235,12 +238,14 @@ def retime(demo: Demonstration, joints: F64, robot: Robot, *, frame: str | None 
         acc = float(moved.acceleration_ratio.max())
         if vel.max() <= 1.0 + SLACK and acc <= 1.0 + SLACK:
             out = _retimed(demo, robot, frame_name, s, s_t, t, q)
+            held = np.clip(np.searchsorted(s, s_t, side="right") - 1, 0, len(s) - 1)
             dev = _deviation(demo, robot, out, s, s_t)
             if dev[0] > position_tolerance or dev[1] > orientation_tolerance:
                 raise RetimingFailed(demo.source, f"the retimed path leaves the original by "
                                      f"{1e3 * dev[0]:.2f} mm, {math.degrees(dev[1]):.2f}°")
             return Retiming(out, float(t[-1]), float(s[-1]), scale, tries, dev,
-                            float(vel.max()), acc, clock.perf_counter() - started)
+                            float(vel.max()), acc, clock.perf_counter() - started,
+                            held.astype(np.int64))
         why = (f"a sample still needs {max(vel.max(), acc):.3f}× a limit after {tries} "
                "retimings")
         scale *= SCALE_STEP

@@ -121,7 +121,7 @@ def _on_grid(time: F64, states: F64, actions: F64, mask: NDArray[np.bool_],
             None if joints is None else linear(joints))
 
 
-def _stats(values: NDArray[Any]) -> dict[str, list[Any]]:
+def feature_stats(values: NDArray[Any]) -> dict[str, list[Any]]:
     """Lerobot's per-feature statistics of ``values`` (N, d) or (N,), element by element."""
     v = np.asarray(values)
     v = v.reshape(len(v), -1)
@@ -137,7 +137,7 @@ def _stats(values: NDArray[Any]) -> dict[str, list[Any]]:
     return out
 
 
-def _huggingface(features: dict[str, dict[str, Any]]) -> bytes:
+def huggingface_metadata(features: dict[str, dict[str, Any]]) -> bytes:
     """The data files' ``huggingface`` schema metadata (the features lerobot's loader reads)."""
     hf: dict[str, Any] = {}
     for name, f in features.items():
@@ -191,7 +191,8 @@ def _write_lerobot(ds: Dataset, tmp: Path, robot_type: str, pa: Any, pq: Any) ->
         else:
             features[name] = {"dtype": dtype, "shape": [1], "names": None}
             arrays[name] = pa.array(v)
-    table = pa.table(arrays).replace_schema_metadata({b"huggingface": _huggingface(features)})
+    table = pa.table(arrays).replace_schema_metadata(
+        {b"huggingface": huggingface_metadata(features)})
     (tmp / "data" / "chunk-000").mkdir(parents=True)
     pq.write_table(table, tmp / "data" / "chunk-000" / "file-000.parquet")
     (tmp / "meta" / "episodes" / "chunk-000").mkdir(parents=True)
@@ -205,7 +206,7 @@ def _write_lerobot(ds: Dataset, tmp: Path, robot_type: str, pa: Any, pq: Any) ->
         "dataset_from_index": pa.array(starts.astype(np.int64)),
         "dataset_to_index": pa.array((starts + lengths).astype(np.int64)),
     }
-    per_episode = [{name: _stats(v[a:a + m]) for name, v in columns.items()}
+    per_episode = [{name: feature_stats(v[a:a + m]) for name, v in columns.items()}
                    for a, m in zip(starts.tolist(), lengths.tolist(), strict=True)]
     for name in columns:
         for stat in per_episode[0][name] if per_episode else ():
@@ -232,7 +233,7 @@ def _write_lerobot(ds: Dataset, tmp: Path, robot_type: str, pa: Any, pq: Any) ->
                             "__index_level_0__": pa.array(tasks, pa.large_string())})
     pq.write_table(tasks_table.replace_schema_metadata(
         {b"pandas": json.dumps(index_meta).encode()}), tmp / "meta" / "tasks.parquet")
-    stats = {name: _stats(v) for name, v in columns.items()} if n else {}
+    stats = {name: feature_stats(v) for name, v in columns.items()} if n else {}
     (tmp / "meta" / "stats.json").write_text(json.dumps(stats, indent=4), encoding="utf-8")
     info = {
         "codebase_version": CODEBASE_VERSION,
@@ -263,4 +264,5 @@ def _write_lerobot(ds: Dataset, tmp: Path, robot_type: str, pa: Any, pq: Any) ->
     (tmp / "meta" / "info.json").write_text(json.dumps(info, indent=4), encoding="utf-8")
 
 
-__all__ = ["CODEBASE_VERSION", "episode_sources", "to_lerobot"]
+__all__ = ["CODEBASE_VERSION", "COMMANDED_NAMES", "episode_sources", "feature_stats",
+           "huggingface_metadata", "to_lerobot"]

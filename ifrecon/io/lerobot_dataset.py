@@ -53,7 +53,12 @@ def is_lerobot_dataset(path: str | Path) -> bool:
         return False
 
 
-def _info(root: Path) -> dict[str, Any]:
+def dataset_info(root: Path) -> dict[str, Any]:
+    """``meta/info.json`` of the dataset at ``root``, checked (v3, a frame rate [Hz], features).
+
+    Raises:
+        BadInput: no such file, not JSON, not a v3 dataset's.
+    """
     f = root / "meta" / "info.json"
     try:
         info = json.loads(f.read_text(encoding="utf-8"))
@@ -101,7 +106,7 @@ def feature_width(info: dict[str, Any], source: Path, name: str) -> int:
     return width
 
 
-def _columns(info: dict[str, Any], source: Path, elements: Elements, what: str
+def element_columns(info: dict[str, Any], source: Path, elements: Elements, what: str
              ) -> list[int]:
     """The element indices of a feature that a map entry takes."""
     feature = info["features"].get(elements.feature)
@@ -137,7 +142,7 @@ def _columns(info: dict[str, Any], source: Path, elements: Elements, what: str
     return list(range(width))
 
 
-def _column(pa: Any, f: Path, name: str, col: Any) -> NDArray[Any]:
+def numeric_column(pa: Any, f: Path, name: str, col: Any) -> NDArray[Any]:
     """One column as numbers (rows, width): a plain column is one element wide.
 
     Raises:
@@ -169,6 +174,19 @@ def _column(pa: Any, f: Path, name: str, col: Any) -> NDArray[Any]:
     return np.asarray(col.to_numpy(zero_copy_only=False)).reshape(len(col), 1)
 
 
+def data_files(root: Path) -> list[Path]:
+    """The dataset's data files, ``data/chunk-*/file-*.parquet``, in name order.
+
+    Raises:
+        BadInput: there are none.
+    """
+    files = sorted(f for f in (root / "data").glob("chunk-*/file-*.parquet") if f.is_file())
+    if not files:
+        raise BadInput(f"{root / 'data'}: no chunk-*/file-*.parquet file; expected the "
+                       "dataset's frames")
+    return files
+
+
 def _frames(root: Path, features: list[str]) -> dict[str, NDArray[Any]]:
     """Every frame's ``features`` (rows, width), episode, frame index and timestamp (rows, 1).
 
@@ -179,10 +197,7 @@ def _frames(root: Path, features: list[str]) -> dict[str, NDArray[Any]]:
         import pyarrow.parquet as pq
     except ImportError as err:
         raise MissingDependency("reading LeRobot datasets", "learn") from err
-    files = sorted(f for f in (root / "data").glob("chunk-*/file-*.parquet") if f.is_file())
-    if not files:
-        raise BadInput(f"{root / 'data'}: no chunk-*/file-*.parquet file; expected the "
-                       "dataset's frames")
+    files = data_files(root)
     wanted = [*dict.fromkeys(features), "episode_index", "frame_index", "timestamp"]
     parts: dict[str, list[NDArray[Any]]] = {k: [] for k in wanted}
     for f in files:
@@ -194,7 +209,7 @@ def _frames(root: Path, features: list[str]) -> dict[str, NDArray[Any]]:
             if k not in table.column_names:
                 raise BadInput(f"{f}: no column {k!r}; its columns: "
                                f"{', '.join(table.column_names) or 'none'}")
-            values = _column(pa, f, k, table.column(k).combine_chunks())
+            values = numeric_column(pa, f, k, table.column(k).combine_chunks())
             if parts[k] and values.shape[1] != parts[k][0].shape[1]:
                 raise BadInput(f"{f}: column {k!r} holds {values.shape[1]} elements a frame, "
                                f"{files[0]} {parts[k][0].shape[1]}; expected the same")
@@ -254,7 +269,7 @@ def read_lerobot(path: str | Path, features: FeatureMap, *,
     root = Path(path)
     if not is_lerobot_dataset(root):
         raise BadInput(f"{root}: no meta/info.json; expected a LeRobot v3 dataset folder")
-    info = _info(root)
+    info = dataset_info(root)
     fps = float(info["fps"])
     lifts = features.mode is not None and features.gripper is not None
     loaded = recording_interface(str(root), "feature map", features.source,
@@ -263,7 +278,7 @@ def read_lerobot(path: str | Path, features: FeatureMap, *,
                                  map_interface=features.interface)
     entries = {k: getattr(features, k) for k in ("position", "orientation", "gripper", "mode",
                                                  "joints") if getattr(features, k) is not None}
-    cols = {k: _columns(info, root, e, k) for k, e in entries.items()}
+    cols = {k: element_columns(info, root, e, k) for k, e in entries.items()}
     frames = _frames(root, [e.feature for e in entries.values()])
     for e in entries.values():
         width = feature_width(info, root, e.feature)
@@ -282,15 +297,9 @@ def read_lerobot(path: str | Path, features: FeatureMap, *,
                            f"{int(episode[i])}, frame {int(frame[i])}: {v[i].tolist()}; "
                            "expected finite numbers")
     _check_values(root, values, entries, episode, frame, loaded)
-    order = np.lexsort((frame, episode))
     out: list[Demonstration | PoseTrajectory] = []
-    for e in np.unique(episode):
-        rows = order[episode[order] == e]
+    for e, rows in episode_rows(root, episode, frame):
         f = frame[rows]
-        if (np.diff(f) <= 0).any():
-            j = int(np.flatnonzero(np.diff(f) <= 0)[0])
-            raise BadInput(f"{root}: episode {int(e)} has frame {int(f[j])} twice; expected "
-                           "each frame index once")
         if len(rows) < 2:
             warnings.warn(f"{root}: episode {int(e)} has one frame; it is skipped (a "
                           "trajectory needs two)", DatasetWarning, stacklevel=2)
@@ -328,6 +337,28 @@ def read_lerobot(path: str | Path, features: FeatureMap, *,
     return out
 
 
+def episode_rows(root: Path, episode: NDArray[np.int64], frame: NDArray[np.int64]
+                 ) -> list[tuple[int, NDArray[np.intp]]]:
+    """Each episode's index and rows (of all data files, in file order) in frame order.
+
+    Episodes in index order, one-frame ones too (the reader skips those).
+
+    Raises:
+        BadInput: an episode that has a frame index twice.
+    """
+    order = np.lexsort((frame, episode))
+    out = []
+    for e in np.unique(episode):
+        rows = order[episode[order] == e]
+        f = frame[rows]
+        if (np.diff(f) <= 0).any():
+            j = int(np.flatnonzero(np.diff(f) <= 0)[0])
+            raise BadInput(f"{root}: episode {int(e)} has frame {int(f[j])} twice; expected "
+                           "each frame index once")
+        out.append((int(e), rows))
+    return out
+
+
 class DatasetWarning(UserWarning):
     """A part of a dataset that was skipped (an episode of one frame)."""
 
@@ -356,4 +387,5 @@ def _check_values(root: Path, values: dict[str, F64], entries: dict[str, Element
                 "a quaternion of non-zero length")
 
 
-__all__ = ["DatasetWarning", "is_lerobot_dataset", "read_lerobot"]
+__all__ = ["DatasetWarning", "data_files", "dataset_info", "element_columns", "episode_rows",
+           "feature_width", "is_lerobot_dataset", "numeric_column", "read_lerobot"]

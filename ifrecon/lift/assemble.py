@@ -22,11 +22,15 @@ class Assembly(NamedTuple):
         demo: The lifted demonstration (joints None).
         segment_of: Segment index of every sample (N,); sample 0 belongs to segment 0.
         starts: First sample of each segment.
+        source_rows: The raw sample every lifted sample comes from (N,), each segment's
+            :attr:`~ifrecon.lift.segment.Segment.source_rows` (sample 0 is raw sample 0);
+            None when a segment does not know its own.
     """
 
     demo: Demonstration
     segment_of: NDArray[np.int64]
     starts: list[int]
+    source_rows: NDArray[np.int64] | None = None
 
 
 def assemble(raw: Demonstration, segments: list[Segment]) -> Assembly:
@@ -80,4 +84,9 @@ def assemble(raw: Demonstration, segments: list[Segment]) -> Assembly:
         time=t, position=p, orientation=q, gripper=g, mode=mode, interface=raw.interface,
         mask=mask, clearance=c, joints=None, robot=raw.robot, source=raw.source,
     )
-    return Assembly(lifted, seg_of, starts)
+    sources = None
+    if all(segments[i].source_rows is not None for i in live):
+        sources = np.concatenate([np.zeros(1, dtype=np.int64),
+                                  *(np.asarray(segments[i].source_rows)[1:] for i in live)])
+        sources.flags.writeable = False
+    return Assembly(lifted, seg_of, starts, sources)

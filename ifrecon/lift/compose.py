@@ -153,9 +153,10 @@ def _compose(p1: F64, q1: F64, p2: F64, q2: F64, p2_start: F64, turn: F64, frame
 def _merged(s1: Segment, s2: Segment, rows: NDArray[np.int64], p: F64, q: F64, g: F64,
             c: F64 | None, second_longer: bool) -> Segment:
     """The segment composed of ``s1`` and ``s2`` with the given path and raw ``rows``."""
+    longer = s2 if second_longer else s1  # its samples and clock are kept, the other warped
     merged = Segment(rows=rows, modes=s1.modes + s2.modes, dims=s1.dims | s2.dims, short=False,
-                     t=s2.t if second_longer else s1.t, p=p, q=q, g=g, c=c, first=s1.first,
-                     parts=(s1, s2))
+                     t=longer.t, p=p, q=q, g=g, c=c, first=s1.first, parts=(s1, s2),
+                     source_rows=longer.source_rows)
     ranges = joined_ranges(s1, s2)
     return merged if ranges is None else known_ranges(merged, ranges)
 
@@ -313,6 +314,7 @@ def head(seg: Segment, steps: int) -> Segment:
         p=seg.p[cut], q=seg.q[cut], g=seg.g[cut], c=None if seg.c is None else seg.c[cut],
         first=seg.first, joints=None if seg.joints is None else seg.joints[cut],
         path_rows=None if seg.path_rows is None else seg.path_rows[cut],
+        source_rows=None if seg.source_rows is None else seg.source_rows[cut],
     )
 
 
@@ -325,4 +327,5 @@ def tail(seg: Segment, steps: int) -> Segment:
         p=seg.p[cut], q=seg.q[cut], g=seg.g[cut], c=None if seg.c is None else seg.c[cut],
         first=False, joints=None if seg.joints is None else seg.joints[cut],
         path_rows=None if seg.path_rows is None else seg.path_rows[cut],
+        source_rows=None if seg.source_rows is None else seg.source_rows[cut],
     )

@@ -109,7 +109,7 @@ class FoldedStretch:
             q=np.take(src.orientation, idx, axis=0), g=np.take(src.gripper, idx),
             c=None if src.clearance is None else np.take(src.clearance, idx), first=self.first,
             joints=self.source.joints_at(idx) if self.raw_joints else self.joints,
-            path_rows=idx)
+            path_rows=idx, source_rows=idx)
 
 
 @dataclass(frozen=True, eq=False)

@@ -79,6 +79,8 @@ class FinalCheck(NamedTuple):
         starts: First lifted sample of each segment.
         log: Records of the merges taken back.
         vetoed: The boundaries those created, with their reasons, by segment-pair identity.
+        source_rows: The raw sample every lifted sample comes from (N,)
+            (:class:`~ifrecon.lift.assemble.Assembly`), or None.
     """
 
     segments: list[Segment]
@@ -87,6 +89,7 @@ class FinalCheck(NamedTuple):
     starts: list[int]
     log: list[MergeRecord]
     vetoed: dict[tuple[int, int], tuple[Segment, Segment, str]]
+    source_rows: NDArray[np.int64] | None = None
 
 
 class Judged(NamedTuple):
@@ -212,7 +215,7 @@ class RobotStage:
         raw_fail = self.raw_report.first_failure
         release_freed_memory()  # what Algorithm 2 freed, before the lifted arrays (core/heap.py)
         while True:
-            lifted, seg_of, starts = assemble(self.prepared, segments)
+            lifted, seg_of, starts, sources = assemble(self.prepared, segments)
             joints = np.empty((len(lifted), self.robot.nv))
             state = self.start.copy()
             joints[0] = state
@@ -283,7 +286,7 @@ class RobotStage:
         joints.flags.writeable = False  # the demonstration takes it as it is, not a copy
         final = lifted.with_(joints=joints, robot=self.robot.name,
                              clearance=dist if dist is not None else lifted.clearance)
-        return FinalCheck(segments, final, seg_of, starts, log, vetoed)
+        return FinalCheck(segments, final, seg_of, starts, log, vetoed, sources)
 
     def _contact(self, segments: list[Segment], seg_of: NDArray[np.intp], joints: F64
                  ) -> tuple[int, str, int] | None:

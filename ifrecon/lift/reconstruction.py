@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
@@ -13,7 +13,7 @@ from ifrecon.core.demonstration import Demonstration, require_demonstration
 from ifrecon.core.interface import Interface, load_interface
 from ifrecon.core.params import ReconstructionParams
 from ifrecon.core.table import format_table
-from ifrecon.exceptions import BadParameter
+from ifrecon.exceptions import BadParameter, IfreconError
 from ifrecon.lift.apply_constraints import Merger, MergeRecord, PaperMerger, apply_constraints
 from ifrecon.lift.assemble import assemble
 from ifrecon.lift.constraints import (
@@ -110,6 +110,13 @@ class Reconstruction:
             :class:`~ifrecon.feasibility.retime.Retiming` (TOPP-RA within the limits; ``demo``
             is then the retimed one, and the paper's time-warped duration is
             ``retiming.original_duration``). None otherwise.
+        source_rows: For each lifted sample, the raw sample it comes from (N_lifted,): the
+            raw sample itself where the lift kept it; in a merged segment, the sample of the
+            longer part at the same step of Algorithm 4's time warp (whose time the lifted
+            sample carries; see :attr:`~ifrecon.lift.segment.Segment.source_rows`); after a
+            retiming, that of the lifted sample at or before the retimed one's path
+            parameter. Sample 0 comes from raw sample 0. A lift that merges nothing maps
+            every sample to itself.
     """
 
     raw: Demonstration
@@ -126,6 +133,7 @@ class Reconstruction:
     feasibility: Any = None
     raw_feasibility: Any = None
     retiming: Any = None
+    source_rows: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
 
     def count(self, decision: str) -> int:
         """Number of candidate merges with the given decision."""
@@ -282,14 +290,18 @@ def reconstruct(
     lift = _lift(demo, params, checks, merger or PaperMerger(demo.interface.frame), stage,
                  repair)
     lifted, feasibility, retiming = lift.demo, None, None
+    sources = lift.source_rows
     if stage is not None:  # the segments are gone: the final check has the memory they had
         lifted, feasibility, retiming = stage.judge(lifted)
+        if retiming is not None:
+            sources = sources[retiming.held]
     return Reconstruction(
         raw=raw, demo=lifted, segments=lift.segments, boundaries=lift.boundaries,
         log=lift.log, segment_of=lift.segment_of, initial_segments=lift.initial_segments,
         cycling=lift.cycling, dropped=lift.dropped, passes=lift.passes, params=params,
         feasibility=feasibility,
         raw_feasibility=None if stage is None else stage.raw_report, retiming=retiming,
+        source_rows=sources,
     )
 
 
@@ -305,6 +317,7 @@ class _Lift(NamedTuple):
     cycling: NDArray[np.int64]
     dropped: tuple[tuple[int, int], ...]
     passes: int
+    source_rows: NDArray[np.int64]
 
 
 def _lift(demo: Demonstration, params: ReconstructionParams, checks: tuple[Constraint, ...],
@@ -327,10 +340,13 @@ def _lift(demo: Demonstration, params: ReconstructionParams, checks: tuple[Const
         final = stage.finalize(segments, repair=repair)
         segments, lifted, seg_of, starts = final.segments, final.demo, final.segment_of, \
             final.starts
+        sources = final.source_rows
         log += final.log
         vetoed.update(final.vetoed)
     else:
-        lifted, seg_of, starts = assemble(demo, segments)
+        lifted, seg_of, starts, sources = assemble(demo, segments)
+    if sources is None:  # every segment the lift builds knows its sources: a bug if not
+        raise IfreconError("internal error: a lifted segment does not know its raw samples")
     # The merge loop checked its final segments; the robot stage may have replaced some.
     reasons = result.reasons if stage is None else violations_many(segments, checks)
     stops = [*starts[1:], len(lifted)]
@@ -348,4 +364,4 @@ def _lift(demo: Demonstration, params: ReconstructionParams, checks: tuple[Const
         row = int(segments[i].rows[0]) if len(segments[i].rows) else -1
         boundaries.append(Boundary(starts[i], row, why))
     return _Lift(lifted, summaries, tuple(boundaries), tuple(log), seg_of, initial, cycling,
-                 dropped, result.passes)
+                 dropped, result.passes, sources)

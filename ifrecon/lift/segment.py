@@ -79,6 +79,12 @@ class Segment:
         path_rows: The raw sample of every path point (n+1,) when the path is the
             demonstration's own samples (a raw segment, or a stretch of one); None for a
             composed or resampled path.
+        source_rows: The raw sample every path point comes from (n+1,): its path row in a
+            stretch of the demonstration; in a composed segment the longer part's source at
+            the same step (Algorithm 4 keeps that part's samples and clock, and warps the
+            other onto them; the first part's when both are as long), so that a composed
+            point stands for the raw sample whose time it carries. None where unknown (a
+            segment read back from a lifted file's mask).
     """
 
     rows: NDArray[np.int64]
@@ -94,6 +100,7 @@ class Segment:
     joints: F64 | None = None
     parts: tuple[Part, ...] = ()
     path_rows: NDArray[np.int64] | None = None
+    source_rows: NDArray[np.int64] | None = None
 
     def unfold(self) -> Segment:
         """The segment itself (see :class:`Part`)."""
@@ -275,6 +282,7 @@ def make_segment(demo: Demonstration, entry: int, rows: NDArray[np.int64], short
         t=demo.time[idx], p=demo.position[idx], q=demo.orientation[idx], g=demo.gripper[idx],
         c=None if demo.clearance is None else demo.clearance[idx], first=first,
         joints=None if demo.joints is None else demo.joints[idx], path_rows=idx,
+        source_rows=idx,
     )
 
 
@@ -397,7 +405,7 @@ def gather_segments(demo: Demonstration, layout: SegmentLayout,
         segments.append(Segment(
             rows=rows[r0:r1], modes=(modes[i],), dims=dims[i], short=layout.short[i],
             t=t, p=p, q=q, g=g, c=c, first=i == 0,
-            joints=None if joints is None else joints[i], path_rows=path))
+            joints=None if joints is None else joints[i], path_rows=path, source_rows=path))
     # Raw ranges: breaks where the rows skip (cycling or dropped samples) or a segment starts.
     span_start = np.union1d(np.flatnonzero(np.diff(rows) != 1) + 1, off[:-1])
     span_stop = np.append(span_start[1:], len(rows))

@@ -241,3 +241,39 @@ def test_exports_of_simulated_pours_have_continuous_rotations_on_a_fixed_grid(tm
         for e in ds.episodes:  # the simulator's quaternions keep to one hemisphere
             q = e.demo.orientation
             assert (np.sum(q[1:] * q[:-1], axis=1) > 0).all(), lift
+
+
+def test_an_export_reads_back_through_a_feature_map_as_the_frames_it_wrote(tmp_path):
+    # export → read_lerobot → the same demonstrations, as far as float32 features hold them:
+    # times frame_index / fps exactly, positions, gripper and joints the float32 values bit
+    # for bit, orientations the rotation vectors' (relative to the episode's first, which is
+    # the identity here, so the original orientations to float32)
+    pytest.importorskip("pyarrow")
+    from ifrecon.core import quaternion as quat
+    from ifrecon.io.feature_map import feature_map
+    from ifrecon.io.lerobot import to_lerobot
+    from ifrecon.io.lerobot_dataset import read_lerobot
+
+    n = 60
+    turn = np.column_stack([0.02 * np.arange(n), np.zeros(n), 0.01 * np.arange(n)])
+    joints = np.linspace(0.0, 1.0, n)[:, None] * np.linspace(0.1, 0.7, 7)
+    demos = [simple_demo(n, orientation=quat.exp(turn), gripper=np.linspace(0, 1, n),
+                         joints=joints),
+             simple_demo(40, joints=joints[:40])]
+    ds = build([Episode(d, None, True, task="t") for d in demos], "kinematic")
+    out = to_lerobot(ds, tmp_path / "lr")
+    fmap = feature_map({
+        "position": {"feature": "observation.state", "names": ["x", "y", "z"]},
+        "orientation": {"feature": "observation.state", "names": ["rx", "ry", "rz"],
+                        "rotation": "rotvec"},
+        "joints": {"feature": "observation.joints"}})
+    back = read_lerobot(out, fmap)
+    assert [len(e) for e in back] == [len(d) for d in demos]
+    for k, (e, d) in enumerate(zip(back, demos)):
+        states, _ = ds.episode(k)
+        f32 = states.astype(np.float32).astype(np.float64)
+        np.testing.assert_array_equal(e.time, np.arange(len(d)) / 100)
+        np.testing.assert_array_equal(e.position, f32[:, :3])
+        np.testing.assert_array_equal(e.position, d.position.astype(np.float32))
+        np.testing.assert_array_equal(e.joints, d.joints.astype(np.float32))
+        assert quat.angle_between(e.orientation, d.orientation).max() < 1e-6  # float32

@@ -48,7 +48,7 @@ def test_after_a_merge_time_never_runs_backwards_and_the_demo_is_shorter():
     raw = runs(THREE)
     s1, s2, s3 = segment_by_mode(raw).segments
     merged = merge_segments(s1, s2)
-    lifted, segment_of, starts = assemble(raw, [merged, s3])
+    lifted, segment_of, starts, _ = assemble(raw, [merged, s3])
     assert len(lifted) == 1 + merged.steps + s3.steps == 1 + 150 + 120 < len(raw)
     assert (np.diff(lifted.time) > 0).all()
     assert lifted.duration < raw.duration
@@ -62,7 +62,7 @@ def test_after_a_merge_time_never_runs_backwards_and_the_demo_is_shorter():
 def test_a_merged_segments_mode_is_lifted_and_its_mask_the_union():
     raw = runs(THREE)
     s1, s2, s3 = segment_by_mode(raw).segments
-    lifted, _, starts = assemble(raw, [merge_segments(s1, s2), s3])
+    lifted, _, starts, _ = assemble(raw, [merge_segments(s1, s2), s3])
     merged_rows = slice(starts[0], starts[1])
     assert (lifted.mode[merged_rows] == LIFTED_MODE).all() and (lifted.mode[starts[1]:] == 3).all()
     assert lifted.mask[merged_rows, :2].all() and not lifted.mask[merged_rows, 2:].any()
@@ -71,7 +71,7 @@ def test_a_merged_segments_mode_is_lifted_and_its_mask_the_union():
 def test_each_shifted_clock_starts_from_the_previous_segments_last_time_bit_for_bit():
     raw = runs([*THREE, (4, 90, {"wx": 1e-3})])
     s1, s2, s3, s4 = segment_by_mode(raw).segments
-    lifted, _, starts = assemble(raw, [merge_segments(s1, s2), s3, s4])
+    lifted, _, starts, _ = assemble(raw, [merge_segments(s1, s2), s3, s4])
     for seg, k in ((s3, starts[1]), (s4, starts[2])):
         expected = lifted.time[k - 1] + (seg.t[1:] - seg.t[0])
         assert lifted.time[k:k + seg.steps].tobytes() == expected.tobytes()

@@ -44,6 +44,22 @@ def _invariants(rec: Reconstruction) -> None:
     dropped = np.concatenate([rec.cycling] + [np.arange(a, b) for a, b in rec.dropped])
     assert sorted(np.r_[covered, dropped].tolist()) == list(range(len(raw)))
     assert np.allclose(np.linalg.norm(out.orientation, axis=1), 1.0)
+    _sources_hold(rec, covered)
+
+
+def _sources_hold(rec: Reconstruction, covered: np.ndarray) -> None:
+    """Each lifted sample comes from a kept raw sample, in order, as source_rows says."""
+    raw, out, src = rec.raw, rec.demo, rec.source_rows
+    assert len(src) == len(out) and src[0] == 0 and (np.diff(src) >= 0).all()
+    assert set(src[1:].tolist()) <= set(covered.tolist())
+    for s in rec.segments:
+        own = slice(max(s.start, 1), s.stop)
+        if not s.merged:  # kept as it was: the raw sample itself
+            np.testing.assert_array_equal(out.position[own], raw.position[src[own]])
+            np.testing.assert_array_equal(out.gripper[own], raw.gripper[src[own]])
+        # merged or not, a sample's interval is its raw sample's (the clock the warp keeps)
+        np.testing.assert_allclose(np.diff(out.time[own]), np.diff(raw.time[src[own]]),
+                                   rtol=0, atol=1e-9)
 
 
 def test_pick_and_place_invariants(pick_place):
@@ -52,6 +68,28 @@ def test_pick_and_place_invariants(pick_place):
     assert rec.count("accepted") > 0
     reasons = {r for b in rec.boundaries for r in b.reasons}
     assert {"task", "environment"} <= reasons
+
+
+def test_a_merged_samples_source_is_the_longer_parts_sample_at_its_step(pick_place):
+    rec = reconstruct(pick_place)
+    merged = [s for s in rec.segments if s.merged]
+    assert merged
+    for s in merged:
+        src = rec.source_rows[s.start + 1:s.stop]
+        # its sources are raw samples of one of its parts, consecutive where that part's are
+        parts = [set(range(a, b)) for a, b in s.raw_ranges]
+        assert all(any(int(r) in p for p in parts) for r in src)
+        assert len(src) < sum(b - a for a, b in s.raw_ranges)  # the shorter part's time goes
+
+
+def test_a_lift_that_merges_nothing_maps_every_sample_to_itself():
+    # every segment short (ε huge) yet moving: kept and never merged, so lifted == raw
+    d = staircase([{"vx": 0.05}, {"vz": 0.04}, {"wx": 0.3}], "joystick", pause=0)
+    rec = reconstruct(d, epsilon=10**6)
+    assert rec.count("accepted") == 0 and len(rec.cycling) == 0 and not rec.dropped
+    np.testing.assert_array_equal(rec.source_rows, np.arange(len(d)))
+    np.testing.assert_array_equal(rec.demo.position, d.position)
+    np.testing.assert_array_equal(rec.demo.time, d.time)
 
 
 def test_constrained_segments_come_out_unchanged(pick_place):

@@ -1,0 +1,532 @@
+"""A LeRobot v3 dataset's episodes written back lifted: the input's features, the poses lifted.
+
+``ifrecon reconstruct DATASET -o OUT --features MAP`` reads a dataset's episodes through a
+feature map (:mod:`ifrecon.io.lerobot_dataset`), lifts them, and writes them here as a
+dataset with the input's own features — the same names, dtypes, shapes and element names,
+the data files' Arrow types and ``huggingface`` metadata — and two more:
+``observation.commanded`` (bool × 7, the lift's mask: x, y, z, roll, pitch, yaw, gripper)
+and, when the lift knows them (``--robot``), the joint angles [rad] that execute it, in the
+map's ``joints`` feature or else in ``observation.joints`` (float32 × nv).
+
+Which raw frame a lifted frame comes from (each episode on its own):
+
+* The lift gives every lifted sample its raw sample
+  (:attr:`~ifrecon.lift.reconstruction.Reconstruction.source_rows`): itself where the lift
+  kept it; in a merged segment the sample of the longer part at the same step of Algorithm 4's
+  time warp, the one whose time the lifted sample carries.
+* The output's frames are on the input's ``fps`` grid, t = frame_index / fps [s] from the
+  episode's start, as lerobot wants them. An episode already on it (within lerobot's 1e-4 s)
+  keeps its samples one a frame; one off it — the lift drops cycling samples and motionless
+  stretches, so its times jump — is resampled: a frame comes from the lifted sample at or
+  before its time (the mode and mask held from it, as the LeRobot export holds the mask), its
+  pose interpolated to the frame's time (positions, gripper and joints linearly, orientations
+  by SLERP).
+* Every other feature of a frame (``action``, images, ``task_index``, …, and the elements of a
+  mapped feature that the map does not name) is the value of that raw frame, carried as
+  stored. So is a mapped element whose lifted value is the raw frame's own (a frame the lift
+  left as it was keeps its stored bits: no float32 → float64 → float32 round trip, no
+  re-encoded rotation).
+
+The mapped features carry the lifted values in the map's encoding and the feature's dtype:
+positions [m], orientations as the map states them (a quaternion in the hemisphere of the
+raw frame's, a rotation vector [rad] or roll, pitch, yaw [rad] the equivalent nearest the raw
+frame's, so they stay free of 2π jumps where the input is), the gripper, and the mode (0 at a
+lifted sample, ifrecon's mark for a merged mode: the mask is in ``observation.commanded``).
+``frame_index``, ``timestamp``, ``index`` and ``episode_index`` are the output's own
+(episodes renumbered 0, 1, … in input order; one-frame episodes, which the reader skips, are
+left out). ``meta/tasks.parquet`` is the input's, and ``meta/stats.json`` and the episodes'
+``stats/…`` columns are recomputed for every numeric feature (not for images).
+
+A dataset whose features include videos (``dtype: video``, frames stored outside the data
+files) is refused: its frames cannot be carried without re-encoding them.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import shutil
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ifrecon.core import quaternion as quat
+from ifrecon.core.demonstration import Demonstration
+from ifrecon.exceptions import BadInput, MissingDependency
+from ifrecon.io.atomic import atomic_directory
+from ifrecon.io.feature_map import FeatureMap
+from ifrecon.io.lerobot import (
+    CODEBASE_VERSION,
+    COMMANDED_NAMES,
+    TIMESTAMP_TOLERANCE_S,
+    feature_stats,
+    huggingface_metadata,
+)
+from ifrecon.io.lerobot_dataset import (
+    data_files,
+    dataset_info,
+    element_columns,
+    episode_rows,
+    numeric_column,
+)
+from ifrecon.io.ownership import claim_output
+from ifrecon.version import GENERATOR
+
+F64 = NDArray[np.float64]
+I64 = NDArray[np.int64]
+
+
+class LiftedEpisode(NamedTuple):
+    """One episode of the input, lifted.
+
+    Attributes:
+        raw: The episode as :func:`~ifrecon.io.lerobot_dataset.read_lerobot` read it.
+        lifted: Its lifted demonstration (joints [rad] when the lift knows them).
+        source_rows: The raw sample (index into ``raw``) of every lifted sample (N_lifted,).
+        feasible: With a robot, whether the arm executes the lifted episode; else None.
+    """
+
+    raw: Demonstration
+    lifted: Demonstration
+    source_rows: I64
+    feasible: bool | None = None
+
+
+class Frames(NamedTuple):
+    """An episode's output frames on the fps grid, and where each comes from.
+
+    Attributes:
+        held: The lifted sample each frame comes from: at or before its time (M,).
+        source: The raw sample each frame comes from, ``source_rows[held]`` (M,).
+        position: Lifted positions [m] at the frames (M, 3).
+        orientation: Lifted orientations, quaternions (x, y, z, w) (M, 4).
+        gripper: Lifted gripper commands (M,).
+        mode: Lifted modes, held (M,).
+        mask: Lifted mask, held (M, 7).
+        joints: Lifted joint angles [rad] (M, nv), or None.
+    """
+
+    held: I64
+    source: I64
+    position: F64
+    orientation: F64
+    gripper: F64
+    mode: I64
+    mask: NDArray[np.bool_]
+    joints: F64 | None
+
+
+def on_grid(episode: LiftedEpisode, fps: float) -> Frames:
+    """The episode's frames at t = k / fps [s] from its first sample (module docstring)."""
+    d = episode.lifted
+    t = np.asarray(d.time, dtype=float) - float(d.time[0])
+    n = int(np.floor(t[-1] * fps + 1e-6)) + 1
+    grid = np.arange(n) / fps
+    joints = None if d.joints is None else np.asarray(d.joints, dtype=float)
+    if len(t) == n and np.abs(t - grid).max() <= TIMESTAMP_TOLERANCE_S:
+        held = np.arange(n, dtype=np.int64)
+        return Frames(held, np.asarray(episode.source_rows)[held], np.asarray(d.position),
+                      np.asarray(d.orientation), np.asarray(d.gripper),
+                      np.asarray(d.mode, dtype=np.int64), np.asarray(d.mask, dtype=bool),
+                      joints)
+    held = np.clip(np.searchsorted(t, grid + 1e-9, side="right") - 1, 0, len(t) - 1)
+    after = np.minimum(held + 1, len(t) - 1)
+    span = t[after] - t[held]
+    f = np.clip(np.where(span > 0, (grid - t[held]) / np.where(span > 0, span, 1.0), 0.0),
+                0.0, 1.0)
+
+    def linear(v: F64) -> F64:
+        w = f.reshape(-1, *(1,) * (v.ndim - 1))
+        out: F64 = np.where(w == 0.0, v[held], v[held] * (1.0 - w) + v[after] * w)
+        return out
+    q0, q1 = d.orientation[held], d.orientation[after]
+    orientation = np.where((f == 0.0)[:, None], q0, quat.slerp(q0, q1, f))
+    return Frames(held.astype(np.int64), np.asarray(episode.source_rows)[held],
+                  linear(np.asarray(d.position)), orientation,
+                  linear(np.asarray(d.gripper, dtype=float)),
+                  np.asarray(d.mode, dtype=np.int64)[held],
+                  np.asarray(d.mask, dtype=bool)[held],
+                  None if joints is None else linear(joints))
+
+
+def rotation_vectors(q: F64, near: F64) -> F64:
+    """Rotation vectors [rad] of quaternions ``q``, each the equivalent nearest ``near`` [rad].
+
+    A rotation by θ about u is also one by θ + 2πk about u; the k nearest ``near`` is taken,
+    so a sequence continuous in the input stays so.
+    """
+    r = quat.log(q)
+    theta = np.linalg.norm(r, axis=1)
+    out = r.copy()
+    turning = theta > 1e-12
+    u = np.where(turning[:, None], r / np.where(turning, theta, 1.0)[:, None], 0.0)
+    k = np.round((np.sum(u * near, axis=1) - theta) / (2 * math.pi))
+    out[turning] = ((theta + 2 * math.pi * k)[:, None] * u)[turning]
+    # no rotation: the full turns nearest ``near``, along it
+    size = np.linalg.norm(near, axis=1)
+    still = ~turning & (size > 1e-12)
+    turns = np.round(size / (2 * math.pi))
+    out[still] = (near / np.where(size > 1e-12, size, 1.0)[:, None]
+                  * (2 * math.pi * turns)[:, None])[still]
+    return out
+
+
+def roll_pitch_yaw(q: F64, near: F64) -> F64:
+    """Roll, pitch, yaw [rad] about the fixed x, y, z axes (R = Rz(yaw) Ry(pitch) Rx(roll)).
+
+    Each angle is the one of its 2π-equivalents nearest ``near`` [rad] (the reader's
+    convention, :mod:`ifrecon.io.feature_map`).
+    """
+    x, y, z, w = (q[:, k] for k in range(4))
+    angles = np.stack([np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)),
+                       np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0)),
+                       np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))], axis=1)
+    out: F64 = angles + 2 * math.pi * np.round((near - angles) / (2 * math.pi))
+    return out
+
+
+def _encode_orientation(q: F64, stored: F64, rotation: str) -> F64:
+    """Quaternions ``q`` in the map's encoding, nearest the raw frames' ``stored`` values."""
+    if rotation == "quaternion":
+        sign = np.where(np.sum(q * stored, axis=1) < 0, -1.0, 1.0)
+        out: F64 = q * sign[:, None]
+        return out
+    if rotation == "rotvec":
+        return rotation_vectors(q, stored)
+    return roll_pitch_yaw(q, stored)
+
+
+def _rebuild(pa: Any, typ: Any, values: NDArray[Any]) -> Any:
+    """An Arrow array of type ``typ`` holding ``values`` (rows, width)."""
+    rows, width = values.shape
+    if pa.types.is_fixed_size_list(typ):
+        return pa.FixedSizeListArray.from_arrays(
+            pa.array(values.reshape(-1), type=typ.value_type), typ.list_size)
+    if pa.types.is_list(typ) or pa.types.is_large_list(typ):
+        kind = pa.LargeListArray if pa.types.is_large_list(typ) else pa.ListArray
+        offsets = pa.array(np.arange(rows + 1) * width,
+                           pa.int64() if pa.types.is_large_list(typ) else pa.int32())
+        return kind.from_arrays(offsets, pa.array(values.reshape(-1), type=typ.value_type))
+    return pa.array(values[:, 0], type=typ)
+
+
+def _stored(values: NDArray[Any], dtype: Any) -> NDArray[Any]:
+    """Lifted values as a feature of ``dtype`` stores them (whole numbers rounded)."""
+    if np.issubdtype(dtype, np.integer):
+        return np.round(values).astype(dtype)
+    return np.asarray(values).astype(dtype)
+
+
+def _listed(pa: Any, typ: Any) -> bool:
+    return bool(pa.types.is_fixed_size_list(typ) or pa.types.is_list(typ)
+                or pa.types.is_large_list(typ))
+
+
+def _numeric(pa: Any, typ: Any) -> bool:
+    if _listed(pa, typ):
+        typ = typ.value_type
+    return bool(pa.types.is_integer(typ) or pa.types.is_floating(typ)
+                or pa.types.is_boolean(typ))
+
+
+def check_liftable(source: str | Path, features: FeatureMap, joints: bool,
+                   info: dict[str, Any] | None = None) -> None:
+    """Refuse, before any lifting, a dataset whose lifted episodes could not be written.
+
+    Args:
+        source: The dataset folder.
+        features: The feature map it is read through.
+        joints: Whether the lift will know joint angles [rad] (a robot-aware lift).
+        info: Its ``meta/info.json``, if already read.
+
+    Raises:
+        BadInput: a video feature (frames outside the data files); the map's ``joints``
+            without a lift that knows joints; a feature named as one the output adds
+            (``observation.commanded``; with joints and no ``joints`` in the map,
+            ``observation.joints``).
+    """
+    root = Path(source)
+    info = info if info is not None else dataset_info(root)
+    f_info = root / "meta" / "info.json"
+    videos = [n for n, f in info["features"].items()
+              if isinstance(f, dict) and f.get("dtype") == "video"]
+    if videos:
+        raise BadInput(f"{f_info}: feature {videos[0]!r} is a video (its frames are stored "
+                       "outside the data files); expected features in the data files only: "
+                       "a lifted dataset cannot carry video frames without re-encoding them")
+    if features.joints is not None and not joints:
+        raise BadInput(f"{f_info}: feature {features.joints.feature!r} holds the joints "
+                       "(the feature map's 'joints'); the lift knows no joint angles for "
+                       "the lifted poses: give --robot")
+    added = ["observation.commanded"] + (
+        ["observation.joints"] if joints and features.joints is None else [])
+    for name in added:
+        if name in info["features"]:
+            hint = " (map it as 'joints' in the feature map)" \
+                if name == "observation.joints" else ""
+            raise BadInput(f"{f_info}: has a feature {name!r}; expected none of that name: "
+                           f"the lifted dataset writes the lift's own there{hint}")
+
+
+def write_lifted_lerobot(source: str | Path, features: FeatureMap,
+                         episodes: Sequence[LiftedEpisode], out: str | Path, *,
+                         lift: str = "paper", overwrite: bool = False,
+                         inputs: Iterable[str | Path] = ()) -> Path:
+    """Write the lifted episodes of dataset ``source`` as a LeRobot v3 dataset (module doc).
+
+    Args:
+        source: The input dataset folder the episodes were read from.
+        features: The feature map they were read through.
+        episodes: Every episode the reader gave, lifted, in its order.
+        out: The folder to write.
+        lift: ``"paper"`` or ``"kinematic"`` (recorded in ``meta/info.json``).
+        overwrite: Replace ``out`` if it is a folder ifrecon wrote.
+        inputs: Further inputs ``out`` must not be, hold or lie in (``source`` always).
+
+    Raises:
+        BadInput: the dataset has video features, a feature the output adds under its own
+            name, or frames that are not the episodes given; the map's joints without
+            lifted joints to put in them.
+        OutputRefused: ``out`` is an input, lies in one, or is not ifrecon's to replace.
+    """
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError as err:
+        raise MissingDependency("LeRobot export", "learn") from err
+    root = Path(source)
+    out = claim_output(out, inputs=[root, *inputs], read_folders=[root], folder=True,
+                       overwrite=overwrite, flag="--force")
+    info = dataset_info(root)
+    check_liftable(root, features, bool(episodes) and all(
+        ep.lifted.joints is not None for ep in episodes), info)
+    table, metadata = _table(pa, pq, root)
+    episode = numeric_column(pa, root / "data", "episode_index",
+                             table.column("episode_index").combine_chunks())[:, 0]
+    frame = numeric_column(pa, root / "data", "frame_index",
+                           table.column("frame_index").combine_chunks())[:, 0]
+    kept = [(e, rows) for e, rows in episode_rows(root, episode.astype(np.int64),
+                                                    frame.astype(np.int64)) if len(rows) > 1]
+    if len(kept) != len(episodes) or any(
+            len(rows) != len(ep.raw) for (_, rows), ep in zip(kept, episodes)):
+        raise BadInput(f"{root}: holds {len(kept)} episodes of "
+                       f"{[len(r) for _, r in kept]} frames; expected the "
+                       f"{len(episodes)} episodes read from it")
+    fps = float(info["fps"])
+    grids = [on_grid(ep, fps) for ep in episodes]
+    with_joints = bool(episodes) and all(g.joints is not None for g in grids)
+    check_liftable(root, features, with_joints, info)
+    joints_feature = features.joints.feature if features.joints is not None else \
+        "observation.joints"
+    for name in ("observation.commanded", joints_feature):
+        if name in table.column_names and name not in info["features"]:
+            raise BadInput(f"{data_files(root)[0]}: has a column {name!r} that meta/info.json "
+                           "does not list; expected none of that name: the lifted dataset "
+                           "writes the lift's own there")
+    # every output frame's source frame, as a row of the input's table
+    take = np.concatenate([rows[g.source] for (_, rows), g in zip(kept, grids)])
+    lengths = np.array([len(g.held) for g in grids], dtype=np.int64)
+    n = int(lengths.sum())
+    outt = table.take(pa.array(take))
+    columns: dict[str, Any] = {name: outt.column(name).combine_chunks()
+                               for name in outt.column_names}
+    _lift_features(pa, root, info, features, episodes, kept, grids, columns, with_joints)
+    frame_index = np.concatenate([np.arange(m, dtype=np.int64) for m in lengths])
+    own = {"frame_index": frame_index,
+           "timestamp": frame_index / fps,
+           "episode_index": np.repeat(np.arange(len(grids), dtype=np.int64), lengths),
+           "index": np.arange(n, dtype=np.int64)}
+    for name, v in own.items():
+        typ = columns[name].type
+        item = typ.value_type if _listed(pa, typ) else typ
+        columns[name] = _rebuild(pa, typ, v.astype(item.to_pandas_dtype()).reshape(-1, 1))
+    new_features: dict[str, dict[str, Any]] = {
+        "observation.commanded": {"dtype": "bool", "shape": [7],
+                                  "names": list(COMMANDED_NAMES)}}
+    mask = np.concatenate([g.mask for g in grids])
+    columns["observation.commanded"] = _rebuild(pa, pa.list_(pa.bool_(), 7), mask)
+    if with_joints and features.joints is None:
+        joints = np.concatenate([g.joints for g in grids if g.joints is not None])
+        nv = joints.shape[1]
+        new_features[joints_feature] = {"dtype": "float32", "shape": [nv],
+                                        "names": [f"joint{j + 1}" for j in range(nv)]}
+        columns[joints_feature] = _rebuild(pa, pa.list_(pa.float32(), nv),
+                                           joints.astype(np.float32))
+    feats = copy.deepcopy(info["features"]) | new_features
+    hf = _huggingface(metadata, feats, new_features)
+    data = pa.table(columns).replace_schema_metadata(
+        ({k: v for k, v in (metadata or {}).items() if k != b"huggingface"})
+        | {b"huggingface": hf})
+    tasks = _tasks(pa, pq, root)
+    task_names = [[tasks.get(int(t), str(int(t))) for t in dict.fromkeys(
+        numeric_column(pa, root, "task_index", columns["task_index"])[a:a + m, 0].tolist())]
+        if "task_index" in columns else [] for a, m in
+        zip(np.concatenate(([0], np.cumsum(lengths)[:-1])).tolist(), lengths.tolist())]
+    with atomic_directory(out, "lifted lerobot dataset", overwrite=overwrite) as tmp:
+        (tmp / "data" / "chunk-000").mkdir(parents=True)
+        pq.write_table(data, tmp / "data" / "chunk-000" / "file-000.parquet")
+        (tmp / "meta").mkdir()
+        shutil.copyfile(root / "meta" / "tasks.parquet", tmp / "meta" / "tasks.parquet")
+        numbers = {name: numeric_column(pa, root, name, col) for name, col in columns.items()
+                   if _numeric(pa, col.type)}
+        _write_meta(pa, pq, tmp, info, feats, numbers, lengths, task_names, episodes, kept,
+                    root, lift)
+    return out
+
+
+def _table(pa: Any, pq: Any, root: Path) -> tuple[Any, dict[bytes, bytes] | None]:
+    """Every data file's frames as one table (file order), and the first file's metadata."""
+    tables: list[Any] = []
+    metadata = None
+    files = data_files(root)
+    for f in files:
+        try:
+            t = pq.read_table(f)
+        except (pa.ArrowException, OSError, ValueError) as err:
+            raise BadInput(f"{f}: not a readable Parquet file ({err})") from None
+        if tables and t.schema.remove_metadata() != tables[0].schema.remove_metadata():
+            raise BadInput(f"{f}: columns {t.schema.names} of types differing from "
+                           f"{files[0]}'s; expected one schema in every data file")
+        if metadata is None:
+            metadata = t.schema.metadata
+        tables.append(t)
+    for name in ("episode_index", "frame_index", "timestamp"):
+        if name not in tables[0].column_names:
+            raise BadInput(f"{files[0]}: no column {name!r}; its columns: "
+                           f"{', '.join(tables[0].column_names) or 'none'}")
+    return pa.concat_tables([t.replace_schema_metadata(None) for t in tables]), metadata
+
+
+def _lift_features(pa: Any, root: Path, info: dict[str, Any], features: FeatureMap,
+                   episodes: Sequence[LiftedEpisode], kept: list[tuple[int, Any]],
+                   grids: list[Frames], columns: dict[str, Any], with_joints: bool) -> None:
+    """Put the lifted values into the mapped features' columns (module docstring)."""
+    entries = {k: getattr(features, k) for k in ("position", "orientation", "gripper", "mode",
+                                                 "joints") if getattr(features, k) is not None}
+    if not with_joints:
+        entries.pop("joints", None)
+    values: dict[str, NDArray[Any]] = {}
+    for name in dict.fromkeys(e.feature for e in entries.values()):
+        if name not in columns:
+            raise BadInput(f"{root / 'data'}: no column {name!r}; meta/info.json and the "
+                           "feature map name it")
+        values[name] = np.array(numeric_column(pa, root / "data", name, columns[name]))
+    src = [g.source for g in grids]
+
+    def raw(field: str) -> F64:
+        parts = [np.asarray(getattr(ep.raw, field))[s] for ep, s in zip(episodes, src)]
+        return np.concatenate(parts).reshape(sum(len(s) for s in src), -1).astype(float)
+
+    def lifted(field: str) -> F64:
+        return np.concatenate([np.asarray(getattr(g, field), dtype=float) for g in grids]
+                              ).reshape(sum(len(s) for s in src), -1)
+    for k, e in entries.items():
+        cols = element_columns(info, root, e, k)
+        v = values[e.feature]
+        new = lifted(k)
+        same = (new == raw(k)).all(axis=1)  # the raw frame's own value: kept as stored
+        if k == "orientation":  # the map gives every orientation its rotation
+            new = _encode_orientation(new, v[:, cols].astype(float), str(e.rotation))
+        change = np.flatnonzero(~same)
+        v[np.ix_(change, np.asarray(cols, dtype=np.int64))] = _stored(new[change], v.dtype)
+    for name, v in values.items():
+        columns[name] = _rebuild(pa, columns[name].type, v)
+
+
+def _huggingface(metadata: dict[bytes, bytes] | None, feats: dict[str, Any],
+                 new: dict[str, dict[str, Any]]) -> bytes:
+    """The input's ``huggingface`` metadata with the new features (made anew if it had none)."""
+    made = json.loads(huggingface_metadata(new))["info"]["features"]
+    try:
+        hf = json.loads((metadata or {})[b"huggingface"])
+        hf["info"]["features"] |= made
+        hf.pop("fingerprint", None)  # the datasets cache's key of the input's content
+        return json.dumps(hf).encode()
+    except (KeyError, TypeError, ValueError, AttributeError):
+        numeric = {k: f for k, f in feats.items() if isinstance(f, dict) and f.get("dtype")
+                   in ("float32", "float64", "int64", "int32", "bool", "int8", "int16")}
+        return huggingface_metadata({k: f | {"names": f.get("names")} for k, f in
+                                     numeric.items()})
+
+
+def _tasks(pa: Any, pq: Any, root: Path) -> dict[int, str]:
+    """The input's task strings by task index (``meta/tasks.parquet``)."""
+    f = root / "meta" / "tasks.parquet"
+    try:
+        t = pq.read_table(f)
+    except (pa.ArrowException, OSError, ValueError) as err:
+        raise BadInput(f"{f}: not a readable Parquet file ({err}); expected the dataset's "
+                       "tasks") from None
+    strings = [c for c in t.column_names if pa.types.is_string(t.schema.field(c).type)
+               or pa.types.is_large_string(t.schema.field(c).type)]
+    if "task_index" not in t.column_names or not strings:
+        raise BadInput(f"{f}: columns {', '.join(t.column_names)}; expected 'task_index' and "
+                       "the task strings")
+    d = t.to_pydict()
+    return {int(i): str(s) for i, s in zip(d["task_index"], d[strings[0]])}
+
+
+def _write_meta(pa: Any, pq: Any, tmp: Path, info: dict[str, Any], feats: dict[str, Any],
+                numbers: dict[str, NDArray[Any]], lengths: I64, tasks: list[list[str]],
+                episodes: Sequence[LiftedEpisode], kept: list[tuple[int, Any]], root: Path,
+                lift: str) -> None:
+    """``meta/``: info.json, stats.json and the episodes table (as :mod:`ifrecon.io.lerobot`)."""
+    n_ep, n = len(lengths), int(lengths.sum())
+    starts = np.concatenate(([0], np.cumsum(lengths)[:-1])).astype(np.int64)
+    zeros = np.zeros(n_ep, dtype=np.int64)
+    table: dict[str, Any] = {
+        "episode_index": pa.array(np.arange(n_ep, dtype=np.int64)),
+        "tasks": pa.array(tasks, pa.list_(pa.string())),
+        "length": pa.array(lengths.astype(np.int64)),
+        "data/chunk_index": pa.array(zeros), "data/file_index": pa.array(zeros),
+        "dataset_from_index": pa.array(starts),
+        "dataset_to_index": pa.array(starts + lengths),
+    }
+    stat_names = [k for k in feats if k in numbers] + [k for k in numbers if k not in feats]
+    per = [{k: feature_stats(numbers[k][a:a + m]) for k in stat_names}
+           for a, m in zip(starts.tolist(), lengths.tolist())]
+    for k in stat_names:
+        for stat in per[0][k] if per else ():
+            typ = pa.int64() if stat == "count" or (
+                stat in ("min", "max") and numbers[k].dtype.kind in "iu") else pa.float64()
+            table[f"stats/{k}/{stat}"] = pa.array([p[k][stat] for p in per], pa.list_(typ))
+    table |= {"meta/episodes/chunk_index": pa.array(zeros),
+              "meta/episodes/file_index": pa.array(zeros),
+              "feasible": pa.array([e.feasible for e in episodes], pa.bool_()),
+              "source": pa.array([f"{root}#episode{e}" for e, _ in kept]),
+              "source_episode_index": pa.array([e for e, _ in kept], pa.int64())}
+    (tmp / "meta" / "episodes" / "chunk-000").mkdir(parents=True)
+    pq.write_table(pa.table(table), tmp / "meta" / "episodes" / "chunk-000" /
+                   "file-000.parquet")
+    stats = {k: feature_stats(numbers[k]) for k in stat_names} if n else {}
+    (tmp / "meta" / "stats.json").write_text(json.dumps(stats, indent=4), encoding="utf-8")
+    written = copy.deepcopy(info)
+    written.pop("ifrecon", None)
+    written |= {
+        "codebase_version": CODEBASE_VERSION,
+        "total_episodes": n_ep, "total_frames": n,
+        "splits": {"train": f"0:{n_ep}"},
+        "data_path": "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet",
+        "video_path": None,
+        "features": feats,
+        "ifrecon": {
+            "generator": GENERATOR, "lift": lift, "source": str(root),
+            "lifted": "the feature map's features carry the lifted poses (the rotation in "
+                      "the map's encoding; mode 0 at a lifted sample); every other feature "
+                      "of a frame is the value of the raw frame it comes from",
+            "frames": "on the fps grid from each episode's start; a frame comes from the "
+                      "lifted sample at or before its time (pose interpolated to it), and "
+                      "that from its raw sample: itself where kept, in a merged segment the "
+                      "longer part's sample at the same step of the time warp",
+            "observation.commanded": "true where the person's interface commanded the "
+                                     "dimension at the sample (the lift's mask); false where "
+                                     "the lift inferred it"}}
+    (tmp / "meta" / "info.json").write_text(json.dumps(written, indent=4), encoding="utf-8")
+
+
+__all__ = ["Frames", "LiftedEpisode", "check_liftable", "on_grid", "roll_pitch_yaw",
+           "rotation_vectors", "write_lifted_lerobot"]

@@ -1,0 +1,291 @@
+"""A LeRobot dataset through ``reconstruct`` (io/lerobot_lifted.py): its features carried,
+its poses lifted (issue 16's round trip), on datasets written with pyarrow."""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pyarrow", reason="pyarrow (the learn extra) is not installed")
+
+import pyarrow.parquet as pq
+
+from ifrecon.cli import main
+from ifrecon.core import quaternion as quat
+from ifrecon.core.demonstration import Demonstration
+from ifrecon.io import load
+from ifrecon.io.feature_map import feature_map
+from ifrecon.io.lerobot_dataset import read_lerobot
+from ifrecon.io.lerobot_lifted import roll_pitch_yaw, rotation_vectors
+from ifrecon.sim.synthetic import PICK_AND_PLACE, staircase
+from tests.io.lerobot_datasets import MAP, REFERENCE, read_frames, write_dataset
+
+DATA = Path("data") / "chunk-000" / "file-000.parquet"
+
+
+def _map(tmp_path, interface, extra="", name="features.toml"):
+    f = tmp_path / name
+    f.write_text(MAP + f"interface = '{interface}'\n" + extra)
+    return f
+
+
+def _schema(path):
+    return {f.name: str(f.type) for f in pq.read_schema(path)}
+
+
+@pytest.fixture(scope="module")
+def lifted(tmp_path_factory):
+    """A dataset of two sip-puff pick-and-places, lifted through reconstruct, and its CSVs."""
+    tmp = tmp_path_factory.mktemp("lifted")
+    demos = [staircase(PICK_AND_PLACE, "sip-puff"),
+             staircase(PICK_AND_PLACE[:5], "sip-puff", pause=3)]
+    root = write_dataset(tmp / "ds", demos)
+    features = _map(tmp, "sip-puff")
+    out = tmp / "out"
+    assert main(["reconstruct", str(root), "-o", str(out), "--features", str(features)]) == 0
+    # the same episodes converted to CSV and lifted from there
+    assert main(["convert", str(root), "-o", str(tmp / "csv"), "--features",
+                 str(features)]) == 0
+    assert main(["reconstruct", str(tmp / "csv"), "-o", str(tmp / "via")]) == 0
+    via = [load(f) for f in sorted((tmp / "via").glob("*.csv"))]
+    return root, out, via
+
+
+def _moving(modes):
+    """A joystick demonstration at 100 Hz in these modes, its tool moving in every one."""
+    n = len(modes)
+    k = np.arange(n)
+    turn = np.column_stack([np.zeros(n), np.zeros(n), 0.01 * k])
+    return Demonstration(time=k / 100, position=np.column_stack(
+        [0.4 + 1e-3 * k, 0.1 - 5e-4 * k, 0.3 + 2e-4 * k]), orientation=quat.exp(turn),
+        gripper=np.where(np.asarray(modes) == 4, np.linspace(0, 1, n), 0.0),
+        mode=np.asarray(modes), interface="joystick")
+
+
+def test_an_identity_lift_gives_every_feature_back_unchanged(tmp_path):
+    # every segment short (ε huge) yet moving: nothing merges or is dropped, lifted == raw
+    demos = [_moving([1] * 20 + [2] * 25 + [3] * 20 + [1] * 15),
+             _moving([2] * 30 + [4] * 12 + [1] * 18)]
+    root = write_dataset(tmp_path / "ds", demos)
+    out = tmp_path / "out"
+    assert main(["reconstruct", str(root), "-o", str(out), "--features",
+                 str(_map(tmp_path, "joystick")), "--epsilon", "1000000"]) == 0
+    given, got = read_frames(root), read_frames(out)
+    assert set(got) == set(given) | {"observation.commanded"}
+    for name, values in given.items():
+        assert values.dtype == got[name].dtype and values.shape == got[name].shape, name
+        np.testing.assert_array_equal(got[name], values, err_msg=name)
+    assert {c: t for c, t in _schema(out / DATA).items() if c in given} == _schema(root / DATA)
+    info, source = (json.loads((p / "meta" / "info.json").read_text()) for p in (out, root))
+    assert {k: v for k, v in info["features"].items() if k != "observation.commanded"} == \
+        source["features"]
+    commanded = got["observation.commanded"]
+    d0 = demos[0]
+    np.testing.assert_array_equal(commanded[:len(d0)], d0.mask)
+
+
+def test_a_lift_carries_every_other_feature_from_each_frames_source_frame(lifted):
+    root, out, _ = lifted
+    given, got = read_frames(root), read_frames(out)
+    src = got["observation.frame_id"]  # the input row each output frame carries
+    in_ep, out_ep = given["episode_index"], got["episode_index"]
+    assert (in_ep[src] == out_ep).all()  # from its own episode
+    for k in np.unique(out_ep):
+        assert (np.diff(src[out_ep == k]) >= 0).all()  # in the raw order
+    for name in ("action", "observation.image", "task_index"):
+        np.testing.assert_array_equal(got[name], given[name][src], err_msg=name)
+    # the state's unmapped element (phase) too
+    np.testing.assert_array_equal(got["observation.state"][:, 7],
+                                  given["observation.state"][src, 7])
+    assert len(got["index"]) < len(given["index"])  # the lift did remove time
+    lifted_rows = (got["observation.mode"] == 0)
+    assert lifted_rows.any() and got["observation.commanded"][lifted_rows].sum(axis=1).max() > 1
+    # where the pose is the source frame's, its stored values are kept bit for bit
+    same = (got["observation.state"][:, :7] == given["observation.state"][src, :7]).all(axis=1)
+    assert same.mean() > 0.3
+
+
+def test_the_lifted_poses_are_those_reconstruct_gives_for_the_converted_csv(lifted):
+    _, out, via = lifted
+    got = read_frames(out)
+    info = json.loads((out / "meta" / "info.json").read_text())
+    for k, demo in enumerate(via):
+        rows = got["episode_index"] == k
+        state = got["observation.state"][rows].astype(float)
+        t = demo.time - demo.time[0]
+        frames = got["frame_index"][rows] / info["fps"]
+        assert frames[-1] <= t[-1] + 1e-9 and t[-1] - frames[-1] < 1 / info["fps"]
+        for j in range(3):  # positions on the fps grid, linear between lifted samples
+            np.testing.assert_allclose(state[:, j], np.interp(frames, t, demo.position[:, j]),
+                                       atol=2e-6, rtol=0)
+        np.testing.assert_allclose(state[:, 6], np.interp(frames, t, demo.gripper),
+                                   atol=1e-6, rtol=0)
+        at = np.flatnonzero(np.isclose(t[:, None], frames[None, :], atol=1e-9, rtol=0).any(1))
+        on = np.searchsorted(frames, t[at] - 1e-9)
+        q = quat.exp(state[on, 3:6])
+        assert quat.angle_between(q, demo.orientation[at]).max() < 1e-5  # float32
+        # the rotation vectors stay continuous: no 2π jump
+        assert np.abs(np.diff(state[:, 3:6], axis=0)).max() < 0.1
+
+
+def test_the_lifted_dataset_has_the_schema_lerobot_itself_writes(lifted):
+    _, out, _ = lifted
+    ref_info = json.loads((REFERENCE / "meta" / "info.json").read_text())
+    info = json.loads((out / "meta" / "info.json").read_text())
+    for key, value in ref_info.items():
+        assert key in info and type(info[key]) is type(value), key
+    for name in ("timestamp", "frame_index", "episode_index", "index", "task_index",
+                 "observation.state", "action"):
+        assert info["features"][name]["dtype"] == ref_info["features"][name]["dtype"], name
+    assert _schema(out / "meta" / "tasks.parquet") == _schema(REFERENCE / "meta" /
+                                                              "tasks.parquet")
+    ref_eps = _schema(REFERENCE / "meta" / "episodes" / "chunk-000" / "file-000.parquet")
+    eps = _schema(out / "meta" / "episodes" / "chunk-000" / "file-000.parquet")
+    shared = [c for c in ref_eps if not c.startswith("stats/observation.joints")]
+    assert {c: eps.get(c) for c in shared} == {c: ref_eps[c] for c in shared}
+    ref_data = _schema(REFERENCE / DATA)
+    assert {c: t for c, t in _schema(out / DATA).items() if c in ref_data} == {
+        c: t for c, t in ref_data.items() if c != "observation.joints"}
+    hf = json.loads(pq.read_schema(out / DATA).metadata[b"huggingface"])["info"]["features"]
+    assert set(hf) == set(info["features"])
+    stats = json.loads((out / "meta" / "stats.json").read_text())
+    ref_stats = json.loads((REFERENCE / "meta" / "stats.json").read_text())
+    assert set(stats) == set(info["features"]) - {"observation.image"}
+    for name, s in stats.items():
+        assert set(s) == set(ref_stats["timestamp"]), name
+    got = read_frames(out)
+    np.testing.assert_allclose(stats["action"]["mean"], got["action"].mean(axis=0),
+                               rtol=1e-6, atol=1e-7)
+    episodes = pq.read_table(out / "meta" / "episodes" / "chunk-000" /
+                             "file-000.parquet").to_pydict()
+    assert sum(episodes["length"]) == info["total_frames"] == len(got["index"])
+    assert episodes["tasks"] == [["stir"], ["pour"]]
+    ts, fi = got["timestamp"], got["frame_index"]
+    assert np.abs(ts - fi / info["fps"]).max() <= 1e-4  # lerobot's check
+    assert np.array_equal(got["index"], np.arange(len(ts)))
+
+
+def test_a_lifted_dataset_cannot_overwrite_its_input_or_a_folder_ifrecon_did_not_write(
+        lifted, tmp_path, capsys):
+    root, _, _ = lifted
+    features = _map(tmp_path, "sip-puff")
+    assert main(["reconstruct", str(root), "-o", str(root), "--features", str(features),
+                 "--force"]) == 2
+    assert main(["reconstruct", str(root), "-o", str(root / "meta" / "x"), "--features",
+                 str(features)]) == 2
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("mine")
+    assert main(["reconstruct", str(root), "-o", str(foreign), "--features", str(features),
+                 "--force"]) == 2
+    assert (foreign / "notes.txt").read_text() == "mine"
+    capsys.readouterr()
+
+
+def test_bad_datasets_exit_2_naming_the_file_and_feature(tmp_path, capsys):
+    demos = [staircase(PICK_AND_PLACE[:3], "sip-puff")]
+    root = write_dataset(tmp_path / "ds", demos)
+    info_file = root / "meta" / "info.json"
+    info = json.loads(info_file.read_text())
+    features = _map(tmp_path, "sip-puff")
+    # joints mapped, but the paper's lift knows no joint angles for the lifted poses
+    joints = _map(tmp_path, "sip-puff", "joints = { feature = 'action' }\n", "joints.toml")
+    assert main(["reconstruct", str(root), "-o", str(tmp_path / "a"), "--features",
+                 str(joints)]) == 2
+    err = capsys.readouterr().err
+    assert f"{info_file}: feature 'action' holds the joints" in err and "--robot" in err
+    # a feature of the name the output writes the mask under
+    info["features"]["observation.commanded"] = {"dtype": "bool", "shape": [7], "names": None}
+    info_file.write_text(json.dumps(info))
+    assert main(["reconstruct", str(root), "-o", str(tmp_path / "b"), "--features",
+                 str(features)]) == 2
+    assert "has a feature 'observation.commanded'" in capsys.readouterr().err
+    # a video feature: its frames are not in the data files
+    del info["features"]["observation.commanded"]
+    info["features"]["observation.images.front"] = {"dtype": "video", "shape": [8, 8, 3],
+                                                    "names": None}
+    info_file.write_text(json.dumps(info))
+    assert main(["reconstruct", str(root), "-o", str(tmp_path / "c"), "--features",
+                 str(features)]) == 2
+    err = capsys.readouterr().err
+    assert f"{info_file}: feature 'observation.images.front' is a video" in err
+    # a mapped feature the dataset lacks, and one of the wrong width
+    del info["features"]["observation.images.front"]
+    info["features"]["observation.state"]["shape"] = [9]
+    info_file.write_text(json.dumps(info))
+    assert main(["reconstruct", str(root), "-o", str(tmp_path / "d"), "--features",
+                 str(features)]) == 2
+    assert "column 'observation.state' holds 8 elements a frame; meta/info.json gives it " \
+        "shape 9" in capsys.readouterr().err
+    missing = tmp_path / "missing.toml"
+    missing.write_text(features.read_text().replace("position = { feature = "
+                                                    "'observation.state'",
+                                                    "position = { feature = 'observation.pose'"))
+    assert main(["reconstruct", str(root), "-o", str(tmp_path / "e"), "--features",
+                 str(missing)]) == 2
+    assert f"{info_file}: no feature 'observation.pose' (position); the dataset's features: " \
+        in capsys.readouterr().err
+    assert not any((tmp_path / x).exists() for x in "abcde")
+
+
+def test_rotation_vectors_are_the_equivalents_nearest_the_stored_ones():
+    rng = np.random.default_rng(1)
+    r = rng.normal(size=(200, 3))
+    r *= (rng.uniform(0.1, 3.0, 200) / np.linalg.norm(r, axis=1))[:, None]
+    q = quat.exp(r)
+    np.testing.assert_allclose(rotation_vectors(q, r), r, atol=1e-12)
+    # a stored vector past π (a continuous sequence turning on) keeps its side
+    u = r / np.linalg.norm(r, axis=1)[:, None]
+    far = r + 2 * math.pi * u
+    np.testing.assert_allclose(rotation_vectors(q, far), far, atol=1e-12)
+    np.testing.assert_allclose(rotation_vectors(quat.exp(np.zeros((1, 3))), far[:1]),
+                               2 * math.pi * u[:1], atol=1e-12)
+
+
+def test_roll_pitch_yaw_inverts_the_readers_convention(tmp_path):
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(2)
+    rpy = rng.uniform([-3.0, -1.5, -3.0], [3.0, 1.5, 3.0], (100, 3))
+    q = Rotation.from_euler("xyz", rpy).as_quat()  # the reader's: about the fixed axes
+    np.testing.assert_allclose(roll_pitch_yaw(q, rpy), rpy, atol=1e-9)
+    np.testing.assert_allclose(roll_pitch_yaw(q, rpy + 2 * math.pi), rpy + 2 * math.pi,
+                               atol=1e-9)
+
+
+def test_a_lifted_dataset_reads_back_through_the_map_without_a_mode(lifted):
+    _, out, via = lifted
+    pose = feature_map({"position": {"feature": "observation.state", "names": ["x", "y", "z"]},
+                        "orientation": {"feature": "observation.state",
+                                        "names": ["rx", "ry", "rz"], "rotation": "rotvec"}})
+    eps = read_lerobot(out, pose)
+    assert len(eps) == len(via)
+    for e, d in zip(eps, via):
+        np.testing.assert_allclose(e.position[-1], d.position[-1], atol=2e-6)
+
+
+def test_with_a_robot_the_joints_that_execute_the_lifted_poses_are_written(tmp_path, xarm,
+                                                                           capsys):
+    root = write_dataset(tmp_path / "ds", [staircase(PICK_AND_PLACE[:4], "sip-puff")])
+    features = _map(tmp_path, "sip-puff")
+    out = tmp_path / "out"
+    assert main(["reconstruct", str(root), "-o", str(out), "--features", str(features),
+                 "--robot", "xarm7"]) == 0
+    got = read_frames(out)
+    info = json.loads((out / "meta" / "info.json").read_text())
+    assert info["features"]["observation.joints"]["shape"] == [xarm.nv]
+    assert info["ifrecon"]["lift"] == "kinematic"
+    position, _ = xarm.poses(got["observation.joints"].astype(float))
+    assert np.abs(position - got["observation.state"][:, :3]).max() < 2e-3  # [m]
+    episodes = pq.read_table(out / "meta" / "episodes" / "chunk-000" /
+                             "file-000.parquet").to_pydict()
+    assert episodes["feasible"] == [True]
+    # an unmapped feature of the name the joints would go under is not overwritten
+    info = json.loads((root / "meta" / "info.json").read_text())
+    info["features"]["observation.joints"] = info["features"]["action"]
+    (root / "meta" / "info.json").write_text(json.dumps(info))
+    assert main(["reconstruct", str(root), "-o", str(tmp_path / "again"), "--features",
+                 str(features), "--robot", "xarm7"]) == 2
+    assert "has a feature 'observation.joints'" in capsys.readouterr().err
