@@ -69,6 +69,22 @@ def test_retiming_keeps_the_demonstrations_pauses_and_its_gripper(xarm):
     assert out.demo.time[moving[0]] == pytest.approx(0.4, abs=0.011)
 
 
+def test_each_retimed_sample_holds_the_input_sample_at_or_before_its_path_parameter(xarm):
+    path = _step(xarm, 1, 1.0, n=120, rest=40)
+    demo = demo_from_joints(xarm, path)
+    out = retime(demo, path, xarm)
+    held = out.held
+    assert len(held) == len(out.demo) and held[0] == 0 and held[-1] == len(demo) - 1
+    assert (np.diff(held) >= 0).all()
+    np.testing.assert_array_equal(out.demo.mode, demo.mode[held])
+    np.testing.assert_array_equal(out.demo.mask, demo.mask[held])
+    # the retimed pose lies between the held sample's and the next one's (the path)
+    nxt = np.minimum(held + 1, len(demo) - 1)
+    lo = np.minimum(demo.position[held, 0], demo.position[nxt, 0]) - 1e-3
+    hi = np.maximum(demo.position[held, 0], demo.position[nxt, 0]) + 1e-3
+    assert ((out.demo.position[:, 0] >= lo) & (out.demo.position[:, 0] <= hi)).all()
+
+
 def test_joints_that_do_not_match_the_demo_are_refused(xarm):
     demo = demo_from_joints(xarm, _step(xarm, 1, 0.5))
     with pytest.raises(RetimingFailed, match=r"joints of shape \(3, 7\)"):
