@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 
 from ifrecon.core import quaternion as quat
 from ifrecon.core.demonstration import Demonstration
+from ifrecon.core.environment_state import EnvironmentState
 from ifrecon.exceptions import BadParameter
 
 F64 = NDArray[np.float64]
@@ -94,6 +95,8 @@ class Episode:
         feasible: Feasibility on the robot (None without a robot).
         reason: Why it is infeasible ("" otherwise).
         task: Task label (free text).
+        environment: Where the task's objects are at each sample of ``demo``, for a
+            simulated task (:mod:`ifrecon.sim.objects`); else None.
     """
 
     demo: Demonstration
@@ -101,6 +104,7 @@ class Episode:
     feasible: bool | None
     reason: str = ""
     task: str = ""
+    environment: EnvironmentState | None = None
 
 
 @dataclass

@@ -166,6 +166,9 @@ class Demonstration:
         joints: Joint angles [rad], shape (N, n), optional.
         robot: Name of the robot the demonstration ran on, optional.
         source: Where it came from (a file path), optional; used in error messages.
+        task: The simulated task it records (a task name of :mod:`ifrecon.sim`, e.g.
+            ``"pour"``), optional: it tells the LeRobot export which objects to place in
+            ``observation.environment_state``. None for a recording.
     """
 
     # Annotated as any ndarray so that callers may pass float or int arrays; after
@@ -181,6 +184,7 @@ class Demonstration:
     joints: NDArray[Any] | None = None
     robot: str | None = None
     source: str | None = None
+    task: str | None = None
 
     def __post_init__(self) -> None:
         try:
@@ -202,7 +206,7 @@ class Demonstration:
                 "interface", None, _described(self.interface),
                 "an Interface, a built-in interface name ('sip-puff', 'joystick') or the "
                 "path of an interface TOML file")
-        for name in ("robot", "source"):
+        for name in ("robot", "source", "task"):
             value = getattr(self, name)
             if value is not None and not isinstance(value, str):
                 raise BadDemonstration(name, None, _described(value), "a str or None")
@@ -305,6 +309,7 @@ class Demonstration:
             and same(self.joints, other.joints)
             and self.interface == other.interface
             and self.robot == other.robot
+            and self.task == other.task
         )
 
 

@@ -1,7 +1,8 @@
 """CSV demonstration files.
 
 Layout: optional metadata comment lines ``# key: value`` (keys ``interface``, ``robot``,
-``source``, ``generator``), then a header row, then one row per sample. Column order is free.
+``source``, ``generator``, ``task``: the simulated task a demonstration records), then a
+header row, then one row per sample. Column order is free.
 A UTF-8 byte-order mark is accepted. Other ``#`` lines are comments.
 
 =================  ========  ==========================================================
@@ -87,7 +88,7 @@ from ifrecon.version import GENERATOR
 POSE = ("time", "x", "y", "z", "qx", "qy", "qz", "qw")
 REQUIRED = (*POSE, "gripper", "mode")
 MASK_COLUMNS = tuple(f"mask_{d}" for d in DIMENSIONS)
-META_KEYS = ("interface", "robot", "source", "generator")
+META_KEYS = ("interface", "robot", "source", "generator", "task")
 _META_LINE = re.compile(r"#\s*(?P<key>[A-Za-z][A-Za-z0-9_-]*)\s*:(?P<value>.*)$")
 _JOINT = re.compile(r"joint_([1-9]\d*)$")
 _JOINT_LIKE = re.compile(r"joint_\d+$")  # joint_0, joint_01: meant as joints, misnumbered
@@ -522,7 +523,8 @@ def _demonstration(table: CsvTable, interface: str | Interface | None) -> Demons
     try:
         mask = table.blocks.get("mask")
         return Demonstration(gripper=cols["gripper"], mode=cols["mode"], interface=iface,
-                             mask=mask, **_pose_fields(table))  # type: ignore[arg-type]
+                             mask=mask,  # type: ignore[arg-type]
+                             task=table.meta.get("task") or None, **_pose_fields(table))
     except BadDemonstration as err:
         raise table.error(err.field, err.row, err.found, err.expected) from None
 
@@ -620,6 +622,8 @@ def write_csv(demo: Demonstration | PoseTrajectory, path: str | Path) -> None:
         preamble.append(f"# interface: {interface_metadata(demo.interface)}\n")
     if demo.robot:
         preamble.append(f"# robot: {demo.robot}\n")
+    if isinstance(demo, Demonstration) and demo.task:
+        preamble.append(f"# task: {demo.task}\n")
     preamble.append(",".join(header) + "\n")
     with atomic_write(path, "wb") as handle:
         handle.write("".join(preamble).encode("utf-8"))

@@ -5,8 +5,11 @@ lerobot-v3-reference``, made with ``LeRobotDataset.create`` … ``finalize()``):
 
 * ``data/chunk-000/file-000.parquet``: a row per frame — ``observation.state`` (float32 ×
   8), ``observation.joints`` (float32 × nv, when every episode has joints: the kinematics-aware
-  lift's), ``observation.commanded`` (bool × 7: which of the seven control dimensions x, y, z,
-  roll, pitch, yaw, gripper the person's interface commanded at the sample, the lift's mask),
+  lift's), ``observation.environment_state`` (float32 × 7 an object, when every episode is
+  of one simulated task: each of its objects' position [m] and quaternion (x, y, z, w), base
+  frame; :mod:`ifrecon.sim.objects`), ``observation.commanded`` (bool × 7: which of the seven
+  control dimensions x, y, z, roll, pitch, yaw, gripper the person's interface commanded at
+  the sample, the lift's mask),
   ``action`` (float32 × 7), ``timestamp``, ``frame_index``, ``episode_index``, ``index``,
   ``task_index``; with the ``huggingface`` schema metadata lerobot's loader reads the
   features from;
@@ -33,12 +36,13 @@ from __future__ import annotations
 import json
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ifrecon.core.dataset import ACTION_NAMES, STATE_NAMES, Dataset
+from ifrecon.core.environment_state import OBJECT_POSE
 from ifrecon.exceptions import BadInput, MissingDependency
 from ifrecon.io.atomic import atomic_directory
 from ifrecon.io.ownership import claim_output
@@ -85,6 +89,15 @@ TIMESTAMP_TOLERANCE_S = 1e-4
 COMMANDED_NAMES = ("x", "y", "z", "roll", "pitch", "yaw", "gripper")
 
 
+def environment_objects(ds: Dataset) -> tuple[str, ...]:
+    """The objects of every episode's environment state, when all have the same (else ())."""
+    found = {None if e.environment is None else e.environment.objects for e in ds.episodes}
+    if len(found) != 1 or None in found:
+        return ()
+    objects = found.pop()
+    return objects if objects else ()
+
+
 def _fps(ds: Dataset) -> int:
     """The dataset's frame rate as lerobot wants it: a whole number [Hz].
 
@@ -98,27 +111,43 @@ def _fps(ds: Dataset) -> int:
     return fps
 
 
+class _Frames(NamedTuple):
+    """An episode's columns on the fps grid (see :func:`_on_grid`)."""
+
+    states: F64
+    actions: F64
+    mask: NDArray[np.bool_]
+    joints: F64 | None
+    environment: F64 | None
+
+
 def _on_grid(time: F64, states: F64, actions: F64, mask: NDArray[np.bool_],
-             joints: F64 | None, fps: int) -> tuple[F64, F64, NDArray[np.bool_], F64 | None]:
+             joints: F64 | None, fps: int, environment: F64 | None = None) -> _Frames:
     """An episode's frames at t = k / fps [s] from its first sample.
 
     Episodes already there (within lerobot's 1e-4 s) are kept as they are. Others — the
     paper's lift drops samples where it removes cycles and motionless stretches, and a rate
-    may be off a whole number — are resampled: states, actions and joints linearly (the
-    rotation vectors are continuous along an episode), the mask held from the sample at or
-    before each frame.
+    may be off a whole number — are resampled: states, actions, joints and the environment
+    state linearly (the rotation vectors are continuous along an episode; the objects'
+    quaternions, one hemisphere from sample to sample, are normalised again), the mask held
+    from the sample at or before each frame.
     """
     t = time - time[0]
     n = int(np.floor(t[-1] * fps + 1e-6)) + 1
     grid = np.arange(n) / fps
     if len(t) == n and np.abs(t - grid).max() <= TIMESTAMP_TOLERANCE_S:
-        return states, actions, mask, joints
+        return _Frames(states, actions, mask, joints, environment)
 
     def linear(v: F64) -> F64:
         return np.column_stack([np.interp(grid, t, v[:, j]) for j in range(v.shape[1])])
     held = np.clip(np.searchsorted(t, grid + 1e-9, side="right") - 1, 0, len(t) - 1)
-    return (linear(states), linear(actions), mask[held],
-            None if joints is None else linear(joints))
+    env = None
+    if environment is not None:
+        poses = linear(environment).reshape(n, -1, len(OBJECT_POSE))
+        poses[:, :, 3:] /= np.linalg.norm(poses[:, :, 3:], axis=2, keepdims=True)
+        env = poses.reshape(n, -1)
+    return _Frames(linear(states), linear(actions), mask[held],
+                   None if joints is None else linear(joints), env)
 
 
 def feature_stats(values: NDArray[Any]) -> dict[str, list[Any]]:
@@ -151,35 +180,42 @@ def _write_lerobot(ds: Dataset, tmp: Path, robot_type: str, pa: Any, pq: Any) ->
     fps = _fps(ds)
     tasks = sorted({e.task for e in ds.episodes})
     with_joints = bool(ds.episodes) and all(e.demo.joints is not None for e in ds.episodes)
-    per: list[tuple[F64, F64, NDArray[np.bool_], F64 | None]] = []
+    objects = environment_objects(ds)
+    per: list[_Frames] = []
     for k, e in enumerate(ds.episodes):
         states, actions = ds.episode(k)
         m = len(states)
         joints_k = np.asarray(e.demo.joints, dtype=float)[:m] if with_joints else None
+        env_k = e.environment.values[:m] if objects and e.environment is not None else None
         per.append(_on_grid(e.demo.time[:m], states, actions,
-                            np.asarray(e.demo.mask[:m], dtype=bool), joints_k, fps))
-    lengths = np.array([len(p[0]) for p in per], dtype=np.int64)
+                            np.asarray(e.demo.mask[:m], dtype=bool), joints_k, fps, env_k))
+    lengths = np.array([len(p.states) for p in per], dtype=np.int64)
     n = int(lengths.sum())
     episode_index = np.repeat(np.arange(len(per), dtype=np.int64), lengths)
     frame_index = np.concatenate([np.arange(m, dtype=np.int64) for m in lengths]) if n else \
         np.zeros(0, dtype=np.int64)
     task_index = np.repeat(np.array([tasks.index(e.task) for e in ds.episodes],
                                     dtype=np.int64), lengths)
-    nv = per[0][3].shape[1] if with_joints and per[0][3] is not None else 0
+    nv = per[0].joints.shape[1] if with_joints and per[0].joints is not None else 0
     timestamps = (frame_index / fps).astype(np.float32)
     columns: dict[str, NDArray[Any]] = {
-        "observation.state": np.concatenate([p[0] for p in per]).astype(np.float32)}
+        "observation.state": np.concatenate([p.states for p in per]).astype(np.float32)}
     if with_joints:
         columns["observation.joints"] = np.concatenate(
-            [p[3] for p in per if p[3] is not None]).astype(np.float32)
-    columns |= {"observation.commanded": np.concatenate([p[2] for p in per]),
-                "action": np.concatenate([p[1] for p in per]).astype(np.float32),
+            [p.joints for p in per if p.joints is not None]).astype(np.float32)
+    if objects:
+        columns["observation.environment_state"] = np.concatenate(
+            [p.environment for p in per if p.environment is not None]).astype(np.float32)
+    columns |= {"observation.commanded": np.concatenate([p.mask for p in per]),
+                "action": np.concatenate([p.actions for p in per]).astype(np.float32),
                 "timestamp": timestamps, "frame_index": frame_index,
                 "episode_index": episode_index,
                 "index": np.arange(n, dtype=np.int64), "task_index": task_index}
     names = {"observation.state": list(STATE_NAMES), "action": list(ACTION_NAMES),
              "observation.commanded": list(COMMANDED_NAMES),
-             "observation.joints": [f"joint{j + 1}" for j in range(nv)]}
+             "observation.joints": [f"joint{j + 1}" for j in range(nv)],
+             "observation.environment_state": [f"{o}.{c}" for o in objects
+                                               for c in OBJECT_POSE]}
     features: dict[str, dict[str, Any]] = {}
     arrays = {}
     for name, v in columns.items():
@@ -259,10 +295,19 @@ def _write_lerobot(ds: Dataset, tmp: Path, robot_type: str, pa: Any, pq: Any) ->
                     "the dimension at the sample (the lift's mask); false where the lift "
                     "inferred it",
                     "observation.joints": "joint angles [rad] that execute the sample on the "
-                    "robot (the kinematics-aware lift's)" if with_joints else None},
+                    "robot (the kinematics-aware lift's)" if with_joints else None,
+                    "observation.environment_state": {
+                        "objects": list(objects), "task": ds.episodes[0].environment.task
+                        if objects and ds.episodes[0].environment is not None else "",
+                        "layout": "for each object in order: position [m] (x, y, z) then "
+                        "orientation as a unit quaternion (x, y, z, w), in the robot's base "
+                        "frame; from the simulator's scene: an object stands where the task "
+                        "puts it, one picked up moves with the gripper while it holds it and "
+                        "stays where it is let go"} if objects else None},
     }
     (tmp / "meta" / "info.json").write_text(json.dumps(info, indent=4), encoding="utf-8")
 
 
-__all__ = ["CODEBASE_VERSION", "COMMANDED_NAMES", "episode_sources", "feature_stats",
+__all__ = ["CODEBASE_VERSION", "COMMANDED_NAMES", "environment_objects", "episode_sources",
+           "feature_stats",
            "huggingface_metadata", "to_lerobot"]

@@ -4,7 +4,8 @@ Keys: ``time`` (N,) [s], ``position`` (N, 3) [m], ``orientation`` (N, 4) quatern
 (x, y, z, w), ``gripper`` (N,), ``mode`` (N,) int, ``mask`` (N, 7) bool; optional
 ``clearance`` (N,) [m] and ``joints`` (N, n) [rad]; ``meta``, a JSON object with
 ``interface`` (a built-in name, a TOML file relative to the NPZ's folder, or the definition
-inline as an object), optionally ``robot``, and ``generator``. Exact round trip.
+inline as an object), optionally ``robot`` and ``task`` (the simulated task a
+demonstration records), and ``generator``. Exact round trip.
 
 Reading never trusts the archive: each member's header is read first and its shape, dtype
 and size checked against what the member holds before any data is loaded; object, complex,
@@ -43,7 +44,7 @@ from ifrecon.version import GENERATOR
 POSE = ("time", "position", "orientation")
 REQUIRED = (*POSE, "gripper", "mode", "mask", "meta")
 OPTIONAL = ("clearance", "joints")
-META_KEYS = ("interface", "robot", "generator", "source")
+META_KEYS = ("interface", "robot", "generator", "source", "task")
 _NUMERIC_KINDS = "biuf"
 _META_LIMIT = 1 << 20  # [characters]: a metadata string longer than this is not ours
 _NPY_MAGIC = b"\x93NUMPY"
@@ -234,8 +235,10 @@ def _demonstration(arrays: dict[str, NDArray[Any]], meta: dict[str, Any], source
     if missing:
         raise _bad(source, missing[0], f"no array '{missing[0]}'",
                    f"the arrays {', '.join(REQUIRED)}")
+    task = meta.get("task")
     return Demonstration(gripper=arrays["gripper"], mode=arrays["mode"],
                          interface=meta_interface(meta, source, interface), mask=arrays["mask"],
+                         task=task if isinstance(task, str) and task else None,
                          **_pose_fields(arrays, meta, source))
 
 
@@ -282,6 +285,8 @@ def write_npz(demo: Demonstration | PoseTrajectory, path: str | Path) -> None:
         meta["interface"] = (interface_metadata(demo.interface) if demo.interface.is_builtin
                              else demo.interface.to_dict())
         arrays |= {"gripper": demo.gripper, "mode": demo.mode, "mask": demo.mask}
+        if demo.task:
+            meta["task"] = demo.task
     arrays["meta"] = np.array(json.dumps(meta))
     if demo.clearance is not None:
         arrays["clearance"] = demo.clearance

@@ -152,7 +152,7 @@ def rollout(policy: Callable[[F64], F64], t: Task | str, robot: str | Robot, *,
         time=np.arange(len(xyzq)) * dt, position=xyzq[:, :3], orientation=xyzq[:, 3:],
         gripper=np.array(grip), mode=np.zeros(len(xyzq), dtype=int), interface=SIP_PUFF,
         mask=np.ones((len(xyzq), 7), dtype=bool), clearance=clearance,
-        joints=np.array(joints), robot=robot.name, source=f"rollout/{t.name}",
+        joints=np.array(joints), robot=robot.name, source=f"rollout/{t.name}", task=t.name,
     )
     ok, subgoals = check_success(t, robot, demo, route=False)
     collision_free = clearance is None or bool(clearance.min() >= min_clearance - 0.01)

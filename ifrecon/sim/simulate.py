@@ -347,7 +347,7 @@ def simulate(t: Task | str, interface: str | Interface, robot: str | Robot,
         orientation=quat.continuous(xyzq[:, 3:]),
         gripper=np.array(grip), mode=np.array(modes), interface=iface, clearance=clearance,
         joints=np.array(joints), robot=robot.name,
-        source=f"{t.name}/{iface.name}/{robot.name}",
+        source=f"{t.name}/{iface.name}/{robot.name}", task=t.name,
     )
     return demo, made, timed_out
 

@@ -62,11 +62,23 @@ class Waypoint:
 
 @dataclass(frozen=True)
 class SceneObject:
-    """An obstacle of the task, present from waypoint ``since`` until before ``until``."""
+    """An obstacle of the task, present from waypoint ``since`` until before ``until``.
+
+    Attributes:
+        obstacle: Its shape and pose (task frame).
+        since: First waypoint at which it is an obstacle.
+        until: Waypoint from which it no longer is (a picked-up object, in the gripper).
+        movable: The operator picks it up: it moves with the gripper while the gripper
+            holds it (:mod:`ifrecon.sim.objects`).
+        state: One of the task's objects in the environment state; False for the table and
+            a bowl's walls (the bowl's base stands for the bowl).
+    """
 
     obstacle: Obstacle
     since: int = 0
     until: int = 10**6
+    movable: bool = False
+    state: bool = True
 
 
 @dataclass(frozen=True)
@@ -104,7 +116,8 @@ def rotation_matrix(rotation: tuple[tuple[float, float, float], ...]) -> F64:
     return R
 
 
-TABLE = SceneObject(Obstacle("table", "box", (1.2, 1.2, 0.02), (0.0, 0.0, -0.01)))
+TABLE = SceneObject(Obstacle("table", "box", (1.2, 1.2, 0.02), (0.0, 0.0, -0.01)),
+                    state=False)
 
 FLIP = _rot(SIDE, (math.pi, 0.0, 0.0))
 POUR = _rot(SIDE, (1.9, 0.0, 0.0))
@@ -145,7 +158,7 @@ def _bowl(name: str, centre: tuple[float, float], inner_radius: float, height: f
         a = 2 * math.pi * k / walls
         out.append(SceneObject(Obstacle(f"{name} wall {k}", "box", (thickness, width, height),
                                         (cx + r * math.cos(a), cy + r * math.sin(a),
-                                         height / 2), (0.0, 0.0, a))))
+                                         height / 2), (0.0, 0.0, a)), state=False))
     return tuple(out)
 
 
@@ -161,7 +174,7 @@ _task(Task(
     "Pick up an upright cup at one end of the workspace, carry it to the other end and "
     "place it upside-down.",
     (TABLE, SceneObject(Obstacle("cup", "cylinder", (0.035, 0.10), (0.120, 0.10, 0.05)),
-                        until=4)),
+                        until=4, movable=True)),
     (
         Waypoint("turn the gripper", (0.020, 0.10, 0.16), _rot(SIDE), OPEN, ROUGH, ROUGH_CHECK,
                  route=True),
@@ -183,7 +196,7 @@ _task(Task(
     "Pick up a cereal box from a shelf and pour the cereal into a bowl on the table.",
     (TABLE, SceneObject(Obstacle("shelf", "box", (0.20, 0.20, 0.02), (0.180, 0.12, 0.09))),
      SceneObject(Obstacle("cereal box", "box", (0.06, 0.10, 0.14), (0.180, 0.12, 0.17)),
-                 until=3),
+                 until=3, movable=True),
      SceneObject(Obstacle("bowl", "cylinder", (0.07, 0.05), (0.170, -0.12, 0.025)))),
     (
         Waypoint("turn the gripper", (0.040, 0.12, 0.22), _rot(SIDE), OPEN, ROUGH, ROUGH_CHECK,

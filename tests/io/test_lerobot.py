@@ -277,3 +277,51 @@ def test_an_export_reads_back_through_a_feature_map_as_the_frames_it_wrote(tmp_p
         np.testing.assert_array_equal(e.position, d.position.astype(np.float32))
         np.testing.assert_array_equal(e.joints, d.joints.astype(np.float32))
         assert quat.angle_between(e.orientation, d.orientation).max() < 1e-6  # float32
+
+
+def test_a_simulated_export_has_the_objects_poses_as_its_environment_state(tmp_path):
+    # simulate → export: observation.environment_state (what ACT and Diffusion Policy take
+    # without images) holds the cup's pose, frame by frame, with stats like every feature
+    pq = pytest.importorskip("pyarrow.parquet")
+    pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
+    from ifrecon.cli import main
+    from ifrecon.sim.objects import environment_state
+
+    sims, out = tmp_path / "sims", tmp_path / "lr"
+    assert main(["simulate", "--task", "pick-and-place", "-n", "1", "-o", str(sims),
+                 "--json"]) == 0
+    assert main(["export", str(sims), "--format", "lerobot", "-o", str(out)]) == 0
+    info = json.loads((out / "meta" / "info.json").read_text())
+    names = [f"cup.{c}" for c in ("x", "y", "z", "qx", "qy", "qz", "qw")]
+    assert info["features"]["observation.environment_state"] == {
+        "dtype": "float32", "shape": [7], "names": names}
+    about = info["ifrecon"]["observation.environment_state"]
+    assert about["objects"] == ["cup"] and about["task"] == "pick-and-place"
+    assert "quaternion (x, y, z, w)" in about["layout"]
+    data = out / "data" / "chunk-000" / "file-000.parquet"
+    ref_data = REFERENCE / "data" / "chunk-000" / "file-000.parquet"
+    assert _schema(data)["observation.environment_state"] == \
+        _schema(ref_data)["observation.state"].replace("[8]", "[7]")
+    hf = json.loads(pq.read_schema(data).metadata[b"huggingface"])["info"]["features"]
+    assert hf["observation.environment_state"] == {
+        "feature": {"dtype": "float32", "_type": "Value"}, "length": 7, "_type": "List"}
+    ref_stats = json.loads((REFERENCE / "meta" / "stats.json").read_text())
+    stats = json.loads((out / "meta" / "stats.json").read_text())["observation.environment_state"]
+    assert set(stats) == set(ref_stats["observation.state"])
+    table = pq.read_table(data).to_pydict()
+    env = np.array(table["observation.environment_state"])
+    np.testing.assert_allclose(stats["mean"], env.mean(axis=0), rtol=1e-6, atol=1e-7)
+    ref_eps = _schema(REFERENCE / "meta" / "episodes" / "chunk-000" / "file-000.parquet")
+    eps = _schema(out / "meta" / "episodes" / "chunk-000" / "file-000.parquet")
+    for c, t in ref_eps.items():
+        if c.startswith("stats/observation.state/"):
+            assert eps[c.replace("observation.state", "observation.environment_state")] == t
+    # the cup's pose: where the task stands it, then carried (the lifted demo's own, on the grid)
+    demo = load(next(sims.glob("*.csv")))
+    lifted = prepare_dataset([demo], lift="paper").episodes[0]
+    assert lifted.environment is not None
+    expected = environment_state(lifted.demo).values
+    np.testing.assert_allclose(env[0], expected[0], atol=1e-6)
+    np.testing.assert_allclose(env[-1], expected[-1], atol=1e-5)
+    assert np.linalg.norm(env[-1, :3] - env[0, :3]) > 0.15
+    np.testing.assert_allclose(np.linalg.norm(env[:, 3:], axis=1), 1.0, atol=1e-6)
