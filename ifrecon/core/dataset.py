@@ -5,9 +5,10 @@ prepare_dataset` lifts demonstrations into one.
 
 State (8 numbers per sample): tool position [m] (3, base frame), tool orientation as the
 rotation vector [rad] (3, base frame) of its rotation from the episode's first orientation
-(R_k R_0ᵀ; continuous along the episode, and free of the ±π ambiguity a pointing-down tool's
-absolute rotation vector sits on), gripper command (1, in [0, 1]) and task phase (1: time
-since the start over the episode's duration, in [0, 1]).
+(R_k R_0ᵀ; continuous along the episode — free of 2π jumps, past a full turn too — and free
+of the ±π ambiguity a pointing-down tool's absolute rotation vector sits on), gripper
+command (1, in [0, 1]) and task phase (1: time since the start over the episode's duration,
+in [0, 1]).
 
 Action (7 numbers): where the demonstration is ``horizon`` samples later (10 by default,
 0.1 s at 100 Hz), from here — position change [m] (3, base frame), rotation change as a
@@ -37,6 +38,10 @@ F64 = NDArray[np.float64]
 Lift = Literal["raw", "paper", "kinematic"]
 STATE_NAMES = ("x", "y", "z", "rx", "ry", "rz", "gripper", "phase")
 ACTION_NAMES = ("dx", "dy", "dz", "drx", "dry", "drz", "gripper")
+ROTATION = ("rotation vectors [rad] (axis × angle, base frame): the state's of R_k R_0ᵀ, "
+            "continuous along an episode (free of 2π jumps, past a full turn too); the "
+            "action's of R_{k+h} R_kᵀ (angle ≤ π); quaternions, where any, (x, y, z, w)")
+"""How the states and actions hold rotations: what every export of them says it writes."""
 HORIZON = 10  # samples of look-ahead of an action
 GRIPPER_HORIZON = 50  # samples of look-ahead of its gripper command
 
@@ -44,7 +49,7 @@ GRIPPER_HORIZON = 50  # samples of look-ahead of its gripper command
 def states_of(demo: Demonstration) -> F64:
     """The state of every sample (N, 8), as the module docstring defines it."""
     rel = quat.multiply(demo.orientation, quat.conjugate(demo.orientation[0])[None, :])
-    rv = quat.log_unwrapped(quat.continuous(rel))
+    rv = quat.log_continuous(quat.continuous(rel))
     phase = (demo.time - demo.time[0]) / max(demo.duration, 1e-9)
     return np.column_stack((demo.position, rv, demo.gripper, phase))
 

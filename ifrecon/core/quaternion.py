@@ -129,3 +129,51 @@ def log_unwrapped(q: Array) -> Array:
     angle = 2.0 * np.arctan2(s, q[..., 3])
     scale = np.where(s > 1e-12, angle / np.where(s > 1e-12, s, 1.0), 2.0)
     return v * scale[..., None]
+
+
+def log_near(q: Array, near: Array) -> Array:
+    """Rotation vectors [rad] of unit quaternions ``q`` (N, 4) nearest ``near`` [rad] (N, 3).
+
+    A rotation by θ about u is also one by θ + 2πk about u (k whole; a negative one turns the
+    other way round). Where :func:`log_unwrapped`'s vector lies within π of ``near`` it is
+    kept as it is (a sequence that needs no more gives its values bit for bit); else the k
+    nearest ``near`` is taken. A rotation of (nearly) nothing is the whole turns nearest
+    ``near``, about its axis.
+    """
+    first = log_unwrapped(q)
+    far = _norm(first - near) > np.pi
+    if not far.any():
+        return first
+    out = first.copy()
+    r, ref = log(q[far]), near[far]
+    theta = _norm(r)
+    turning = theta > 1e-12
+    u = np.where(turning[:, None], r / np.where(turning, theta, 1.0)[:, None], 0.0)
+    k = np.round((_dot(u, ref) - theta) / (2 * np.pi))
+    chosen = (theta + 2 * np.pi * k)[:, None] * u
+    size = _norm(ref)
+    still = ~turning & (size > 1e-12)
+    turns = np.round(size / (2 * np.pi))
+    chosen[still] = (ref / np.where(size > 1e-12, size, 1.0)[:, None]
+                     * (2 * np.pi * turns)[:, None])[still]
+    out[far] = chosen
+    return out
+
+
+def log_continuous(q: Array) -> Array:
+    """Rotation vectors [rad] of a sequence of unit quaternions (N, 4), continuous along it.
+
+    :func:`log_unwrapped`'s where that is continuous (a sequence that stays within a full turn
+    of the identity: bit for bit); from its first jump of more than π on, each vector is the
+    2π-equivalent nearest the one before (:func:`log_near`), so a sequence that turns past a
+    full turn keeps turning instead of jumping back by 2π.
+    """
+    out = log_unwrapped(q)
+    if len(out) < 2:
+        return out
+    jumps = np.flatnonzero(_norm(np.diff(out, axis=0)) > np.pi)
+    if not len(jumps):
+        return out
+    for k in range(int(jumps[0]) + 1, len(out)):  # a rare sequence: sample by sample
+        out[k] = log_near(q[k:k + 1], out[k - 1:k])[0]
+    return out

@@ -41,7 +41,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon.core.dataset import ACTION_NAMES, STATE_NAMES, Dataset
+from ifrecon.core.dataset import ACTION_NAMES, ROTATION, STATE_NAMES, Dataset
 from ifrecon.core.environment_state import OBJECT_POSE
 from ifrecon.exceptions import BadInput, MissingDependency
 from ifrecon.io.atomic import atomic_directory
@@ -286,6 +286,7 @@ def _write_lerobot(ds: Dataset, tmp: Path, robot_type: str, pa: Any, pq: Any) ->
         "video_path": None,
         "features": features,
         "ifrecon": {"generator": GENERATOR, "lift": ds.lift, "horizon": ds.horizon,
+                    "rotation": ROTATION,
                     "state": "tool position [m] (base frame), rotation vector [rad] of the "
                     "rotation from the episode's first orientation (base frame, kept free of "
                     "2π jumps), gripper command in [0, 1] (1 closed), phase in [0, 1]",

@@ -153,28 +153,6 @@ def on_grid(episode: LiftedEpisode, fps: float) -> Frames:
                   None if joints is None else linear(joints))
 
 
-def rotation_vectors(q: F64, near: F64) -> F64:
-    """Rotation vectors [rad] of quaternions ``q``, each the equivalent nearest ``near`` [rad].
-
-    A rotation by θ about u is also one by θ + 2πk about u; the k nearest ``near`` is taken,
-    so a sequence continuous in the input stays so.
-    """
-    r = quat.log(q)
-    theta = np.linalg.norm(r, axis=1)
-    out = r.copy()
-    turning = theta > 1e-12
-    u = np.where(turning[:, None], r / np.where(turning, theta, 1.0)[:, None], 0.0)
-    k = np.round((np.sum(u * near, axis=1) - theta) / (2 * math.pi))
-    out[turning] = ((theta + 2 * math.pi * k)[:, None] * u)[turning]
-    # no rotation: the full turns nearest ``near``, along it
-    size = np.linalg.norm(near, axis=1)
-    still = ~turning & (size > 1e-12)
-    turns = np.round(size / (2 * math.pi))
-    out[still] = (near / np.where(size > 1e-12, size, 1.0)[:, None]
-                  * (2 * math.pi * turns)[:, None])[still]
-    return out
-
-
 def roll_pitch_yaw(q: F64, near: F64) -> F64:
     """Roll, pitch, yaw [rad] about the fixed x, y, z axes (R = Rz(yaw) Ry(pitch) Rx(roll)).
 
@@ -196,7 +174,7 @@ def _encode_orientation(q: F64, stored: F64, rotation: str) -> F64:
         out: F64 = q * sign[:, None]
         return out
     if rotation == "rotvec":
-        return rotation_vectors(q, stored)
+        return quat.log_near(q, stored)
     return roll_pitch_yaw(q, stored)
 
 
@@ -374,7 +352,7 @@ def write_lifted_lerobot(source: str | Path, features: FeatureMap,
         numbers = {name: numeric_column(pa, root, name, col) for name, col in columns.items()
                    if _numeric(pa, col.type)}
         _write_meta(pa, pq, tmp, info, feats, numbers, lengths, task_names, episodes, kept,
-                    root, lift)
+                    root, lift, features)
     return out
 
 
@@ -470,10 +448,27 @@ def _tasks(pa: Any, pq: Any, root: Path) -> dict[int, str]:
     return {int(i): str(s) for i, s in zip(d["task_index"], d[strings[0]])}
 
 
+ENCODINGS = {
+    "quaternion": "unit quaternion (x, y, z, w), in the hemisphere of the raw frame's",
+    "rotvec": "rotation vector [rad] (axis × angle), the 2π-equivalent nearest the raw frame's",
+    "rpy": "roll, pitch, yaw [rad] about the fixed x, y, z axes (R = Rz(yaw) Ry(pitch) "
+           "Rx(roll)), each the 2π-equivalent nearest the raw frame's"}
+"""How the lifted orientations are written, by the feature map's ``rotation``."""
+
+
+def _rotation_convention(features: FeatureMap) -> dict[str, Any] | None:
+    """Where the lifted orientations are and how they are written (None without a pose)."""
+    e = features.orientation
+    if e is None:
+        return None
+    return {"feature": e.feature, "elements": list(e.names or e.index or []) or "all",
+            "encoding": e.rotation, "meaning": ENCODINGS.get(str(e.rotation), "")}
+
+
 def _write_meta(pa: Any, pq: Any, tmp: Path, info: dict[str, Any], feats: dict[str, Any],
                 numbers: dict[str, NDArray[Any]], lengths: I64, tasks: list[list[str]],
                 episodes: Sequence[LiftedEpisode], kept: list[tuple[int, Any]], root: Path,
-                lift: str) -> None:
+                lift: str, features: FeatureMap) -> None:
     """``meta/``: info.json, stats.json and the episodes table (as :mod:`ifrecon.io.lerobot`)."""
     n_ep, n = len(lengths), int(lengths.sum())
     starts = np.concatenate(([0], np.cumsum(lengths)[:-1])).astype(np.int64)
@@ -522,6 +517,7 @@ def _write_meta(pa: Any, pq: Any, tmp: Path, info: dict[str, Any], feats: dict[s
                       "lifted sample at or before its time (pose interpolated to it), and "
                       "that from its raw sample: itself where kept, in a merged segment the "
                       "longer part's sample at the same step of the time warp",
+            "rotation": _rotation_convention(features),
             "observation.commanded": "true where the person's interface commanded the "
                                      "dimension at the sample (the lift's mask); false where "
                                      "the lift inferred it"}}
@@ -529,4 +525,4 @@ def _write_meta(pa: Any, pq: Any, tmp: Path, info: dict[str, Any], feats: dict[s
 
 
 __all__ = ["Frames", "LiftedEpisode", "check_liftable", "on_grid", "roll_pitch_yaw",
-           "rotation_vectors", "write_lifted_lerobot"]
+           "write_lifted_lerobot"]

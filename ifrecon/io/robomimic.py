@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ifrecon.core.dataset import Dataset
+from ifrecon.core.dataset import ROTATION, Dataset
 from ifrecon.exceptions import MissingDependency
 from ifrecon.io.atomic import atomic_write
 from ifrecon.io.lerobot import episode_sources
@@ -87,6 +87,7 @@ def to_robomimic(ds: Dataset, out: str | Path, env_name: str = "ifrecon", *,
         data.attrs["env_args"] = json.dumps({
             "env_name": env_name, "type": GYM_TYPE,
             "env_kwargs": {"lift": ds.lift, "fps": ds.fps, "horizon": ds.horizon,
+                           "rotation": ROTATION,
                            "state": "eef_pos [m], eef_rotvec [rad] from the episode's first "
                            "orientation (base frame), gripper [0, 1], phase [0, 1]",
                            "actions": "delta (base frame): position [m] and rotation "

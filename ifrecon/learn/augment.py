@@ -70,7 +70,7 @@ def perturbed_pairs(ds: Dataset, copies: int, position_sigma: float = 0.005,
             rel = quat.continuous(quat.multiply(q, start))
             s = clean.copy()
             s[:, :3] = p
-            s[:, 3:6] = quat.log_unwrapped(rel)
+            s[:, 3:6] = quat.log_continuous(rel)
             s[:, 7] = np.clip(s[:, 7] + rng.normal(scale=phase_sigma, size=len(d)), 0.0, 1.0)
             states.append(s)
             actions.append(actions_toward(p, q, d.position[j], d.orientation[j], command))

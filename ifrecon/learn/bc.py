@@ -193,8 +193,9 @@ def step_state(state: F64, action: F64, phase_step: float, horizon: int = 1,
     out = state.copy()
     out[:3] += action[:3] / horizon
     # the rotation from the start composes with the base-frame step: exp(a/h) ⊗ q_rel
-    out[3:6] = quat.log_unwrapped(quat.multiply(quat.exp(action[3:6] / horizon),
-                                                quat.exp(state[3:6])))
+    # (the equivalent nearest the state's own, as along a training episode: no 2π jump)
+    out[3:6] = quat.log_near(quat.multiply(quat.exp(action[3:6] / horizon),
+                                           quat.exp(state[3:6]))[None], state[None, 3:6])[0]
     command = 1.0 if action[6] >= 0.5 else 0.0
     out[6] = state[6] + float(np.clip(command - state[6], -gripper_step, gripper_step))
     out[7] = min(1.0, state[7] + phase_step)

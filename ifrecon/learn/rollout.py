@@ -123,6 +123,7 @@ def rollout(policy: Callable[[F64], F64], t: Task | str, robot: str | Robot, *,
     limit_row = None
     q0_inv = quat.conjugate(pin.SE3ToXYZQUAT(current)[3:])
     q_prev = np.array([0.0, 0.0, 0.0, 1.0])
+    r_prev = np.zeros(3)  # the last state's rotation vector [rad]
     margin = ik.settings.limit_margin + tol.at_limit
     for k in range(n):
         xyzq = pin.SE3ToXYZQUAT(current)
@@ -133,7 +134,8 @@ def rollout(policy: Callable[[F64], F64], t: Task | str, robot: str | Robot, *,
         if np.dot(rel, q_prev) < 0:
             rel = -rel
         q_prev = rel
-        state = np.r_[xyzq[:3], quat.log_unwrapped(rel), g, min(1.0, k / max(length - 1, 1))]
+        r_prev = quat.log_near(rel[None], r_prev[None])[0]  # continuous, as in training
+        state = np.r_[xyzq[:3], r_prev, g, min(1.0, k / max(length - 1, 1))]
         a = np.asarray(policy(state), dtype=float)
         target = pin.SE3(pin.exp3(a[3:6] / ahead) @ current.rotation,
                          current.translation + a[:3] / ahead)

@@ -168,6 +168,35 @@ def test_log_unwrapped_follows_a_turn_past_pi_without_jumping():
     assert np.max(np.abs(np.diff(rv[:, 2]))) < 2 * (theta[1] - theta[0])
 
 
+def test_log_continuous_keeps_turning_past_a_full_turn():
+    # two and a half turns about a tilted axis: log_unwrapped jumps back by 2π at each full
+    # turn, log_continuous goes on (and equals it, bit for bit, up to the first jump)
+    axis = np.array([0.3, -0.2, 0.93]) / np.linalg.norm([0.3, -0.2, 0.93])
+    theta = np.linspace(0.0, 5 * np.pi, 800)
+    q = quat.continuous(quat.exp(theta[:, None] * axis))
+    rv = quat.log_continuous(q)
+    np.testing.assert_allclose(rv, theta[:, None] * axis, atol=1e-9)
+    jumpy = quat.log_unwrapped(q)
+    first = int(np.flatnonzero(np.linalg.norm(np.diff(jumpy, axis=0), axis=1) > np.pi)[0])
+    assert jumpy[:first + 1].tobytes() == rv[:first + 1].tobytes()
+    # a full turn, then resting at it: the rest is the full turn about the same axis
+    rest = np.r_[np.linspace(0.0, 2 * np.pi, 300), np.full(20, 2 * np.pi)]
+    q = quat.continuous(quat.exp(rest[:, None] * axis))
+    np.testing.assert_allclose(quat.log_continuous(q), rest[:, None] * axis, atol=1e-9)
+
+
+def test_log_near_is_the_equivalent_nearest_the_reference():
+    rng = np.random.default_rng(4)
+    r = rng.normal(size=(100, 3))
+    r *= (rng.uniform(0.1, 3.0, 100) / np.linalg.norm(r, axis=1))[:, None]
+    q = quat.exp(r)
+    np.testing.assert_allclose(quat.log_near(q, r), r, atol=1e-12)
+    u = r / np.linalg.norm(r, axis=1)[:, None]
+    for turns in (1, -1, 2):
+        shifted = r + 2 * np.pi * turns * u
+        np.testing.assert_allclose(quat.log_near(q, shifted + 0.1), shifted, atol=1e-12)
+
+
 def test_log_wraps_the_same_turn_to_the_antipodal_vector():
     theta = np.linspace(0.0, 1.8 * np.pi, 200)
     q = quat.continuous(quat.exp(np.c_[np.zeros(200), np.zeros(200), theta]))

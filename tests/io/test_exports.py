@@ -87,3 +87,36 @@ def test_an_exporter_passes_the_inputs_on_and_never_writes_onto_one(small, tmp_p
 def test_the_lerobot_entry_passes_the_robot_type_on(small, tmp_path):
     out = _write("lerobot", small, tmp_path / "lr", robot_type="jaco2")
     assert json.loads((out / "meta" / "info.json").read_text())["robot_type"] == "jaco2"
+
+
+def _turning(n=600):
+    """A demonstration whose tool turns two and a half times about a tilted axis."""
+    axis = np.array([0.3, -0.2, 0.93]) / np.linalg.norm([0.3, -0.2, 0.93])
+    theta = np.linspace(0.0, 5 * np.pi, n)
+    from ifrecon.core import quaternion as quat
+
+    return simple_demo(n, orientation=quat.exp(theta[:, None] * axis)), theta[:, None] * axis
+
+
+def test_exported_rotation_vectors_are_free_of_2pi_jumps_and_say_their_convention(tmp_path):
+    # issue 17: past a full turn too, the state's rotation vector keeps turning (no 2π jump
+    # back), in the LeRobot and the robomimic export, and each states its convention
+    from ifrecon.core.dataset import ROTATION
+
+    demo, expected = _turning()
+    ds = build([Episode(demo, None, None)], "raw")
+    out = _write("lerobot", ds, tmp_path / "lr")
+    info = json.loads((out / "meta" / "info.json").read_text())
+    assert info["ifrecon"]["rotation"] == ROTATION
+    pq = pytest.importorskip("pyarrow.parquet")
+    state = np.array(pq.read_table(out / "data" / "chunk-000" / "file-000.parquet").to_pydict()[
+        "observation.state"])
+    np.testing.assert_allclose(state[:, 3:6], expected, atol=1e-5)  # float32
+    assert np.abs(np.diff(state[:, 3:6], axis=0)).max() < 0.05
+    h5py = pytest.importorskip("h5py")
+    out = _write("robomimic", ds, tmp_path / "rm.hdf5")
+    with h5py.File(out, "r") as f:
+        env = json.loads(f["data"].attrs["env_args"])
+        rv = np.asarray(f["data"]["demo_0"]["obs"]["eef_rotvec"])
+    assert env["env_kwargs"]["rotation"] == ROTATION
+    np.testing.assert_allclose(rv, expected, atol=1e-9)

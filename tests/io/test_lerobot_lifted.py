@@ -18,7 +18,7 @@ from ifrecon.core.demonstration import Demonstration
 from ifrecon.io import load
 from ifrecon.io.feature_map import feature_map
 from ifrecon.io.lerobot_dataset import read_lerobot
-from ifrecon.io.lerobot_lifted import roll_pitch_yaw, rotation_vectors
+from ifrecon.io.lerobot_lifted import roll_pitch_yaw
 from ifrecon.sim.synthetic import PICK_AND_PLACE, staircase
 from tests.io.lerobot_datasets import MAP, REFERENCE, read_frames, write_dataset
 
@@ -162,6 +162,10 @@ def test_the_lifted_dataset_has_the_schema_lerobot_itself_writes(lifted):
                              "file-000.parquet").to_pydict()
     assert sum(episodes["length"]) == info["total_frames"] == len(got["index"])
     assert episodes["tasks"] == [["stir"], ["pour"]]
+    assert info["ifrecon"]["rotation"] == {
+        "feature": "observation.state", "elements": ["rx", "ry", "rz"], "encoding": "rotvec",
+        "meaning": "rotation vector [rad] (axis × angle), the 2π-equivalent nearest the raw "
+                   "frame's"}
     ts, fi = got["timestamp"], got["frame_index"]
     assert np.abs(ts - fi / info["fps"]).max() <= 1e-4  # lerobot's check
     assert np.array_equal(got["index"], np.arange(len(ts)))
@@ -228,20 +232,6 @@ def test_bad_datasets_exit_2_naming_the_file_and_feature(tmp_path, capsys):
     assert f"{info_file}: no feature 'observation.pose' (position); the dataset's features: " \
         in capsys.readouterr().err
     assert not any((tmp_path / x).exists() for x in "abcde")
-
-
-def test_rotation_vectors_are_the_equivalents_nearest_the_stored_ones():
-    rng = np.random.default_rng(1)
-    r = rng.normal(size=(200, 3))
-    r *= (rng.uniform(0.1, 3.0, 200) / np.linalg.norm(r, axis=1))[:, None]
-    q = quat.exp(r)
-    np.testing.assert_allclose(rotation_vectors(q, r), r, atol=1e-12)
-    # a stored vector past π (a continuous sequence turning on) keeps its side
-    u = r / np.linalg.norm(r, axis=1)[:, None]
-    far = r + 2 * math.pi * u
-    np.testing.assert_allclose(rotation_vectors(q, far), far, atol=1e-12)
-    np.testing.assert_allclose(rotation_vectors(quat.exp(np.zeros((1, 3))), far[:1]),
-                               2 * math.pi * u[:1], atol=1e-12)
 
 
 def test_roll_pitch_yaw_inverts_the_readers_convention(tmp_path):
