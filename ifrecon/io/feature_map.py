@@ -10,13 +10,17 @@
     gripper = { feature = "observation.state", names = ["gripper"] }   # in [0, 1]
     mode = { feature = "observation.mode" }           # optional: the 1-based control mode
     joints = { feature = "observation.joints" }       # optional: every element, in order
+    mask = { feature = "observation.commanded" }      # optional: 7 booleans, x … gripper
     interface = "sip-puff"
 
 Each entry names a feature of the dataset's ``meta/info.json`` and the elements to take,
 by the feature's ``names`` or by ``index`` (0-based); without either, all its elements in
 order. ``position`` and ``orientation``, or ``joints`` alone (the pose then being the robot's
 forward kinematics), are required; ``mode`` and ``gripper`` make the episodes demonstrations
-that can be lifted.
+that can be lifted. ``mask`` (the seven control dimensions x, y, z, roll, pitch, yaw, gripper
+the interface commanded: what ``ifrecon reconstruct`` writes as ``observation.commanded``)
+reads a lifted dataset back: a mode may then be 0, a lifted sample whose mask says what it
+moves.
 """
 
 from __future__ import annotations
@@ -30,7 +34,7 @@ from ifrecon.exceptions import BadInput
 
 ROTATIONS = {"quaternion": 4, "rotvec": 3, "rpy": 3}
 """The orientation encodings a map may state, and how many elements each takes."""
-FIELDS = ("position", "orientation", "gripper", "mode", "joints")
+FIELDS = ("position", "orientation", "gripper", "mode", "joints", "mask")
 KEYS = (*FIELDS, "interface")
 
 
@@ -53,6 +57,7 @@ class FeatureMap:
     gripper: Elements | None = None
     mode: Elements | None = None
     joints: Elements | None = None
+    mask: Elements | None = None
     interface: str | None = None
     source: str = "feature map"
 
@@ -83,6 +88,10 @@ def _elements(source: str, key: str, value: Any) -> Elements:
         raise BadInput(f"{source}: '{key}.index' is {index!r}; expected a list of 0-based "
                        "element indices")
     rotation = value.get("rotation")
+    count = len(names or index or ())
+    if key == "mask" and count and count != 7:
+        raise BadInput(f"{source}: 'mask' takes {count} elements; expected 7 (x, y, z, roll, "
+                       "pitch, yaw, gripper)")
     if key == "orientation":
         if rotation not in ROTATIONS:
             raise BadInput(f"{source}: 'orientation.rotation' is {rotation!r}; expected one "

@@ -277,7 +277,8 @@ def read_lerobot(path: str | Path, features: FeatureMap, *,
                                  lifts=lifts, interface=interface,
                                  map_interface=features.interface)
     entries = {k: getattr(features, k) for k in ("position", "orientation", "gripper", "mode",
-                                                 "joints") if getattr(features, k) is not None}
+                                                 "joints", "mask")
+               if getattr(features, k) is not None}
     cols = {k: element_columns(info, root, e, k) for k, e in entries.items()}
     frames = _frames(root, [e.feature for e in entries.values()])
     for e in entries.values():
@@ -329,6 +330,8 @@ def read_lerobot(path: str | Path, features: FeatureMap, *,
         if loaded is None:
             out.append(PoseTrajectory(**fields))
             continue
+        if "mask" in values:  # a lifted dataset's: modes may be 0
+            fields["mask"] = values["mask"][rows].astype(bool)
         out.append(Demonstration(gripper=values["gripper"][rows, 0],
                                  mode=values["mode"][rows, 0].astype(np.int64),
                                  interface=loaded, **fields))
@@ -376,10 +379,19 @@ def _check_values(root: Path, values: dict[str, F64], entries: dict[str, Element
     if "gripper" in values:
         g = values["gripper"][:, 0]
         bad("gripper", np.flatnonzero((g < -1e-9) | (g > 1 + 1e-9)), "a gripper in [0, 1]")
+    if "mask" in values:
+        k = values["mask"]
+        if k.shape[1] != 7:
+            raise BadInput(f"{root}: feature {entries['mask'].feature!r} (mask) has "
+                           f"{k.shape[1]} elements; expected 7 (x, y, z, roll, pitch, yaw, "
+                           "gripper)")
+        bad("mask", np.flatnonzero(((k != 0) & (k != 1)).any(axis=1)), "booleans (0 or 1)")
     if "mode" in values and interface is not None:
         m = values["mode"][:, 0]
-        bad("mode", np.flatnonzero((m != np.round(m)) | (m < 1) | (m > interface.n_modes)),
-            f"a mode of interface '{interface.name}' in 1 … {interface.n_modes}")
+        lo = 0 if "mask" in values else 1  # 0: a lifted sample, its mask says what it moves
+        bad("mode", np.flatnonzero((m != np.round(m)) | (m < lo) | (m > interface.n_modes)),
+            f"a mode of interface '{interface.name}' in {lo} … {interface.n_modes}"
+            + ("" if lo == 0 else " (0, a lifted sample, only with a 'mask' in the map)"))
     if "orientation" in values:
         o = values["orientation"]
         if entries["orientation"].rotation == "quaternion":

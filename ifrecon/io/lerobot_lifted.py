@@ -5,8 +5,11 @@ feature map (:mod:`ifrecon.io.lerobot_dataset`), lifts them, and writes them her
 dataset with the input's own features — the same names, dtypes, shapes and element names,
 the data files' Arrow types and ``huggingface`` metadata — and two more:
 ``observation.commanded`` (bool × 7, the lift's mask: x, y, z, roll, pitch, yaw, gripper)
-and, when the lift knows them (``--robot``), the joint angles [rad] that execute it, in the
-map's ``joints`` feature or else in ``observation.joints`` (float32 × nv).
+(in the map's ``mask`` feature when it has one: a lifted dataset lifted again) and, when the
+lift knows them (``--robot``), the joint angles [rad] that execute it, in the map's
+``joints`` feature or else in ``observation.joints`` (float32 × nv). Read back through the
+same map with ``mask = { feature = "observation.commanded" }`` added, the output gives the
+lifted demonstrations (their modes 0 where lifted, their masks).
 
 Which raw frame a lifted frame comes from (each episode on its own):
 
@@ -240,12 +243,12 @@ def check_liftable(source: str | Path, features: FeatureMap, joints: bool,
         raise BadInput(f"{f_info}: feature {features.joints.feature!r} holds the joints "
                        "(the feature map's 'joints'); the lift knows no joint angles for "
                        "the lifted poses: give --robot")
-    added = ["observation.commanded"] + (
+    added = (["observation.commanded"] if features.mask is None else []) + (
         ["observation.joints"] if joints and features.joints is None else [])
     for name in added:
         if name in info["features"]:
-            hint = " (map it as 'joints' in the feature map)" \
-                if name == "observation.joints" else ""
+            hint = " (map it as '" + ("joints" if name == "observation.joints" else "mask") \
+                + "' in the feature map)"
             raise BadInput(f"{f_info}: has a feature {name!r}; expected none of that name: "
                            f"the lifted dataset writes the lift's own there{hint}")
 
@@ -300,7 +303,9 @@ def write_lifted_lerobot(source: str | Path, features: FeatureMap,
     check_liftable(root, features, with_joints, info)
     joints_feature = features.joints.feature if features.joints is not None else \
         "observation.joints"
-    for name in ("observation.commanded", joints_feature):
+    mask_feature = features.mask.feature if features.mask is not None else \
+        "observation.commanded"
+    for name in (mask_feature, joints_feature):
         if name in table.column_names and name not in info["features"]:
             raise BadInput(f"{data_files(root)[0]}: has a column {name!r} that meta/info.json "
                            "does not list; expected none of that name: the lifted dataset "
@@ -322,11 +327,12 @@ def write_lifted_lerobot(source: str | Path, features: FeatureMap,
         typ = columns[name].type
         item = typ.value_type if _listed(pa, typ) else typ
         columns[name] = _rebuild(pa, typ, v.astype(item.to_pandas_dtype()).reshape(-1, 1))
-    new_features: dict[str, dict[str, Any]] = {
-        "observation.commanded": {"dtype": "bool", "shape": [7],
-                                  "names": list(COMMANDED_NAMES)}}
-    mask = np.concatenate([g.mask for g in grids])
-    columns["observation.commanded"] = _rebuild(pa, pa.list_(pa.bool_(), 7), mask)
+    new_features: dict[str, dict[str, Any]] = {}
+    if features.mask is None:  # else the map's mask feature has the lifted mask
+        new_features[mask_feature] = {"dtype": "bool", "shape": [7],
+                                      "names": list(COMMANDED_NAMES)}
+        mask = np.concatenate([g.mask for g in grids])
+        columns[mask_feature] = _rebuild(pa, pa.list_(pa.bool_(), 7), mask)
     if with_joints and features.joints is None:
         joints = np.concatenate([g.joints for g in grids if g.joints is not None])
         nv = joints.shape[1]
@@ -384,7 +390,8 @@ def _lift_features(pa: Any, root: Path, info: dict[str, Any], features: FeatureM
                    grids: list[Frames], columns: dict[str, Any], with_joints: bool) -> None:
     """Put the lifted values into the mapped features' columns (module docstring)."""
     entries = {k: getattr(features, k) for k in ("position", "orientation", "gripper", "mode",
-                                                 "joints") if getattr(features, k) is not None}
+                                                 "joints", "mask")
+               if getattr(features, k) is not None}
     if not with_joints:
         entries.pop("joints", None)
     values: dict[str, NDArray[Any]] = {}

@@ -167,6 +167,8 @@ def test_bad_datasets_and_maps_name_the_file_feature_and_frame(tmp_path):
     ("gripper = { feature = 'g' }", "neither 'position' and 'orientation' nor 'joints'"),
     ("joints = { feature = 'j', index = [-1] }", "'joints.index' is \\[-1\\]"),
     ("joints = 1", "'joints' is 1; expected a table"),
+    ("joints = { feature = 'j' }\nmask = { feature = 'm', index = [0, 1] }",
+     "'mask' takes 2 elements; expected 7"),
     (f"joints = {{ feature = 'j' }}\nx = {'9' * 5000}", "not valid TOML"),
 ])
 def test_a_bad_feature_map_names_the_key(tmp_path, text, match):

@@ -15,8 +15,8 @@ import pyarrow.parquet as pq
 from ifrecon.cli import main
 from ifrecon.core import quaternion as quat
 from ifrecon.core.demonstration import Demonstration
+from ifrecon.exceptions import BadInput
 from ifrecon.io import load
-from ifrecon.io.feature_map import feature_map
 from ifrecon.io.lerobot_dataset import read_lerobot
 from ifrecon.io.lerobot_lifted import roll_pitch_yaw
 from ifrecon.sim.synthetic import PICK_AND_PLACE, staircase
@@ -245,15 +245,34 @@ def test_roll_pitch_yaw_inverts_the_readers_convention(tmp_path):
                                atol=1e-9)
 
 
-def test_a_lifted_dataset_reads_back_through_the_map_without_a_mode(lifted):
+def test_a_lifted_dataset_reads_back_through_its_map_and_mask_as_the_lifted_episodes(
+        lifted, tmp_path):
+    # reconstruct → read_lerobot with the map (and the mask) → the lifted demonstrations on
+    # the fps grid: modes 0 where lifted, their masks, their poses to float32
+    from ifrecon.io.feature_map import load_feature_map
+    from ifrecon.io.lerobot_lifted import LiftedEpisode, on_grid
+
     _, out, via = lifted
-    pose = feature_map({"position": {"feature": "observation.state", "names": ["x", "y", "z"]},
-                        "orientation": {"feature": "observation.state",
-                                        "names": ["rx", "ry", "rz"], "rotation": "rotvec"}})
-    eps = read_lerobot(out, pose)
-    assert len(eps) == len(via)
-    for e, d in zip(eps, via):
-        np.testing.assert_allclose(e.position[-1], d.position[-1], atol=2e-6)
+    with_mask = _map(tmp_path, "sip-puff", "mask = { feature = 'observation.commanded' }\n")
+    back = read_lerobot(out, load_feature_map(with_mask))
+    assert len(back) == len(via)
+    for e, d in zip(back, via):
+        grid = on_grid(LiftedEpisode(d, d, np.arange(len(d))), 100.0)
+        assert e.is_lifted and len(e) == len(grid.held)
+        np.testing.assert_array_equal(e.time, np.arange(len(e)) / 100)
+        np.testing.assert_array_equal(e.mode, grid.mode)
+        np.testing.assert_array_equal(e.mask, grid.mask)
+        np.testing.assert_array_equal(e.position, grid.position.astype(np.float32))
+        np.testing.assert_array_equal(e.gripper, grid.gripper.astype(np.float32))
+        assert quat.angle_between(e.orientation, grid.orientation).max() < 1e-5
+    # lifted again through that map, the mask goes back into its own feature
+    again = tmp_path / "again"
+    assert main(["reconstruct", str(out), "-o", str(again), "--features", str(with_mask)]) == 0
+    assert json.loads((again / "meta" / "info.json").read_text())["features"] == \
+        json.loads((out / "meta" / "info.json").read_text())["features"]
+    # without the mask, a lifted sample's mode 0 is refused, naming what is missing
+    with pytest.raises(BadInput, match=r"in 1 … 7 \(0, a lifted sample, only with a 'mask'"):
+        read_lerobot(out, load_feature_map(_map(tmp_path, "sip-puff", name="plain.toml")))
 
 
 def test_with_a_robot_the_joints_that_execute_the_lifted_poses_are_written(tmp_path, xarm,
