@@ -283,8 +283,8 @@ def write_lifted_lerobot(source: str | Path, features: FeatureMap,
     out = claim_output(out, inputs=[root, *inputs], read_folders=[root], folder=True,
                        overwrite=overwrite, flag="--force")
     info = dataset_info(root)
-    check_liftable(root, features, bool(episodes) and all(
-        ep.lifted.joints is not None for ep in episodes), info)
+    with_joints = bool(episodes) and all(ep.lifted.joints is not None for ep in episodes)
+    check_liftable(root, features, with_joints, info)
     table, metadata = _table(pa, pq, root)
     episode = numeric_column(pa, root / "data", "episode_index",
                              table.column("episode_index").combine_chunks())[:, 0]
@@ -299,8 +299,6 @@ def write_lifted_lerobot(source: str | Path, features: FeatureMap,
                        f"{len(episodes)} episodes read from it")
     fps = float(info["fps"])
     grids = [on_grid(ep, fps) for ep in episodes]
-    with_joints = bool(episodes) and all(g.joints is not None for g in grids)
-    check_liftable(root, features, with_joints, info)
     joints_feature = features.joints.feature if features.joints is not None else \
         "observation.joints"
     mask_feature = features.mask.feature if features.mask is not None else \
@@ -345,18 +343,21 @@ def write_lifted_lerobot(source: str | Path, features: FeatureMap,
     data = pa.table(columns).replace_schema_metadata(
         ({k: v for k, v in (metadata or {}).items() if k != b"huggingface"})
         | {b"huggingface": hf})
+    numbers = {name: numeric_column(pa, root, name, col) for name, col in columns.items()
+               if _numeric(pa, col.type)}
     tasks = _tasks(pa, pq, root)
-    task_names = [[tasks.get(int(t), str(int(t))) for t in dict.fromkeys(
-        numeric_column(pa, root, "task_index", columns["task_index"])[a:a + m, 0].tolist())]
-        if "task_index" in columns else [] for a, m in
-        zip(np.concatenate(([0], np.cumsum(lengths)[:-1])).tolist(), lengths.tolist())]
+    task_names: list[list[str]] = []  # each episode's tasks, in the order its frames have them
+    first = 0
+    for m in lengths.tolist():
+        used = numbers["task_index"][first:first + m, 0].tolist() if "task_index" in numbers \
+            else []
+        task_names.append([tasks.get(int(t), str(int(t))) for t in dict.fromkeys(used)])
+        first += m
     with atomic_directory(out, "lifted lerobot dataset", overwrite=overwrite) as tmp:
         (tmp / "data" / "chunk-000").mkdir(parents=True)
         pq.write_table(data, tmp / "data" / "chunk-000" / "file-000.parquet")
         (tmp / "meta").mkdir()
         shutil.copyfile(root / "meta" / "tasks.parquet", tmp / "meta" / "tasks.parquet")
-        numbers = {name: numeric_column(pa, root, name, col) for name, col in columns.items()
-                   if _numeric(pa, col.type)}
         _write_meta(pa, pq, tmp, info, feats, numbers, lengths, task_names, episodes, kept,
                     root, lift, features)
     return out

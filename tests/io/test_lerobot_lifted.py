@@ -298,3 +298,23 @@ def test_with_a_robot_the_joints_that_execute_the_lifted_poses_are_written(tmp_p
     assert main(["reconstruct", str(root), "-o", str(tmp_path / "again"), "--features",
                  str(features), "--robot", "xarm7"]) == 2
     assert "has a feature 'observation.joints'" in capsys.readouterr().err
+
+
+def test_a_dataset_in_several_data_files_is_carried_whole(tmp_path):
+    # lerobot splits big datasets over chunk-*/file-*.parquet; the rows of all of them count,
+    # in file order, whatever file an episode's frames are in
+    demos = [_moving([1] * 20 + [2] * 25), _moving([3] * 15 + [1] * 30)]
+    root = write_dataset(tmp_path / "ds", demos)
+    given = read_frames(root)
+    data = root / DATA
+    table = pq.read_table(data)
+    data.unlink()
+    (root / "data" / "chunk-001").mkdir()
+    pq.write_table(table.slice(0, 30), root / "data" / "chunk-000" / "file-000.parquet")
+    pq.write_table(table.slice(30), root / "data" / "chunk-001" / "file-000.parquet")
+    out = tmp_path / "out"
+    assert main(["reconstruct", str(root), "-o", str(out), "--features",
+                 str(_map(tmp_path, "joystick")), "--epsilon", "1000000"]) == 0
+    got = read_frames(out)
+    for name, values in given.items():
+        np.testing.assert_array_equal(got[name], values, err_msg=name)
