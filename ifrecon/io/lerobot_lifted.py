@@ -38,7 +38,9 @@ lifted sample, ifrecon's mark for a merged mode: the mask is in ``observation.co
 ``frame_index``, ``timestamp``, ``index`` and ``episode_index`` are the output's own
 (episodes renumbered 0, 1, … in input order; one-frame episodes, which the reader skips, are
 left out). ``meta/tasks.parquet`` is the input's, and ``meta/stats.json`` and the episodes'
-``stats/…`` columns are recomputed for every numeric feature (not for images).
+``stats/…`` columns are recomputed for every numeric feature; an image feature's are the
+input's (``meta/stats.json``, its source episode's ``stats/…``: its frames are among the
+input's), where it has them.
 
 A dataset whose features include videos (``dtype: video``, frames stored outside the data
 files) is refused: its frames cannot be carried without re-encoding them.
@@ -473,6 +475,40 @@ def _rotation_convention(features: FeatureMap) -> dict[str, Any] | None:
             "encoding": e.rotation, "meaning": ENCODINGS.get(str(e.rotation), "")}
 
 
+def _input_stats(root: Path) -> dict[str, Any]:
+    """The input's ``meta/stats.json`` (empty when it has none or it is not a JSON object)."""
+    try:
+        stats = json.loads((root / "meta" / "stats.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    return stats if isinstance(stats, dict) else {}
+
+
+def _input_episode_stats(pa: Any, pq: Any, root: Path, names: list[str]
+                         ) -> dict[str, tuple[Any, dict[int, Any]]]:
+    """The input's per-episode ``stats/<name>/…`` columns of ``names``: type, value by episode.
+
+    From ``meta/episodes/chunk-*/file-*.parquet``; empty where there are none.
+    """
+    out: dict[str, tuple[Any, dict[int, Any]]] = {}
+    if not names:
+        return out
+    prefixes = tuple(f"stats/{k}/" for k in names)
+    for f in sorted((root / "meta" / "episodes").glob("chunk-*/file-*.parquet")):
+        try:
+            t = pq.read_table(f)
+        except (pa.ArrowException, OSError, ValueError) as err:
+            raise BadInput(f"{f}: not a readable Parquet file ({err})") from None
+        if "episode_index" not in t.column_names:
+            continue
+        index = [int(e) for e in t.column("episode_index").to_pylist()]
+        for c in t.column_names:
+            if c.startswith(prefixes):
+                values = out.setdefault(c, (t.schema.field(c).type, {}))[1]
+                values.update(zip(index, t.column(c).to_pylist()))
+    return out
+
+
 def _write_meta(pa: Any, pq: Any, tmp: Path, info: dict[str, Any], feats: dict[str, Any],
                 numbers: dict[str, NDArray[Any]], lengths: I64, tasks: list[list[str]],
                 episodes: Sequence[LiftedEpisode], kept: list[tuple[int, Any]], root: Path,
@@ -497,6 +533,11 @@ def _write_meta(pa: Any, pq: Any, tmp: Path, info: dict[str, Any], feats: dict[s
             typ = pa.int64() if stat == "count" or (
                 stat in ("min", "max") and numbers[k].dtype.kind in "iu") else pa.float64()
             table[f"stats/{k}/{stat}"] = pa.array([p[k][stat] for p in per], pa.list_(typ))
+    carried = [k for k in feats if k not in numbers]  # images: the input's stats, if any
+    given = _input_episode_stats(pa, pq, root, carried)
+    for column, (typ, by_episode) in given.items():
+        if all(e in by_episode for e, _ in kept):
+            table[column] = pa.array([by_episode[e] for e, _ in kept], typ)
     table |= {"meta/episodes/chunk_index": pa.array(zeros),
               "meta/episodes/file_index": pa.array(zeros),
               "feasible": pa.array([e.feasible for e in episodes], pa.bool_()),
@@ -506,6 +547,7 @@ def _write_meta(pa: Any, pq: Any, tmp: Path, info: dict[str, Any], feats: dict[s
     pq.write_table(pa.table(table), tmp / "meta" / "episodes" / "chunk-000" /
                    "file-000.parquet")
     stats = {k: feature_stats(numbers[k]) for k in stat_names} if n else {}
+    stats |= {k: v for k, v in _input_stats(root).items() if k in carried}
     (tmp / "meta" / "stats.json").write_text(json.dumps(stats, indent=4), encoding="utf-8")
     written = copy.deepcopy(info)
     written.pop("ifrecon", None)

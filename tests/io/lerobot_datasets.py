@@ -74,11 +74,24 @@ def write_dataset(root: Path, demos, fps: int = 100) -> Path:
     pq.write_table(table, root / "data" / "chunk-000" / "file-000.parquet")
     (root / "meta").mkdir()
     shutil.copyfile(REFERENCE / "meta" / "tasks.parquet", root / "meta" / "tasks.parquet")
+    # an image's stats as lerobot writes them (per channel, shape (3, 1, 1)); per episode too
+    (root / "meta" / "stats.json").write_text(json.dumps({"observation.image": image_stats(-1)}))
+    (root / "meta" / "episodes" / "chunk-000").mkdir(parents=True)
+    per = [image_stats(k) for k in range(len(demos))]
+    pq.write_table(pa.table({"episode_index": pa.array(np.arange(len(demos)), pa.int64())} | {
+        f"stats/observation.image/{k}": pa.array([p[k] for p in per]) for k in per[0]}),
+        root / "meta" / "episodes" / "chunk-000" / "file-000.parquet")
     info = json.loads((REFERENCE / "meta" / "info.json").read_text())
     info |= {"total_episodes": len(demos), "total_frames": n, "fps": fps,
              "splits": {"train": f"0:{len(demos)}"}, "features": features}
     (root / "meta" / "info.json").write_text(json.dumps(info, indent=4))
     return root
+
+
+def image_stats(k: int) -> dict[str, list]:
+    """Made-up image statistics, distinct for each episode ``k`` (-1: the dataset's)."""
+    channel = [[[0.1 * (k + 2) + c / 100]] for c in range(3)]
+    return {"min": channel, "max": channel, "mean": channel, "std": channel, "count": [k + 10]}
 
 
 def read_frames(root: Path) -> dict[str, np.ndarray]:

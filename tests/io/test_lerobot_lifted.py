@@ -20,7 +20,7 @@ from ifrecon.io import load
 from ifrecon.io.lerobot_dataset import read_lerobot
 from ifrecon.io.lerobot_lifted import roll_pitch_yaw
 from ifrecon.sim.synthetic import PICK_AND_PLACE, staircase
-from tests.io.lerobot_datasets import MAP, REFERENCE, read_frames, write_dataset
+from tests.io.lerobot_datasets import MAP, REFERENCE, image_stats, read_frames, write_dataset
 
 DATA = Path("data") / "chunk-000" / "file-000.parquet"
 
@@ -152,9 +152,12 @@ def test_the_lifted_dataset_has_the_schema_lerobot_itself_writes(lifted):
     assert set(hf) == set(info["features"])
     stats = json.loads((out / "meta" / "stats.json").read_text())
     ref_stats = json.loads((REFERENCE / "meta" / "stats.json").read_text())
-    assert set(stats) == set(info["features"]) - {"observation.image"}
+    assert set(stats) == set(info["features"])
     for name, s in stats.items():
-        assert set(s) == set(ref_stats["timestamp"]), name
+        if name != "observation.image":
+            assert set(s) == set(ref_stats["timestamp"]), name
+    # an image's stats are the input's: its frames are among the input's
+    assert stats["observation.image"] == image_stats(-1)
     got = read_frames(out)
     np.testing.assert_allclose(stats["action"]["mean"], got["action"].mean(axis=0),
                                rtol=1e-6, atol=1e-7)
@@ -162,6 +165,7 @@ def test_the_lifted_dataset_has_the_schema_lerobot_itself_writes(lifted):
                              "file-000.parquet").to_pydict()
     assert sum(episodes["length"]) == info["total_frames"] == len(got["index"])
     assert episodes["tasks"] == [["stir"], ["pour"]]
+    assert episodes["stats/observation.image/mean"] == [image_stats(k)["mean"] for k in (0, 1)]
     assert info["ifrecon"]["rotation"] == {
         "feature": "observation.state", "elements": ["rx", "ry", "rz"], "encoding": "rotvec",
         "meaning": "rotation vector [rad] (axis × angle), the 2π-equivalent nearest the raw "
