@@ -324,6 +324,8 @@ def write_lifted_lerobot(source: str | Path, features: FeatureMap,
            "episode_index": np.repeat(np.arange(len(grids), dtype=np.int64), lengths),
            "index": np.arange(n, dtype=np.int64)}
     for name, v in own.items():
+        if name not in columns:  # "index" is lerobot's; a dataset without it gets none
+            continue
         typ = columns[name].type
         item = typ.value_type if _listed(pa, typ) else typ
         columns[name] = _rebuild(pa, typ, v.astype(item.to_pandas_dtype()).reshape(-1, 1))

@@ -322,3 +322,17 @@ def test_a_dataset_in_several_data_files_is_carried_whole(tmp_path):
     got = read_frames(out)
     for name, values in given.items():
         np.testing.assert_array_equal(got[name], values, err_msg=name)
+
+
+def test_a_dataset_without_an_index_column_gets_none(tmp_path):
+    root = write_dataset(tmp_path / "ds", [_moving([1] * 20 + [2] * 25)])
+    table = pq.read_table(root / DATA)
+    pq.write_table(table.drop_columns(["index"]), root / DATA)
+    info = json.loads((root / "meta" / "info.json").read_text())
+    del info["features"]["index"]
+    (root / "meta" / "info.json").write_text(json.dumps(info))
+    out = tmp_path / "out"
+    assert main(["reconstruct", str(root), "-o", str(out), "--features",
+                 str(_map(tmp_path, "joystick"))]) == 0
+    got = read_frames(out)
+    assert "index" not in got and len(got["frame_index"]) == 45
