@@ -137,8 +137,9 @@ def test_the_lifted_dataset_has_the_schema_lerobot_itself_writes(lifted):
     for key, value in ref_info.items():
         assert key in info and type(info[key]) is type(value), key
     for name in ("timestamp", "frame_index", "episode_index", "index", "task_index",
-                 "observation.state", "action"):
-        assert info["features"][name]["dtype"] == ref_info["features"][name]["dtype"], name
+                 "observation.state"):
+        assert info["features"][name] == ref_info["features"][name], name
+    assert info["features"]["action"]["dtype"] == ref_info["features"]["action"]["dtype"]
     assert _schema(out / "meta" / "tasks.parquet") == _schema(REFERENCE / "meta" /
                                                               "tasks.parquet")
     ref_eps = _schema(REFERENCE / "meta" / "episodes" / "chunk-000" / "file-000.parquet")
@@ -149,6 +150,10 @@ def test_the_lifted_dataset_has_the_schema_lerobot_itself_writes(lifted):
     assert {c: t for c, t in _schema(out / DATA).items() if c in ref_data} == {
         c: t for c, t in ref_data.items() if c != "observation.joints"}
     hf = json.loads(pq.read_schema(out / DATA).metadata[b"huggingface"])["info"]["features"]
+    ref_hf = json.loads(pq.read_schema(REFERENCE / DATA).metadata[b"huggingface"])["info"][
+        "features"]
+    assert {k: hf[k] for k in ref_hf if k != "observation.joints"} == {
+        k: v for k, v in ref_hf.items() if k != "observation.joints"}
     assert set(hf) == set(info["features"])
     stats = json.loads((out / "meta" / "stats.json").read_text())
     ref_stats = json.loads((REFERENCE / "meta" / "stats.json").read_text())
@@ -156,6 +161,8 @@ def test_the_lifted_dataset_has_the_schema_lerobot_itself_writes(lifted):
     for name, s in stats.items():
         if name != "observation.image":
             assert set(s) == set(ref_stats["timestamp"]), name
+            width = info["features"][name]["shape"][0]
+            assert all(len(s[k]) == width for k in s if k != "count"), name
     # an image's stats are the input's: its frames are among the input's
     assert stats["observation.image"] == image_stats(-1)
     got = read_frames(out)
