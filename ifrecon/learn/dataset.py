@@ -11,6 +11,7 @@ from typing import Any
 from ifrecon.core.batch import map as batch_map
 from ifrecon.core.dataset import HORIZON, Dataset, Episode, Lift, build, lookahead
 from ifrecon.core.demonstration import Demonstration
+from ifrecon.core.environment_state import EnvironmentState
 from ifrecon.core.interface import Interface
 from ifrecon.exceptions import BadInput, BadParameter, IfreconError
 from ifrecon.lift.reconstruction import reconstruct
@@ -23,6 +24,10 @@ def prepare_dataset(demos: Sequence[Demonstration], interface: str | Interface |
                     executor: str = "processes", address: str | None = None,
                     **params: Any) -> Dataset:
     """Lift demonstrations and return training pairs with per-demo feasibility verdicts.
+
+    An episode of a simulated task (``demo.task``, as :func:`~ifrecon.sim.simulate.simulate`
+    records it) carries its objects' poses along the lifted demonstration
+    (:func:`~ifrecon.sim.objects.environment_state`), on the arm it ran on.
 
     Args:
         demos: Raw demonstrations.
@@ -84,4 +89,28 @@ def _episode(shared: tuple[Any, Any], d: Demonstration, interface: str | Interfa
                           repair=lift == "kinematic", **params)
         out, report = rec.demo, rec.feasibility
     feasible, reason = (None, "") if report is None else (report.feasible, report.reason)
-    return Episode(out, d.source, feasible, reason, task)
+    return Episode(out, d.source, feasible, reason, task, _environment(out, robot, _ARMS))
+
+
+_ARMS: dict[str, Any] = {}
+"""The robots simulated demonstrations ran on, loaded once per process."""
+
+
+def _environment(demo: Demonstration, robot: Any, arms: dict[str, Any]
+                 ) -> EnvironmentState | None:
+    """The poses of a simulated task's objects along ``demo`` (None for a recording).
+
+    Of the task ``demo.task`` names, on the arm it ran on (``demo.robot``, else ``robot``):
+    what the LeRobot export writes as ``observation.environment_state``.
+    """
+    from ifrecon.sim.tasks import TASKS
+
+    name = demo.robot or (robot if isinstance(robot, str) else getattr(robot, "name", None))
+    if demo.task not in TASKS or name is None:
+        return None
+    from ifrecon.robot.model import load_robot
+    from ifrecon.sim.objects import environment_state
+
+    if name not in arms:
+        arms[name] = robot if getattr(robot, "name", None) == name else load_robot(name)
+    return environment_state(demo, arms[name])
