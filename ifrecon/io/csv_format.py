@@ -59,6 +59,7 @@ from __future__ import annotations
 
 import codecs
 import csv
+import io
 import itertools
 import json
 import re
@@ -597,6 +598,19 @@ def write_csv(demo: Demonstration | PoseTrajectory, path: str | Path) -> None:
     clearance and joints). Rows are formatted a block at a time (module docstring), so
     memory stays bounded for long recordings.
     """
+    with atomic_write(path, "wb") as handle:
+        write_csv_to(demo, handle)
+
+
+def csv_bytes(demo: Demonstration | PoseTrajectory) -> bytes:
+    """The bytes :func:`write_csv` writes of ``demo``, in memory (the service's answer)."""
+    buffer = io.BytesIO()
+    write_csv_to(demo, buffer)
+    return buffer.getvalue()
+
+
+def write_csv_to(demo: Demonstration | PoseTrajectory, handle: IO[bytes]) -> None:
+    """Write ``demo`` as CSV to an open binary ``handle`` (what :func:`write_csv` writes)."""
     full = isinstance(demo, Demonstration)
     header = list(REQUIRED if full else POSE)
     columns: list[NDArray[Any]] = [demo.time]
@@ -621,6 +635,5 @@ def write_csv(demo: Demonstration | PoseTrajectory, path: str | Path) -> None:
     if demo.robot:
         preamble.append(f"# robot: {demo.robot}\n")
     preamble.append(",".join(header) + "\n")
-    with atomic_write(path, "wb") as handle:
-        handle.write("".join(preamble).encode("utf-8"))
-        _write_rows(handle, columns, len(demo))
+    handle.write("".join(preamble).encode("utf-8"))
+    _write_rows(handle, columns, len(demo))

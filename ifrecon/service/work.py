@@ -2,16 +2,27 @@
 
 A worker process builds a robot (Pinocchio model, collision model) once, on the first request
 that names it, and answers every later request for it from memory. Functions here take and
-return plain JSON-ready values, so that they cross the process boundary cheaply; bad input
-comes back as :class:`~ifrecon.exceptions.BadInput`, which the app turns into 422.
+return plain JSON-ready values (or bytes), so that they cross the process boundary cheaply;
+bad input comes back as :class:`~ifrecon.exceptions.BadInput`, which the app turns into 422.
+
+A request's demonstration is either a JSON object (``demonstration``: the fields of
+:class:`~ifrecon.core.demonstration.Demonstration` by name, positions [m], times [s]) or an
+uploaded ``.csv`` / ``.npz`` file (``upload``: its bytes), read by the library's own readers.
 """
 
 from __future__ import annotations
 
+import os
+import shutil
+import tempfile
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ifrecon.core.demonstration import Demonstration
+from ifrecon.core.interface import BUILTIN, Interface, interface_from_dict
+from ifrecon.core.params import ReconstructionParams
 from ifrecon.core.trajectory import PoseTrajectory
 from ifrecon.exceptions import BadInput
 
@@ -63,22 +74,208 @@ def trajectory(data: Any) -> PoseTrajectory:
                           orientation=arrays["orientation"], source="request")
 
 
-def check(payload: dict[str, Any]) -> dict[str, Any]:
-    """``POST /v1/check``: the report as ``ifrecon check --json`` prints it."""
-    from ifrecon.feasibility.check import check_feasibility
+def served_interface(value: Any, where: str) -> Interface | None:
+    """A request's interface: a built-in name or an inline definition, never a file's path.
 
+    Raises:
+        BadInput: anything else, naming ``where`` (the field or query parameter).
+    """
+    if value is None or isinstance(value, Interface):
+        return value
+    if isinstance(value, str) and value in BUILTIN:
+        return BUILTIN[value]
+    if isinstance(value, dict):
+        return interface_from_dict(value, f"request: {where!r}")
+    raise BadInput(f"request: {where!r} is {str(value)[:80]!r}; expected one of "
+                   f"{', '.join(sorted(BUILTIN))} or an inline definition {{\"name\": …, "
+                   "\"modes\": [[…], …]}} (a server reads no interface file)")
+
+
+def demonstration(data: Any, source: str = "request") -> Demonstration:
+    """A demonstration from a request's ``demonstration`` object, or BadInput naming the field.
+
+    The keys are :class:`~ifrecon.core.demonstration.Demonstration`'s fields: ``time`` [s],
+    ``position`` [m], ``orientation`` (x, y, z, w), ``gripper`` in [0, 1], ``mode`` (1-based),
+    ``interface`` (a built-in name or an inline definition), and optionally ``mask``,
+    ``clearance`` [m], ``joints`` [rad], ``robot``; what :func:`demonstration_json` gives.
+    ``source`` names it in messages.
+    """
+    if not isinstance(data, dict):
+        raise BadInput(f"request: 'demonstration' is {type(data).__name__}; expected an object "
+                       "with 'time', 'position', 'orientation', 'gripper', 'mode', 'interface'")
+    needed = ("time", "position", "orientation", "gripper", "mode", "interface")
+    missing = [k for k in needed if k not in data]
+    if missing:
+        raise BadInput(f"request: 'demonstration' has no {missing[0]!r}; a lift needs "
+                       f"{', '.join(repr(k) for k in needed)}")
+    optional = ("mask", "clearance", "joints", "robot")
+    unknown = sorted(set(data) - set(needed) - set(optional) - {"source"})
+    if unknown:
+        raise BadInput(f"request: 'demonstration' has an unknown key {unknown[0][:80]!r}; "
+                       f"expected {', '.join(needed + optional)}")
+    fields = {k: data[k] for k in needed[:5] + optional if data.get(k) is not None}
+    for key in ("time", "position", "orientation", "gripper", "mode", "mask", "clearance",
+                "joints"):
+        if key in fields and not isinstance(fields[key], list):
+            raise BadInput(f"request: 'demonstration.{key}' is "
+                           f"{type(fields[key]).__name__}; expected an array")
+    iface = served_interface(data["interface"], "demonstration.interface")
+    if iface is None:
+        raise BadInput("request: 'demonstration.interface' is null; expected one of "
+                       f"{', '.join(sorted(BUILTIN))} or an inline definition")
+    return Demonstration(**fields, interface=iface, source=source)
+
+
+def demonstration_json(demo: Demonstration) -> dict[str, Any]:
+    """``demo`` as the JSON object :func:`demonstration` reads back (the same numbers).
+
+    The mask is given when the modes do not imply it (a lifted demonstration), as the CSV
+    writer does; clearance, joints and robot when the demonstration has them.
+    """
+    iface = demo.interface
+    out: dict[str, Any] = {
+        "time": demo.time.tolist(), "position": demo.position.tolist(),
+        "orientation": demo.orientation.tolist(), "gripper": demo.gripper.tolist(),
+        "mode": demo.mode.tolist(),
+        "interface": iface.name if iface.is_builtin else iface.to_dict()}
+    if demo.is_lifted or not np.array_equal(iface.mask(demo.mode), demo.mask):
+        out["mask"] = demo.mask.astype(int).tolist()
+    for key in ("clearance", "joints"):
+        value = getattr(demo, key)
+        if value is not None:
+            out[key] = value.tolist()
+    if demo.robot:
+        out["robot"] = demo.robot
+    return out
+
+
+def read_upload(data: bytes, suffix: str, name: str, interface: Any = None, *,
+                lift: bool = False) -> Demonstration | PoseTrajectory:
+    """An uploaded ``.csv`` or ``.npz`` file, read by the library's readers.
+
+    The readers take paths, so the bytes go to a private temporary folder (0700) that is
+    removed after reading; messages name the file ``name`` instead of that folder.
+
+    Args:
+        data: The file's bytes.
+        suffix: ``".csv"`` or ``".npz"``.
+        name: The file's name in messages and in the demonstration's ``source``.
+        interface: The interface (a built-in name or inline definition) of a file that does
+            not record one.
+        lift: Read a full demonstration (gripper and modes), as a lift needs; else any
+            pose trajectory, as a check needs.
+    """
+    from ifrecon.io import load, load_trajectory
+
+    iface = served_interface(interface, "interface")
+    folder = Path(tempfile.mkdtemp(prefix="ifrecon-upload-"))
+    path = folder / f"upload{suffix}"
+    try:
+        with open(path, "wb") as f:
+            f.write(data)
+        try:
+            demo = load(path, iface) if lift else load_trajectory(path, iface)
+        except BadInput as err:
+            message = str(err)
+            for spelled in {str(path), str(path.resolve()), os.fspath(path.resolve())}:
+                message = message.replace(spelled, name)
+            message = message.replace(str(folder), "")
+            raise BadInput(message) from None
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    return demo.with_(source=name)
+
+
+def _robot_name(payload: dict[str, Any], required: bool) -> str | None:
     name = payload.get("robot")
+    if name is None and not required:
+        return None
     if not isinstance(name, str) or not name:
         raise BadInput(f"request: 'robot' is {name!r}; expected a robot name, e.g. 'xarm7'")
-    demo = trajectory(payload.get("demonstration"))
-    table = payload.get("table", 0.0)
-    report = check_feasibility(demo, robot(name), frame=payload.get("frame"),
-                               solver=payload.get("solver", "active-set"),
-                               search_paths=bool(payload.get("search", True)),
-                               self_collision=bool(payload.get("self_collision", True)),
-                               table=None if table is None else float(table))
+    return name
+
+
+def _option(payload: dict[str, Any], key: str, kind: type, default: Any) -> Any:
+    """A request's option ``key`` of type ``kind`` (or None), or BadInput naming it."""
+    value = payload.get(key, default)
+    if value is None or (kind is bool and isinstance(value, bool)):
+        return value
+    if isinstance(value, bool):  # a bool is an int to Python, not a number to a user
+        pass
+    elif isinstance(value, kind):
+        return value
+    elif kind is float and isinstance(value, int):
+        return float(value)
+    raise BadInput(f"request: {key!r} is {str(value)[:80]!r}; expected "
+                   f"{'true or false' if kind is bool else kind.__name__}")
+
+
+def _given(payload: dict[str, Any], lift: bool) -> Demonstration | PoseTrajectory:
+    upload = payload.get("upload")
+    if upload is not None:
+        data, suffix, name = upload
+        return read_upload(data, suffix, name, payload.get("interface"), lift=lift)
+    if lift:
+        return demonstration(payload.get("demonstration"))
+    return trajectory(payload.get("demonstration"))
+
+
+def check(payload: dict[str, Any]) -> dict[str, Any]:
+    """``POST /v1/check``: the report as ``ifrecon check --json`` prints it."""
+    return _check(payload, _given(payload, lift=False))
+
+
+def _check(payload: dict[str, Any], demo: Demonstration | PoseTrajectory) -> dict[str, Any]:
+    from ifrecon.feasibility.check import check_feasibility
+
+    name = _robot_name(payload, required=True)
+    table = _option(payload, "table", float, 0.0)
+    report = check_feasibility(demo, robot(str(name)), frame=_option(payload, "frame", str, None),
+                               solver=_option(payload, "solver", str, "active-set"),
+                               search_paths=_option(payload, "search", bool, True),
+                               self_collision=_option(payload, "self_collision", bool, True),
+                               table=table)
     out: dict[str, Any] = report.to_dict()
     return out
+
+
+def params(value: Any) -> ReconstructionParams:
+    """The lift's parameters from a request's ``params`` object (``epsilon``, ``delta`` …)."""
+    if value is None:
+        return ReconstructionParams()
+    if not isinstance(value, dict):
+        raise BadInput(f"request: 'params' is {type(value).__name__}; expected an object such "
+                       "as {\"epsilon\": 100, \"delta\": 0.02}")
+    return ReconstructionParams().updated(**value)
+
+
+def reconstruct(payload: dict[str, Any]) -> dict[str, Any] | bytes:
+    """``POST /v1/reconstruct``: the lifted demonstration, its decision log, its check.
+
+    Returns:
+        With ``format`` ``"csv"``: the lifted demonstration's CSV, the bytes ``ifrecon
+        reconstruct`` writes. Else ``demonstration`` (as the request's), ``reconstruction``
+        (what ``ifrecon reconstruct --json`` prints: segments, boundaries, the merge log)
+        and, with a robot, ``feasibility`` (the lifted demonstration's report, as ``ifrecon
+        check --json`` prints it).
+    """
+    from ifrecon.io.csv_format import csv_bytes
+    from ifrecon.lift.reconstruction import reconstruct as lift
+
+    name = _robot_name(payload, required=False)
+    chosen = params(payload.get("params"))
+    frame = _option(payload, "frame", str, None)
+    if frame is not None and name is None:
+        raise BadInput("request: 'frame' needs 'robot'")
+    demo = _given(payload, lift=True)
+    if not isinstance(demo, Demonstration):  # a reader returns one when lift=True
+        raise BadInput(f"{demo.source}: no gripper and mode; a lift needs them")
+    rec = lift(demo, params=chosen, robot=None if name is None else robot(name), frame=frame,
+               solver=_option(payload, "solver", str, "active-set"))
+    if payload.get("format") == "csv":
+        return csv_bytes(rec.demo)
+    return {"demonstration": demonstration_json(rec.demo), "reconstruction": rec.to_dict(),
+            "feasibility": None if rec.feasibility is None else rec.feasibility.to_dict()}
 
 
 def robot_facts(name: str) -> dict[str, Any]:

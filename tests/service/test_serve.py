@@ -1,65 +1,14 @@
 """`ifrecon serve`: a real uvicorn on loopback, a real HTTP client."""
 
-import os
-import socket
-import subprocess
-import sys
-import time
-from pathlib import Path
-
-import numpy as np
 import pytest
 
+from tests.service.serving import free_port, home_demo
+
 httpx = pytest.importorskip("httpx")
-pytest.importorskip("fastapi")
-pytest.importorskip("uvicorn")
-
-TOKEN = "s3cret-token"
-
-
-def _free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-@pytest.fixture(scope="module")
-def server():
-    port = _free_port()
-    log = open(Path(os.environ.get("TMPDIR", "/tmp")) / f"ifrecon-serve-{port}.log", "w")
-    exe = Path(sys.executable).parent / "ifrecon"  # the console script, as a user runs it
-    proc = subprocess.Popen([str(exe), "serve", "--port", str(port),
-                             "--workers", "1", "--token", TOKEN, "--max-body-mb", "1"],
-                            stdout=log, stderr=subprocess.STDOUT)
-    url = f"http://127.0.0.1:{port}"
-    client = httpx.Client(base_url=url, timeout=60,
-                          headers={"Authorization": f"Bearer {TOKEN}"})
-    try:
-        for _ in range(600):  # up to 60 s: Python, Pinocchio, the models
-            if proc.poll() is not None:
-                raise RuntimeError(f"the server exited with {proc.returncode}")
-            try:
-                if client.get("/readyz").status_code == 200:
-                    break
-            except httpx.TransportError:
-                pass
-            time.sleep(0.1)
-        else:
-            raise RuntimeError("the server did not become ready within 60 s")
-        yield client
-    finally:
-        client.close()
-        proc.terminate()
-        proc.wait(timeout=20)
-        log.close()
 
 
 def _home_demo(xarm, n=50):
-    p, q = xarm.fk(xarm.home)
-    t = np.arange(n) * 0.02
-    position = p + np.outer(t, [0.0, 0.0, 0.02])
-    return {"time": t.tolist(), "position": position.tolist(),
-            "orientation": np.tile(q, (n, 1)).tolist()}
+    return home_demo(xarm, n)
 
 
 def test_health_robots_and_a_check_answer(server, xarm):
@@ -102,5 +51,5 @@ def test_a_token_is_needed_for_all_but_health(server):
 def test_beyond_loopback_without_a_token_it_refuses_to_start(capsys):
     from ifrecon.cli import main
 
-    assert main(["serve", "--host", "0.0.0.0", "--port", str(_free_port())]) == 2
+    assert main(["serve", "--host", "0.0.0.0", "--port", str(free_port())]) == 2
     assert "needs a token" in capsys.readouterr().err

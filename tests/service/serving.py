@@ -1,0 +1,69 @@
+"""A real ``ifrecon serve`` on a free loopback port, started as a user starts it."""
+
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import httpx
+import numpy as np
+
+TOKEN = "s3cret-token"
+EXE = Path(sys.executable).parent / "ifrecon"  # the console script, as a user runs it
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Server:
+    """``ifrecon serve ARGS`` in a subprocess, and an httpx client of it."""
+
+    def __init__(self, *args, token=TOKEN):
+        self.port = free_port()
+        self.url = f"http://127.0.0.1:{self.port}"
+        self.log = open(Path(os.environ.get("TMPDIR", "/tmp"))
+                        / f"ifrecon-serve-{self.port}.log", "w")
+        extra = ["--token", token] if token else []
+        self.proc = subprocess.Popen([str(EXE), "serve", "--port", str(self.port),
+                                      "--workers", "1", *extra, *args],
+                                     stdout=self.log, stderr=subprocess.STDOUT)
+        headers = {"Authorization": f"Bearer {token}"} if token else {}
+        self.client = httpx.Client(base_url=self.url, timeout=60, headers=headers)
+        try:
+            self.wait_ready()
+        except BaseException:
+            self.stop()
+            raise
+
+    def wait_ready(self, seconds=60):
+        for _ in range(int(seconds * 20)):  # Python, Pinocchio, the models
+            if self.proc.poll() is not None:
+                raise RuntimeError(f"the server exited with {self.proc.returncode}")
+            try:
+                if self.client.get("/readyz").status_code == 200:
+                    return
+            except httpx.TransportError:
+                pass
+            time.sleep(0.05)
+        raise RuntimeError(f"the server did not become ready within {seconds} s")
+
+    def stop(self):
+        self.client.close()
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            self.proc.wait(timeout=30)
+        self.log.close()
+
+
+def home_demo(robot, n=50):
+    """Poses rising 2 cm/s from the arm's home pose, ``n`` samples at 50 Hz, as JSON."""
+    p, q = robot.fk(robot.home)
+    t = np.arange(n) * 0.02
+    position = p + np.outer(t, [0.0, 0.0, 0.02])
+    return {"time": t.tolist(), "position": position.tolist(),
+            "orientation": np.tile(q, (n, 1)).tolist()}
