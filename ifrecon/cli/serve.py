@@ -16,8 +16,9 @@ def add_parser(sub: Any) -> None:
     p = sub.add_parser(
         "serve", help="serve checks over HTTP/JSON, robot models kept warm",
         description="Run the ifrecon service (OpenAPI at /openapi.json, /docs): GET /healthz, "
-        "/readyz, /v1/robots, /v1/interfaces; POST /v1/check. It binds to loopback unless "
-        "--host says otherwise, which then needs a token. Needs ifrecon[service].",
+        "/readyz, /v1/robots, /v1/interfaces; POST /v1/check, /v1/reconstruct. It binds to "
+        "loopback unless --host says otherwise, which then needs a token. Needs "
+        "ifrecon[service].",
     )
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=8321, help="port (default 8321)")
@@ -29,7 +30,21 @@ def add_parser(sub: Any) -> None:
     token.add_argument("--token-file", metavar="FILE", help="read the token from FILE")
     p.add_argument("--max-body-mb", type=positive, default=64, metavar="MB",
                    help="largest request body [MB] (default 64); larger ones are 413")
+    p.add_argument("--time-limit", type=_seconds, default=300.0, metavar="S",
+                   help="longest a request's work may take [s] (default "
+                   "300); one over it is 504 and its worker process is replaced")
     p.set_defaults(run=run)
+
+
+def _seconds(text: str) -> float:
+    """An argparse type: a positive, finite duration [s]."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not 0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(f"{text} is not a positive finite duration [s]")
+    return value
 
 
 def _loopback(host: str) -> bool:
@@ -65,6 +80,6 @@ def run(args: argparse.Namespace) -> int:
     from ifrecon.service.app import create_app
 
     app = create_app(token=token, workers=args.workers or usable_cores(),
-                     max_body=args.max_body_mb * 1024 * 1024)
+                     max_body=args.max_body_mb * 1024 * 1024, time_limit=args.time_limit)
     uvicorn.run(app, host=args.host, port=args.port, log_level="warning")
     return 0

@@ -17,20 +17,18 @@
 * either POST takes a file instead: ``Content-Type: text/csv`` (a CSV file) or
   ``application/octet-stream`` (an NPZ file), with the options as query parameters
   (``?robot=xarm7&epsilon=50&interface=sip-puff&name=demo.csv``).
-
 The work runs in a pool of worker processes (``workers``), never in the event loop; each
-worker keeps the robot models it has built. With a token every endpoint but ``/healthz`` needs
+worker keeps the robot models it has built. A call over ``time_limit`` [s] is 504 and its
+worker is killed and replaced. With a token every endpoint but ``/healthz`` needs
 ``Authorization: Bearer TOKEN`` (401 without it; compared in constant time). A body over
 ``max_body`` bytes is 413; bad input is 422 with the message the command line prints.
 """
 
 # no "from __future__ import annotations": FastAPI reads the endpoints' annotations (Request)
 # as objects, and they are imported inside create_app (the service extra is optional)
-import asyncio
 import hmac
 import json
 import math
-from concurrent.futures import ProcessPoolExecutor
 from contextlib import asynccontextmanager
 from pathlib import Path
 from typing import Any
@@ -38,6 +36,7 @@ from typing import Any
 from ifrecon.core.params import ReconstructionParams
 from ifrecon.exceptions import BadInput, MissingDependency
 from ifrecon.service import work
+from ifrecon.service.pool import TimedOut, WorkerDied, WorkerPool
 from ifrecon.version import __version__
 
 UPLOADS = {"text/csv": ".csv", "application/octet-stream": ".npz"}
@@ -48,15 +47,15 @@ _CHECK_QUERY = ("robot", "frame", "solver", "search", "self_collision", "table",
 _PARAMS = tuple(ReconstructionParams.__dataclass_fields__)
 _RECONSTRUCT_QUERY = ("robot", "frame", "solver", "interface", "name", "format", *_PARAMS)
 
-
 def create_app(*, token: str | None = None, workers: int = 1,
-               max_body: int = 64 * 1024 * 1024) -> Any:
+               max_body: int = 64 * 1024 * 1024, time_limit: float | None = 300.0) -> Any:
     """The FastAPI application (module docstring).
 
     Args:
         token: The bearer token every endpoint but ``/healthz`` needs, or None for none.
         workers: Worker processes for the checks.
         max_body: The largest request body [bytes].
+        time_limit: The longest a request's work may take [s] (None: no limit).
     """
     try:
         from fastapi import Depends, FastAPI, HTTPException, Request
@@ -65,26 +64,17 @@ def create_app(*, token: str | None = None, workers: int = 1,
         raise MissingDependency("ifrecon serve", "service") from err
     from ifrecon.core.interface import BUILTIN
     from ifrecon.robot.model import shipped_robots
-
-    state: dict[str, Any] = {"ready": False}
+    state: dict[str, Any] = {}
 
     @asynccontextmanager
     async def lifespan(app: Any) -> Any:
-        pool = ProcessPoolExecutor(max_workers=workers)
+        pool = WorkerPool(workers, work.warm, (shipped_robots(),))
         state["pool"] = pool
-        loop = asyncio.get_running_loop()
-        warming = [loop.run_in_executor(pool, work.warm, shipped_robots())
-                   for _ in range(workers)]
-
-        async def ready() -> None:
-            await asyncio.gather(*warming)
-            state["ready"] = True
-        task = asyncio.create_task(ready())
+        pool.start()
         try:
             yield
         finally:
-            task.cancel()
-            pool.shutdown(wait=False, cancel_futures=True)
+            pool.close()
 
     app = FastAPI(title="ifrecon", version=__version__, lifespan=lifespan,
                   description="Interface-aware reconstruction of assistive-robot "
@@ -120,11 +110,16 @@ def create_app(*, token: str | None = None, workers: int = 1,
         return b"".join(chunks)
 
     async def run(fn: Any, *args: Any) -> Any:
-        loop = asyncio.get_running_loop()
         try:
-            return await loop.run_in_executor(state["pool"], fn, *args)
+            return await state["pool"].run(fn, *args, timeout=time_limit)
         except BadInput as err:
             raise HTTPException(422, str(err)) from None
+        except TimedOut as err:
+            raise HTTPException(504, str(err)) from None
+        except WorkerDied as err:
+            raise HTTPException(503, str(err)) from None
+        except Exception as err:  # a bug: said as one, and the server stays up
+            raise HTTPException(500, f"internal error: {type(err).__name__}: {err}") from None
 
     async def request_payload(request: Request, query: tuple[str, ...]) -> dict[str, Any]:
         """The request's options and demonstration: a JSON body, or a file and a query."""
@@ -161,8 +156,9 @@ def create_app(*, token: str | None = None, workers: int = 1,
     @app.get("/readyz", dependencies=[Depends(authorised)])
     async def readyz() -> Any:
         """Every shipped robot's models are built in every worker."""
-        if not state["ready"]:
-            return JSONResponse({"status": "warming"}, status_code=503)
+        ready = state["pool"].ready
+        if ready < workers:
+            return JSONResponse({"status": "warming", "workers": ready}, status_code=503)
         return {"status": "ready", "workers": workers}
 
     @app.get("/v1/version", dependencies=[Depends(authorised)])

@@ -67,3 +67,28 @@ def home_demo(robot, n=50):
     position = p + np.outer(t, [0.0, 0.0, 0.02])
     return {"time": t.tolist(), "position": position.tolist(),
             "orientation": np.tile(q, (n, 1)).tolist()}
+
+
+def sway(robot, n, rate=100.0):
+    """A PoseTrajectory of ``n`` samples at ``rate`` [Hz]: the tool swaying ±5 cm along x
+    about the arm's home pose (feasible: a check of it tracks every sample)."""
+    from ifrecon.core.trajectory import PoseTrajectory
+
+    p, q = robot.fk(robot.home)
+    t = np.arange(n) / rate
+    return PoseTrajectory(time=t, position=p + np.outer(np.sin(0.5 * t), [0.05, 0.0, 0.0]),
+                          orientation=np.tile(q, (n, 1)))
+
+
+def children(pid):
+    """The pids of a process's children (Linux /proc), or None where there is no /proc."""
+    tasks = Path(f"/proc/{pid}/task")
+    if not tasks.is_dir():
+        return None
+    out = set()
+    for task in tasks.iterdir():
+        try:
+            out |= {int(c) for c in (task / "children").read_text().split()}
+        except OSError:
+            pass
+    return out
