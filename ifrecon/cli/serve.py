@@ -16,9 +16,9 @@ def add_parser(sub: Any) -> None:
     p = sub.add_parser(
         "serve", help="serve checks over HTTP/JSON, robot models kept warm",
         description="Run the ifrecon service (OpenAPI at /openapi.json, /docs): GET /healthz, "
-        "/readyz, /v1/robots, /v1/interfaces; POST /v1/check, /v1/reconstruct. It binds to "
-        "loopback unless --host says otherwise, which then needs a token. Needs "
-        "ifrecon[service].",
+        "/readyz, /v1/robots, /v1/interfaces; POST /v1/check, /v1/reconstruct; with "
+        "--data-dir, /v1/jobs. It binds to loopback unless --host says otherwise, which then "
+        "needs a token. Needs ifrecon[service].",
     )
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=8321, help="port (default 8321)")
@@ -31,8 +31,12 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--max-body-mb", type=positive, default=64, metavar="MB",
                    help="largest request body [MB] (default 64); larger ones are 413")
     p.add_argument("--time-limit", type=_seconds, default=300.0, metavar="S",
-                   help="longest a request's work may take [s] (default "
+                   help="longest a request's work (or a job's file) may take [s] (default "
                    "300); one over it is 504 and its worker process is replaced")
+    p.add_argument("--data-dir", metavar="DIR",
+                   help="folder jobs (POST /v1/jobs) read from and write their outputs "
+                   "under (DIR/jobs/ID/), with their state (DIR/jobs.sqlite3); without it "
+                   "there are no jobs")
     p.set_defaults(run=run)
 
 
@@ -79,7 +83,10 @@ def run(args: argparse.Namespace) -> int:
     from ifrecon.core.parallel import usable_cores
     from ifrecon.service.app import create_app
 
+    if args.data_dir is not None and not Path(args.data_dir).is_dir():
+        raise BadInput(f"--data-dir {args.data_dir}: no such folder")
     app = create_app(token=token, workers=args.workers or usable_cores(),
-                     max_body=args.max_body_mb * 1024 * 1024, time_limit=args.time_limit)
+                     max_body=args.max_body_mb * 1024 * 1024, time_limit=args.time_limit,
+                     data_dir=args.data_dir)
     uvicorn.run(app, host=args.host, port=args.port, log_level="warning")
     return 0

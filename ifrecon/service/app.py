@@ -16,7 +16,11 @@
   reconstruct`` writes;
 * either POST takes a file instead: ``Content-Type: text/csv`` (a CSV file) or
   ``application/octet-stream`` (an NPZ file), with the options as query parameters
-  (``?robot=xarm7&epsilon=50&interface=sip-puff&name=demo.csv``).
+  (``?robot=xarm7&epsilon=50&interface=sip-puff&name=demo.csv``);
+* ``POST /v1/jobs`` ``{"kind": "check"|"reconstruct", "path": "FOLDER", ...options}``,
+  ``GET /v1/jobs/{id}``, ``GET /v1/jobs/{id}/results``, ``DELETE /v1/jobs/{id}`` — every
+  demonstration file of a folder under ``data_dir`` (:mod:`ifrecon.service.jobs`).
+
 The work runs in a pool of worker processes (``workers``), never in the event loop; each
 worker keeps the robot models it has built. A call over ``time_limit`` [s] is 504 and its
 worker is killed and replaced. With a token every endpoint but ``/healthz`` needs
@@ -26,6 +30,7 @@ worker is killed and replaced. With a token every endpoint but ``/healthz`` need
 
 # no "from __future__ import annotations": FastAPI reads the endpoints' annotations (Request)
 # as objects, and they are imported inside create_app (the service extra is optional)
+import asyncio
 import hmac
 import json
 import math
@@ -46,9 +51,13 @@ _CHECK_QUERY = ("robot", "frame", "solver", "search", "self_collision", "table",
                 "name")
 _PARAMS = tuple(ReconstructionParams.__dataclass_fields__)
 _RECONSTRUCT_QUERY = ("robot", "frame", "solver", "interface", "name", "format", *_PARAMS)
+_JOB_KEYS = ("kind", "path", "robot", "frame", "solver", "search", "self_collision", "table",
+             "interface", "params")
+
 
 def create_app(*, token: str | None = None, workers: int = 1,
-               max_body: int = 64 * 1024 * 1024, time_limit: float | None = 300.0) -> Any:
+               max_body: int = 64 * 1024 * 1024, time_limit: float | None = 300.0,
+               data_dir: str | Path | None = None) -> Any:
     """The FastAPI application (module docstring).
 
     Args:
@@ -56,6 +65,8 @@ def create_app(*, token: str | None = None, workers: int = 1,
         workers: Worker processes for the checks.
         max_body: The largest request body [bytes].
         time_limit: The longest a request's work may take [s] (None: no limit).
+        data_dir: The folder jobs read from (and write under ``jobs/``), with the jobs'
+            database; None: no jobs.
     """
     try:
         from fastapi import Depends, FastAPI, HTTPException, Request
@@ -64,17 +75,37 @@ def create_app(*, token: str | None = None, workers: int = 1,
         raise MissingDependency("ifrecon serve", "service") from err
     from ifrecon.core.interface import BUILTIN
     from ifrecon.robot.model import shipped_robots
-    state: dict[str, Any] = {}
+    from ifrecon.service.jobs import (
+        CANCELLED,
+        FINISHED,
+        INTERRUPTED,
+        JobNotFound,
+        JobStore,
+        run_job,
+    )
+
+    data = None if data_dir is None else Path(data_dir).resolve()
+    state: dict[str, Any] = {"tasks": {}}
 
     @asynccontextmanager
     async def lifespan(app: Any) -> Any:
         pool = WorkerPool(workers, work.warm, (shipped_robots(),))
         state["pool"] = pool
         pool.start()
+        state["store"] = None if data is None else JobStore(data)
         try:
             yield
         finally:
+            running = dict(state["tasks"])
+            for task in running.values():
+                task.cancel()
+            await asyncio.gather(*running.values(), return_exceptions=True)
+            for job in running:  # stopped with the server, not by a user: said so
+                if state["store"].get(job)["status"] not in FINISHED:
+                    state["store"].stop(job, "interrupted", INTERRUPTED)
             pool.close()
+            if state["store"] is not None:
+                state["store"].close()
 
     app = FastAPI(title="ifrecon", version=__version__, lifespan=lifespan,
                   description="Interface-aware reconstruction of assistive-robot "
@@ -202,7 +233,131 @@ def create_app(*, token: str | None = None, workers: int = 1,
             return Response(answer, media_type="text/csv")
         return answer
 
+    def jobs() -> Any:
+        if state["store"] is None:
+            raise HTTPException(409, "this server runs no jobs: start it with --data-dir DIR "
+                                "(the folder jobs read from and write under)")
+        return state["store"]
+
+    @app.post("/v1/jobs", status_code=202, dependencies=[Depends(authorised)])
+    async def submit(request: Request) -> Any:
+        """Run every demonstration file of a folder under --data-dir: the job's state."""
+        from ifrecon.io import demo_files
+
+        store = jobs()
+        payload = await request_payload(request, ())
+        if "upload" in payload or "format" in payload:
+            raise HTTPException(422, "request: a job takes a JSON body with 'kind' and 'path'")
+        unknown = sorted(set(payload) - set(_JOB_KEYS))
+        if unknown:
+            raise HTTPException(422, f"request: unknown key {unknown[0][:80]!r}; expected "
+                                f"{', '.join(_JOB_KEYS)}")
+        kind = payload.get("kind")
+        if kind not in ("check", "reconstruct"):
+            raise HTTPException(422, f"request: 'kind' is {str(kind)[:80]!r}; expected "
+                                "'check' or 'reconstruct'")
+        options = {k: v for k, v in payload.items() if k not in ("kind", "path")}
+        root = store.folder
+        try:
+            validate_options(kind, options)
+            folder = inside_data(root, payload.get("path"))
+            found = demo_files(folder)
+        except BadInput as err:
+            raise HTTPException(422, str(err)) from None
+        outside = [f for f in found if not f.resolve().is_relative_to(root)]
+        if outside:  # a link out of the data folder: the server reads nothing beyond it
+            raise HTTPException(403, f"request: {outside[0].relative_to(root)} links outside "
+                                "the server's --data-dir")
+        files = [str(f.relative_to(root)) for f in found]
+        name = str(folder.relative_to(root)) if folder != root else "."
+        job = store.create(kind, name, options, files)
+        task = asyncio.create_task(run_job(store, state["pool"], job, files, options,
+                                           time_limit))
+        state["tasks"][job] = task
+        task.add_done_callback(lambda _: state["tasks"].pop(job, None))
+        return store.get(job)
+
+    def inside_data(data: Path, path: Any) -> Path:
+        if not isinstance(path, str) or not path:
+            raise BadInput(f"request: 'path' is {str(path)[:80]!r}; expected a folder under "
+                           "the server's --data-dir")
+        try:
+            folder = (data / path).resolve()
+        except (OSError, ValueError, RuntimeError):
+            raise BadInput(f"request: 'path' {path[:200]!r} cannot be resolved") from None
+        if not folder.is_relative_to(data):
+            raise HTTPException(403, f"request: 'path' {path[:200]!r} is outside the server's "
+                                "--data-dir; give a folder under it")
+        if not folder.exists():
+            raise HTTPException(404, f"request: 'path' {path[:200]!r}: no such folder under "
+                                "the server's --data-dir")
+        return folder
+
+    @app.get("/v1/jobs/{job}", dependencies=[Depends(authorised)])
+    async def job_state(job: str) -> Any:
+        """A job's status and progress (files done, failed, total)."""
+        try:
+            return jobs().get(job)
+        except JobNotFound as err:
+            raise HTTPException(404, str(err)) from None
+
+    @app.get("/v1/jobs/{job}/results", dependencies=[Depends(authorised)])
+    async def job_results(job: str) -> Any:
+        """Each file's status and result (the report; for reconstruct the file written)."""
+        try:
+            return {"job": jobs().get(job), "results": jobs().results(job)}
+        except JobNotFound as err:
+            raise HTTPException(404, str(err)) from None
+
+    @app.delete("/v1/jobs/{job}", dependencies=[Depends(authorised)])
+    async def cancel(job: str) -> Any:
+        """Cancel a queued or running job: the files not finished are not run."""
+        store = jobs()
+        try:
+            status = store.get(job)["status"]
+        except JobNotFound as err:
+            raise HTTPException(404, str(err)) from None
+        if status in FINISHED:
+            raise HTTPException(409, f"job {job} is {status} already")
+        task = state["tasks"].pop(job, None)
+        if task is not None:
+            task.cancel()
+            await asyncio.gather(task, return_exceptions=True)
+        status = store.get(job)["status"]
+        if status in FINISHED:
+            raise HTTPException(409, f"job {job} is {status}: it finished before it could be "
+                                "cancelled")
+        store.stop(job, "cancelled", CANCELLED)
+        return store.get(job)
+
     return app
+
+
+def validate_options(kind: str, options: dict[str, Any]) -> None:
+    """A job's options, checked before it is queued (so that no file fails for them).
+
+    Raises:
+        BadInput: an option of the wrong type or value, named.
+    """
+    name = options.get("robot")
+    from ifrecon.robot.model import shipped_robots
+
+    if kind == "check" and name is None:
+        raise BadInput("request: 'robot' is None; a check needs a robot name, e.g. 'xarm7'")
+    if name is not None and name not in shipped_robots():
+        raise BadInput(f"request: robot {str(name)[:80]!r} is not served; expected one of "
+                       f"{', '.join(shipped_robots())}")
+    work.served_interface(options.get("interface"), "interface")
+    work.params(options.get("params"))
+    for key, kinds in (("frame", str), ("solver", str), ("search", bool),
+                       ("self_collision", bool)):
+        value = options.get(key)
+        if value is not None and not isinstance(value, kinds):
+            raise BadInput(f"request: {key!r} is {str(value)[:80]!r}; expected "
+                           f"{'true or false' if kinds is bool else 'a name'}")
+    table = options.get("table")
+    if table is not None and (isinstance(table, bool) or not isinstance(table, int | float)):
+        raise BadInput(f"request: 'table' is {str(table)[:80]!r}; expected a height [m] or null")
 
 
 def query_options(request: Any, allowed: tuple[str, ...]) -> dict[str, Any]:

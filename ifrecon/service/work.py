@@ -278,6 +278,35 @@ def reconstruct(payload: dict[str, Any]) -> dict[str, Any] | bytes:
             "feasibility": None if rec.feasibility is None else rec.feasibility.to_dict()}
 
 
+def job_file(kind: str, path: str, options: dict[str, Any], target: str | None
+             ) -> dict[str, Any]:
+    """One file of a job: what ``ifrecon check --json`` / ``reconstruct --json`` print of it.
+
+    Args:
+        kind: ``"check"`` or ``"reconstruct"``.
+        path: The file, under the server's data folder.
+        options: The job's options (those of :func:`check` / :func:`reconstruct`).
+        target: For reconstruct, where the lifted file goes (it must not exist yet).
+    """
+    from ifrecon.io import load, load_trajectory, save
+
+    payload = dict(options)
+    if kind == "check":
+        demo = load_trajectory(path, served_interface(options.get("interface"), "interface"))
+        return _check(payload, demo)
+    from ifrecon.lift.reconstruction import reconstruct as lift
+
+    demo = load(path, served_interface(options.get("interface"), "interface"))
+    name = _robot_name(payload, required=False)
+    rec = lift(demo, params=params(payload.get("params")),
+               robot=None if name is None else robot(name),
+               frame=_option(payload, "frame", str, None),
+               solver=_option(payload, "solver", str, "active-set"))
+    save(rec.demo, str(target))
+    summary: dict[str, Any] = {"input": path} | rec.to_dict() | {"output": target}
+    return summary
+
+
 def robot_facts(name: str) -> dict[str, Any]:
     """``GET /v1/robots/{name}``: joints, limits [rad, rad/s, rad/s²], home, frames."""
     r = robot(name)

@@ -1,0 +1,146 @@
+"""Jobs over a folder under --data-dir, on a real uvicorn: the CLI's results, kept in SQLite."""
+
+import json
+import shutil
+import time
+from pathlib import Path
+
+import pytest
+
+from ifrecon.cli import main
+from ifrecon.examples import example_paths
+from ifrecon.io import save
+from ifrecon.service.jobs import JobStore
+from tests.service.serving import Server, sway
+
+httpx = pytest.importorskip("httpx")
+
+MALFORMED = "time,x,y,z,qx,qy,qz,qw,gripper,mode\n0,0.3,0,0.3,1,0,0,0,0,1\n0.01,0.3,0\n"
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory, xarm):
+    root = tmp_path_factory.mktemp("data").resolve()
+    demos = root / "demos"
+    demos.mkdir()
+    for path in example_paths():  # sip/puff and joystick pick-and-place
+        shutil.copy(path, demos / path.name)
+    (demos / "zz_malformed.csv").write_text(MALFORMED)
+    long = root / "long"
+    long.mkdir()
+    for k in range(3):  # 25 min each: seconds of work a file
+        save(sway(xarm, 150_000), long / f"long_{k}.npz")
+    return root
+
+
+@pytest.fixture(scope="module")
+def jobs(data):
+    server = Server("--data-dir", str(data))
+    yield server
+    server.stop()
+
+
+def _wait(client, job, until=("done", "failed", "cancelled", "interrupted"), seconds=60):
+    for _ in range(int(seconds / 0.02)):
+        state = client.get(f"/v1/jobs/{job}").json()
+        if state["status"] in until:
+            return state
+        time.sleep(0.02)
+    raise AssertionError(f"job {job} still {state['status']}")
+
+
+def test_a_reconstruct_job_gives_the_clis_files_and_summaries_and_reports_the_bad_file(
+        jobs, data, tmp_path, capsys):
+    r = jobs.client.post("/v1/jobs", json={"kind": "reconstruct", "path": "demos",
+                                           "params": {"epsilon": 50}})
+    assert r.status_code == 202, r.text
+    job = r.json()["id"]
+    state = _wait(jobs.client, job)
+    assert state["status"] == "done"
+    assert state["progress"] == {"done": 2, "failed": 1, "total": 3}
+    results = {Path(r["file"]).name: r for r in
+               jobs.client.get(f"/v1/jobs/{job}/results").json()["results"]}
+
+    out = tmp_path / "cli"
+    assert main(["reconstruct", str(data / "demos"), "-o", str(out), "--json",
+                 "--epsilon", "50"]) == 2  # some file was bad
+    cli = {Path(e["input"]).name: e for e in json.loads(capsys.readouterr().out)}
+    assert set(results) == set(cli) == {p.name for p in example_paths()} | {"zz_malformed.csv"}
+    for name, entry in cli.items():
+        served = results[name]
+        if "error" in entry:
+            assert served["status"] == "failed" and served["error"] == entry["error"]
+            continue
+        assert served["status"] == "done"
+        written = data / served["output"]
+        assert written.parent == data / "jobs" / job
+        assert written.read_bytes() == (out / name).read_bytes()
+        assert served["result"] == entry | {"output": str(written)}
+
+
+def test_a_path_outside_the_data_folder_is_refused(jobs, data, tmp_path):
+    for path in ("..", "/etc", "demos/../../"):
+        r = jobs.client.post("/v1/jobs", json={"kind": "check", "path": path, "robot": "xarm7"})
+        assert r.status_code == 403 and "outside" in r.json()["detail"]
+    (tmp_path / "secret.csv").write_text(MALFORMED)
+    linked = data / "linked"
+    linked.mkdir()
+    (linked / "secret.csv").symlink_to(tmp_path / "secret.csv")
+    r = jobs.client.post("/v1/jobs", json={"kind": "check", "path": "linked", "robot": "xarm7"})
+    assert r.status_code == 403 and "links outside" in r.json()["detail"]
+    assert jobs.client.post("/v1/jobs", json={"kind": "check", "path": "nope",
+                                              "robot": "xarm7"}).status_code == 404
+    r = jobs.client.post("/v1/jobs", json={"kind": "lift", "path": "demos"})
+    assert r.status_code == 422 and "'kind'" in r.json()["detail"]
+    r = jobs.client.post("/v1/jobs", json={"kind": "check", "path": "demos"})
+    assert r.status_code == 422 and "robot" in r.json()["detail"]
+    r = jobs.client.post("/v1/jobs", json={"kind": "reconstruct", "path": "demos",
+                                           "params": {"epsilon": 0}})
+    assert r.status_code == 422 and "epsilon" in r.json()["detail"]
+    assert jobs.client.get("/v1/jobs/0123").status_code == 404
+
+
+def test_without_a_data_dir_jobs_say_to_start_with_one(server):
+    r = server.post("/v1/jobs", json={"kind": "check", "path": ".", "robot": "xarm7"})
+    assert r.status_code == 409 and "--data-dir" in r.json()["detail"]
+
+
+def test_a_cancelled_job_stops_and_its_files_not_run_say_so(jobs):
+    job = jobs.client.post("/v1/jobs", json={"kind": "check", "path": "long",
+                                             "robot": "xarm7", "search": False}).json()["id"]
+    r = jobs.client.delete(f"/v1/jobs/{job}")
+    assert r.status_code == 200 and r.json()["status"] == "cancelled"
+    results = jobs.client.get(f"/v1/jobs/{job}/results").json()["results"]
+    assert {r["status"] for r in results} == {"cancelled"}
+    assert jobs.client.delete(f"/v1/jobs/{job}").status_code == 409
+
+
+def test_a_job_running_when_the_server_stops_is_interrupted_after_a_restart(jobs, data):
+    job = jobs.client.post("/v1/jobs", json={"kind": "check", "path": "long",
+                                             "robot": "xarm7", "search": False}).json()["id"]
+    assert _wait(jobs.client, job, until=("running",))["status"] == "running"
+    jobs.stop()
+    again = Server("--data-dir", str(data))
+    try:
+        state = again.client.get(f"/v1/jobs/{job}").json()
+        assert state["status"] == "interrupted" and "stopped" in state["message"]
+        assert state["progress"]["done"] < 3
+        statuses = [r["status"] for r in
+                    again.client.get(f"/v1/jobs/{job}/results").json()["results"]]
+        assert "interrupted" in statuses
+    finally:
+        again.stop()
+
+
+def test_a_job_left_running_by_a_killed_server_is_interrupted_when_the_store_opens(tmp_path):
+    store = JobStore(tmp_path)
+    job = store.create("check", "demos", {"robot": "xarm7"}, ["demos/a.csv", "demos/b.csv"])
+    store.status(job, "running")
+    store.finished(job, "demos/a.csv", {"verdict": "feasible"}, None, None)
+    store.close()  # as a SIGKILL leaves it: nothing more written
+    again = JobStore(tmp_path)
+    state = again.get(job)
+    assert state["status"] == "interrupted"
+    assert state["progress"] == {"done": 1, "failed": 0, "total": 2}
+    assert [r["status"] for r in again.results(job)] == ["done", "interrupted"]
+    again.close()
