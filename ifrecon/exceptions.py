@@ -217,3 +217,25 @@ class RetimingFailed(IfreconError):
         self.source = source
         self.reason = reason
         super().__init__(f"{source or 'demonstration'}: cannot retime: {reason}")
+
+
+class ServiceError(IfreconError):
+    """An ifrecon server answered with an error, or could not be reached (the client's).
+
+    Attributes:
+        status: The HTTP status (None when the server could not be reached).
+        detail: The server's message.
+    """
+
+    def __init__(self, status: int | None, detail: str) -> None:
+        self.status = status
+        self.detail = detail
+        super().__init__(detail if status is None else f"server: {detail} (HTTP {status})")
+
+
+class RequestRefused(ServiceError, BadInput):
+    """The server refused the request as bad (HTTP 4xx): the input is to fix, as a 422 says."""
+
+
+class ServiceTimedOut(ServiceError):
+    """The server stopped the request at its time limit (HTTP 504), or a wait ran out."""

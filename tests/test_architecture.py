@@ -24,7 +24,7 @@ LAYERS = [
     ("ifrecon.sim",),
     ("ifrecon.learn",),
     ("ifrecon.viz",),
-    ("ifrecon.service",),
+    ("ifrecon.service", "ifrecon.client"),
     ("ifrecon.cli",),
 ]
 FACADE = "ifrecon"  # the package root re-exports the public API and is imported by no module

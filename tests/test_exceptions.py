@@ -18,8 +18,11 @@ from ifrecon.exceptions import (
     MissingDependency,
     OutputFailed,
     OutputRefused,
+    RequestRefused,
     RetimingFailed,
     RobotNotFound,
+    ServiceError,
+    ServiceTimedOut,
     UnknownInterface,
     plain,
 )
@@ -39,6 +42,9 @@ EXAMPLES = {
     OutputRefused: OutputRefused("o.csv", "is the input o.csv"),
     OutputFailed: OutputFailed("/ro/o.csv", "read-only file system"),
     RetimingFailed: RetimingFailed("demo.csv", "TOPP-RA found no parametrisation"),
+    ServiceError: ServiceError(None, "cannot reach http://127.0.0.1:1 (connection refused)"),
+    RequestRefused: RequestRefused(422, "request: 'robot' is None"),
+    ServiceTimedOut: ServiceTimedOut(504, "the request took over 300 s"),
 }
 
 
@@ -71,7 +77,15 @@ def test_every_error_is_an_ifrecon_error(cls):
 
 def test_input_errors_are_bad_input_and_a_missing_dependency_or_failed_retiming_is_not():
     bad = {c for c in EXAMPLES if issubclass(c, BadInput)}
-    assert set(EXAMPLES) - bad == {IfreconError, MissingDependency, RetimingFailed}
+    assert set(EXAMPLES) - bad == {IfreconError, MissingDependency, RetimingFailed,
+                                   ServiceError, ServiceTimedOut}
+
+
+def test_a_refused_request_is_bad_input_with_the_servers_message_and_status():
+    err = EXAMPLES[RequestRefused]
+    assert isinstance(err, BadInput) and isinstance(err, ServiceError)
+    assert (err.status, err.detail) == (422, "request: 'robot' is None")
+    assert str(err) == "server: request: 'robot' is None (HTTP 422)"
 
 
 def test_bad_demonstration_names_source_field_row_and_line():

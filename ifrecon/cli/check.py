@@ -70,11 +70,42 @@ def add_parser(sub: Any) -> None:
     add_jobs_arg(p)
     add_force_arg(p)
     add_fail_fast_arg(p)
+    p.add_argument("--server", metavar="URL", help="check on an ifrecon server (ifrecon serve) "
+                   "with its warm models; the reports are printed as with --json")
+    p.add_argument("--token", metavar="TOKEN", help="with --server: its bearer token")
     p.set_defaults(run=run)
+
+
+def _run_on_server(args: argparse.Namespace) -> int:
+    """``--server``: each file checked by an ifrecon server, the reports printed as JSON."""
+    from ifrecon.client import Client
+    from ifrecon.exceptions import ServiceError
+
+    if args.scene or args.write_joints or args.topics or args.features or args.interface:
+        raise BadInput("--server: --scene, --write-joints, --interface, --topics and "
+                       "--features are not sent to a server; check those here")
+    reports = []
+    try:
+        with Client(args.server, token=args.token) as client:
+            for path in input_files(args.inputs):
+                reports.append(client.check(
+                    path, robot=args.robot, frame=args.frame, solver=args.solver,
+                    search=not args.no_search, self_collision=not args.no_self_collision,
+                    table=None if args.no_table else args.table_height))
+    except ServiceError as err:
+        if isinstance(err, BadInput) or err.status is not None:
+            raise
+        raise BadInput(f"--server {args.server}: {err}") from None  # unreachable: the URL
+    print(json.dumps(reports if len(reports) > 1 else reports[0], indent=2))
+    return 0 if all(r["feasible"] for r in reports) else EXIT_INFEASIBLE
 
 
 def run(args: argparse.Namespace) -> int:
     """Execute the command."""
+    if args.server:
+        return _run_on_server(args)
+    if args.token:
+        raise BadInput("--token is for --server")
     from ifrecon.feasibility.check import summary_table
     from ifrecon.robot.model import load_robot
 

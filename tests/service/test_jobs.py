@@ -105,6 +105,26 @@ def test_without_a_data_dir_jobs_say_to_start_with_one(server):
     assert r.status_code == 409 and "--data-dir" in r.json()["detail"]
 
 
+def test_the_client_runs_a_check_job_whose_reports_are_the_clis(jobs, data, capsys):
+    from ifrecon.client import Client
+    from tests.service.serving import TOKEN
+
+    with Client(jobs.url, token=TOKEN) as client:
+        job = client.submit_job("check", "demos", robot="xarm7")
+        state = client.wait(job, timeout=60)
+        results = {Path(r["file"]).name: r for r in client.results(job)}
+    assert state["status"] == "done" and state["progress"]["failed"] == 1
+    assert main(["check", str(data / "demos"), "--robot", "xarm7", "--json"]) == 2
+    cli = {Path(e.get("input") or e["source"]).name: e
+           for e in json.loads(capsys.readouterr().out)}
+    assert set(cli) == set(results)
+    for name, entry in cli.items():
+        if "error" in entry:
+            assert results[name]["error"] == entry["error"]
+        else:
+            assert results[name]["result"] == entry and results[name]["output"] is None
+
+
 def test_a_cancelled_job_stops_and_its_files_not_run_say_so(jobs):
     job = jobs.client.post("/v1/jobs", json={"kind": "check", "path": "long",
                                              "robot": "xarm7", "search": False}).json()["id"]
