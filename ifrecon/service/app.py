@@ -152,8 +152,13 @@ def create_app(*, token: str | None = None, workers: int = 1,
         except Exception as err:  # a bug: said as one, and the server stays up
             raise HTTPException(500, f"internal error: {type(err).__name__}: {err}") from None
 
-    async def request_payload(request: Request, query: tuple[str, ...]) -> dict[str, Any]:
-        """The request's options and demonstration: a JSON body, or a file and a query."""
+    async def request_payload(request: Request, query: tuple[str, ...], decode: bool = True
+                              ) -> dict[str, Any]:
+        """The request's options and demonstration: a JSON body, or a file and a query.
+
+        Without ``decode`` a JSON body is left as its bytes (``"json"``) for the worker to
+        decode: the event loop, which every request shares, then only moves bytes.
+        """
         kind = request.headers.get("content-type", "application/json").split(";")[0]
         kind = kind.strip().lower()
         raw = await body(request)
@@ -166,6 +171,9 @@ def create_app(*, token: str | None = None, workers: int = 1,
             raise HTTPException(415, f"Content-Type {kind[:80]!r}: expected application/json, "
                                 "text/csv (a CSV file) or application/octet-stream (an NPZ "
                                 "file)")
+        fmt = query_options(request, ("format",)).get("format")
+        if not decode:
+            return {"json": raw} if fmt is None else {"json": raw, "format": fmt}
         try:
             payload = json.loads(raw)
         except ValueError:
@@ -174,10 +182,15 @@ def create_app(*, token: str | None = None, workers: int = 1,
         if not isinstance(payload, dict):
             raise HTTPException(422, "request: the body is not a JSON object")
         payload.pop("upload", None)  # only an uploaded file sets it
-        fmt = query_options(request, ("format",)).get("format")
         if fmt is not None:
             payload["format"] = fmt
         return payload
+
+    async def answer(kind: str, request: Request, query: tuple[str, ...]) -> Any:
+        """The worker's answer, encoded there (JSON, or the CSV of ``?format=csv``)."""
+        media, content = await run(work.served, kind,
+                                   await request_payload(request, query, decode=False))
+        return Response(content, media_type=media)
 
     @app.get("/healthz")
     async def healthz() -> dict[str, str]:
@@ -218,20 +231,12 @@ def create_app(*, token: str | None = None, workers: int = 1,
     @app.post("/v1/check", dependencies=[Depends(authorised)])
     async def check(request: Request) -> Any:
         """Can the arm execute this trajectory? The report of ``ifrecon check --json``."""
-        return await run(work.check, await request_payload(request, _CHECK_QUERY))
+        return await answer("check", request, _CHECK_QUERY)
 
     @app.post("/v1/reconstruct", dependencies=[Depends(authorised)])
     async def reconstruct(request: Request) -> Any:
         """Lift a demonstration: the lifted one, its decision log, with a robot its check."""
-        payload = await request_payload(request, _RECONSTRUCT_QUERY)
-        fmt = payload.get("format", "json")
-        if fmt not in ("json", "csv"):
-            raise HTTPException(422, f"request: 'format' is {str(fmt)[:80]!r}; expected json "
-                                "or csv")
-        answer = await run(work.reconstruct, payload)
-        if isinstance(answer, bytes):
-            return Response(answer, media_type="text/csv")
-        return answer
+        return await answer("reconstruct", request, _RECONSTRUCT_QUERY)
 
     def jobs() -> Any:
         if state["store"] is None:

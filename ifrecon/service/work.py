@@ -12,6 +12,7 @@ uploaded ``.csv`` / ``.npz`` file (``upload``: its bytes), read by the library's
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import tempfile
@@ -220,6 +221,30 @@ def _given(payload: dict[str, Any], lift: bool) -> Demonstration | PoseTrajector
     return trajectory(payload.get("demonstration"))
 
 
+def served(kind: str, payload: dict[str, Any]) -> tuple[str, bytes]:
+    """``POST /v1/check`` or ``/v1/reconstruct``: the answer's media type and body.
+
+    A JSON request comes as its bytes (``payload["json"]``) and the answer leaves encoded:
+    both are this worker's work, not the event loop's that every request shares (a 10 s
+    check's JSON cost the loop about 9 ms a request when decoded and encoded there).
+    """
+    if "json" in payload:
+        options = dict(payload)
+        try:
+            decoded = json.loads(options.pop("json"))
+        except ValueError:
+            raise BadInput("request: the body is not JSON; expected an object with "
+                           "'demonstration' and its options") from None
+        if not isinstance(decoded, dict):
+            raise BadInput("request: the body is not a JSON object")
+        decoded.pop("upload", None)  # only an uploaded file sets it
+        payload = decoded | options
+    out = check(payload) if kind == "check" else reconstruct(payload)
+    if isinstance(out, bytes):
+        return "text/csv", out
+    return "application/json", json.dumps(out, allow_nan=False).encode()
+
+
 def check(payload: dict[str, Any]) -> dict[str, Any]:
     """``POST /v1/check``: the report as ``ifrecon check --json`` prints it."""
     return _check(payload, _given(payload, lift=False))
@@ -262,6 +287,9 @@ def reconstruct(payload: dict[str, Any]) -> dict[str, Any] | bytes:
     from ifrecon.io.csv_format import csv_bytes
     from ifrecon.lift.reconstruction import reconstruct as lift
 
+    fmt = payload.get("format", "json")
+    if fmt not in ("json", "csv"):
+        raise BadInput(f"request: 'format' is {str(fmt)[:80]!r}; expected json or csv")
     name = _robot_name(payload, required=False)
     chosen = params(payload.get("params"))
     frame = _option(payload, "frame", str, None)

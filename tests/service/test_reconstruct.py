@@ -85,6 +85,8 @@ def test_a_malformed_upload_is_422_with_the_clis_message_and_the_server_stays_up
     r = server.post("/v1/reconstruct", json={"demonstration": demonstration_json(
         load(example_paths()[0])), "params": {"epsilon": -1}})
     assert r.status_code == 422 and "epsilon" in r.json()["detail"]
+    r = server.post("/v1/reconstruct?format=xml", json={"demonstration": {}})
+    assert r.status_code == 422 and "'format'" in r.json()["detail"]
     ok = server.post("/v1/check", json={"demonstration": home_demo(xarm), "robot": "xarm7"})
     assert ok.status_code == 200
 
