@@ -40,7 +40,7 @@ from typing import Any
 
 from ifrecon.core.params import ReconstructionParams
 from ifrecon.exceptions import BadInput, MissingDependency
-from ifrecon.service import work
+from ifrecon.service import schema, work
 from ifrecon.service.pool import TimedOut, WorkerDied, WorkerPool
 from ifrecon.version import __version__
 
@@ -228,12 +228,13 @@ def create_app(*, token: str | None = None, workers: int = 1,
         """The interfaces ifrecon ships."""
         return {"interfaces": sorted(BUILTIN)}
 
-    @app.post("/v1/check", dependencies=[Depends(authorised)])
+    @app.post("/v1/check", dependencies=[Depends(authorised)], openapi_extra=schema.CHECK)
     async def check(request: Request) -> Any:
         """Can the arm execute this trajectory? The report of ``ifrecon check --json``."""
         return await answer("check", request, _CHECK_QUERY)
 
-    @app.post("/v1/reconstruct", dependencies=[Depends(authorised)])
+    @app.post("/v1/reconstruct", dependencies=[Depends(authorised)],
+              openapi_extra=schema.RECONSTRUCT)
     async def reconstruct(request: Request) -> Any:
         """Lift a demonstration: the lifted one, its decision log, with a robot its check."""
         return await answer("reconstruct", request, _RECONSTRUCT_QUERY)
@@ -244,7 +245,8 @@ def create_app(*, token: str | None = None, workers: int = 1,
                                 "(the folder jobs read from and write under)")
         return state["store"]
 
-    @app.post("/v1/jobs", status_code=202, dependencies=[Depends(authorised)])
+    @app.post("/v1/jobs", status_code=202, dependencies=[Depends(authorised)],
+              openapi_extra=schema.JOB)
     async def submit(request: Request) -> Any:
         """Run every demonstration file of a folder under --data-dir: the job's state."""
         from ifrecon.io import demo_files

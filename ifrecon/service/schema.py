@@ -1,0 +1,117 @@
+"""The request bodies and query parameters of the service's POST endpoints, for its OpenAPI schema.
+
+The endpoints read their bodies themselves (a JSON object or an uploaded file, decoded in a
+worker), so FastAPI cannot derive these from annotations; they are stated here and given to
+the routes as ``openapi_extra``. Units: times [s], positions [m], heights and δ [m].
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+_NUMBERS: dict[str, Any] = {"type": "array", "items": {"type": "number"}}
+
+
+def _rows(width: int) -> dict[str, Any]:
+    return {"type": "array", "items": {"type": "array", "items": {"type": "number"},
+                                       "minItems": width, "maxItems": width}}
+
+
+POSES: dict[str, Any] = {
+    "type": "object", "required": ["time", "position", "orientation"],
+    "properties": {
+        "time": _NUMBERS | {"description": "sample times [s], strictly increasing"},
+        "position": _rows(3) | {"description": "tool positions [m], base frame"},
+        "orientation": _rows(4) | {"description": "unit quaternions (x, y, z, w)"},
+    },
+}
+"""A pose trajectory: what a check needs."""
+
+INTERFACE: dict[str, Any] = {"oneOf": [
+    {"type": "string", "description": "a built-in interface: sip-puff or joystick"},
+    {"type": "object", "required": ["modes"], "description": "an inline definition",
+     "properties": {"name": {"type": "string"}, "modes": {"type": "array", "items": {
+         "type": "array", "items": {"type": "string"}}}, "cycles": {"type": "boolean"},
+         "frame": {"type": "string", "enum": ["base", "tool"]}}}]}
+
+DEMONSTRATION: dict[str, Any] = {
+    "type": "object",
+    "required": ["time", "position", "orientation", "gripper", "mode", "interface"],
+    "properties": POSES["properties"] | {
+        "gripper": _NUMBERS | {"description": "gripper command in [0, 1], 0 open"},
+        "mode": {"type": "array", "items": {"type": "integer"},
+                 "description": "1-based control mode; 0 in a lifted sample (with a mask)"},
+        "interface": INTERFACE,
+        "mask": {"type": "array", "items": {"type": "array", "items": {"type": "integer"}}},
+        "clearance": _NUMBERS | {"description": "distance to the nearest obstacle [m]"},
+        "joints": {"type": "array", "items": _NUMBERS, "description": "joint angles [rad]"},
+        "robot": {"type": "string"},
+    },
+}
+"""A demonstration: what a lift needs, and what it answers."""
+
+_CHECK_OPTIONS: dict[str, dict[str, Any]] = {
+    "robot": {"type": "string", "description": "a served robot, e.g. xarm7"},
+    "frame": {"type": "string", "description": "the frame the poses are of"},
+    "solver": {"type": "string", "description": "the IK's QP backend (active-set)"},
+    "search": {"type": "boolean"}, "self_collision": {"type": "boolean"},
+    "table": {"type": ["number", "null"], "description": "table height [m]; null: none"},
+}
+PARAMS: dict[str, Any] = {
+    "type": "object", "description": "the lift's parameters (ReconstructionParams)",
+    "properties": {"epsilon": {"type": "integer", "minimum": 1,
+                               "description": "minimum segment length [samples]"},
+                   "delta": {"type": "number", "minimum": 0,
+                             "description": "environment threshold [m]"}}}
+
+_FILES: dict[str, Any] = {
+    "text/csv": {"schema": {"type": "string", "description": "a CSV demonstration file"}},
+    "application/octet-stream": {"schema": {"type": "string", "format": "binary",
+                                            "description": "an NPZ demonstration file"}},
+}
+
+
+def _query(names: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
+    return [{"name": k, "in": "query", "required": False, "schema": v,
+             "description": "with an uploaded file: " + v.get("description", k)}
+            for k, v in names.items()]
+
+
+_UPLOAD_OPTIONS: dict[str, dict[str, Any]] = {
+    "interface": {"type": "string", "description": "a file's interface"},
+    "name": {"type": "string", "description": "the file's name in messages"}}
+
+CHECK: dict[str, Any] = {
+    "requestBody": {"required": True, "content": {"application/json": {"schema": {
+        "type": "object", "required": ["demonstration", "robot"],
+        "properties": {"demonstration": POSES} | _CHECK_OPTIONS}}} | _FILES},
+    "parameters": _query(_CHECK_OPTIONS | _UPLOAD_OPTIONS),
+}
+"""``POST /v1/check``: a JSON body, or a file with the options in the query."""
+
+RECONSTRUCT: dict[str, Any] = {
+    "requestBody": {"required": True, "content": {"application/json": {"schema": {
+        "type": "object", "required": ["demonstration"],
+        "properties": {"demonstration": DEMONSTRATION, "params": PARAMS,
+                       "robot": _CHECK_OPTIONS["robot"], "frame": _CHECK_OPTIONS["frame"],
+                       "solver": _CHECK_OPTIONS["solver"]}}}} | _FILES},
+    "parameters": [
+        {"name": "format", "in": "query", "required": False,
+         "schema": {"type": "string", "enum": ["json", "csv"]},
+         "description": "csv: the lifted demonstration's CSV file"},
+        *_query({k: _CHECK_OPTIONS[k] for k in ("robot", "frame", "solver")} | _UPLOAD_OPTIONS
+                | {"epsilon": PARAMS["properties"]["epsilon"],
+                   "delta": PARAMS["properties"]["delta"]})],
+}
+"""``POST /v1/reconstruct``: a JSON body, or a file with the options in the query."""
+
+JOB: dict[str, Any] = {
+    "requestBody": {"required": True, "content": {"application/json": {"schema": {
+        "type": "object", "required": ["kind", "path"],
+        "properties": {"kind": {"type": "string", "enum": ["check", "reconstruct"]},
+                       "path": {"type": "string",
+                                "description": "a folder under the server's --data-dir"},
+                       "interface": {"type": "string"}, "params": PARAMS}
+        | _CHECK_OPTIONS}}}},
+}
+"""``POST /v1/jobs``."""
