@@ -24,6 +24,11 @@ class Server:
     """``ifrecon serve ARGS`` in a subprocess, and an httpx client of it."""
 
     def __init__(self, *args, token=TOKEN):
+        self.args, self.token = args, token
+        self.start()
+
+    def start(self):
+        args, token = self.args, self.token
         self.port = free_port()
         self.url = f"http://127.0.0.1:{self.port}"
         self.log = open(Path(os.environ.get("TMPDIR", "/tmp"))
@@ -51,6 +56,11 @@ class Server:
                 pass
             time.sleep(0.05)
         raise RuntimeError(f"the server did not become ready within {seconds} s")
+
+    def restart(self):
+        """Stop the server (SIGTERM, as a user stops it) and start it again, on a new port."""
+        self.stop()
+        self.start()
 
     def stop(self):
         self.client.close()

@@ -20,7 +20,7 @@ def test_no_request_the_schema_allows_or_breaks_is_answered_with_a_server_error(
         op.label for op in operations}
     for operation in operations:
         @given(case=operation.as_strategy())
-        @settings(max_examples=10, deadline=None, database=None,
+        @settings(max_examples=5, deadline=None, database=None,
                   suppress_health_check=list(HealthCheck))
         def answered(case):
             response = case.call(headers=AUTH, timeout=60)

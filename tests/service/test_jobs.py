@@ -1,7 +1,6 @@
 """Jobs over a folder under --data-dir, on a real uvicorn: the CLI's results, kept in SQLite."""
 
 import json
-import shutil
 import time
 from pathlib import Path
 
@@ -9,36 +8,9 @@ import pytest
 
 from ifrecon.cli import main
 from ifrecon.examples import example_paths
-from ifrecon.io import save
 from ifrecon.service.jobs import JobStore
-from tests.service.serving import Server, sway
 
 httpx = pytest.importorskip("httpx")
-
-MALFORMED = "time,x,y,z,qx,qy,qz,qw,gripper,mode\n0,0.3,0,0.3,1,0,0,0,0,1\n0.01,0.3,0\n"
-
-
-@pytest.fixture(scope="module")
-def data(tmp_path_factory, xarm):
-    root = tmp_path_factory.mktemp("data").resolve()
-    demos = root / "demos"
-    demos.mkdir()
-    for path in example_paths():  # sip/puff and joystick pick-and-place
-        shutil.copy(path, demos / path.name)
-    (demos / "zz_malformed.csv").write_text(MALFORMED)
-    long = root / "long"
-    long.mkdir()
-    for k in range(3):  # 25 min each: seconds of work a file
-        save(sway(xarm, 150_000), long / f"long_{k}.npz")
-    return root
-
-
-@pytest.fixture(scope="module")
-def jobs(data):
-    server = Server("--data-dir", str(data))
-    yield server
-    server.stop()
-
 
 def _wait(client, job, until=("done", "failed", "cancelled", "interrupted"), seconds=60):
     for _ in range(int(seconds / 0.02)):
@@ -82,7 +54,7 @@ def test_a_path_outside_the_data_folder_is_refused(jobs, data, tmp_path):
     for path in ("..", "/etc", "demos/../../"):
         r = jobs.client.post("/v1/jobs", json={"kind": "check", "path": path, "robot": "xarm7"})
         assert r.status_code == 403 and "outside" in r.json()["detail"]
-    (tmp_path / "secret.csv").write_text(MALFORMED)
+    (tmp_path / "secret.csv").write_text("time,x\n0,1\n")
     linked = data / "linked"
     linked.mkdir()
     (linked / "secret.csv").symlink_to(tmp_path / "secret.csv")
@@ -139,17 +111,13 @@ def test_a_job_running_when_the_server_stops_is_interrupted_after_a_restart(jobs
     job = jobs.client.post("/v1/jobs", json={"kind": "check", "path": "long",
                                              "robot": "xarm7", "search": False}).json()["id"]
     assert _wait(jobs.client, job, until=("running",))["status"] == "running"
-    jobs.stop()
-    again = Server("--data-dir", str(data))
-    try:
-        state = again.client.get(f"/v1/jobs/{job}").json()
-        assert state["status"] == "interrupted" and "stopped" in state["message"]
-        assert state["progress"]["done"] < 3
-        statuses = [r["status"] for r in
-                    again.client.get(f"/v1/jobs/{job}/results").json()["results"]]
-        assert "interrupted" in statuses
-    finally:
-        again.stop()
+    jobs.restart()
+    state = jobs.client.get(f"/v1/jobs/{job}").json()
+    assert state["status"] == "interrupted" and "stopped" in state["message"]
+    assert state["progress"]["done"] < 3
+    statuses = [r["status"] for r in
+                jobs.client.get(f"/v1/jobs/{job}/results").json()["results"]]
+    assert "interrupted" in statuses
 
 
 def test_a_job_left_running_by_a_killed_server_is_interrupted_when_the_store_opens(tmp_path):

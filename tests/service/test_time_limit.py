@@ -1,33 +1,32 @@
-"""ifrecon serve --time-limit: a request over it is 504, its worker is replaced, the pool serves."""
+"""ifrecon serve --time-limit: a request over it is 504, its worker is replaced, the pool serves.
+
+On the jobs' server (conftest.py: --time-limit 1), after the jobs' tests.
+"""
 
 import pytest
 
 from ifrecon.io import save
-from tests.service.serving import Server, children, home_demo, sway
+from tests.service.serving import children, home_demo, sway
 
 httpx = pytest.importorskip("httpx")
 
 
-def test_a_request_over_the_time_limit_is_504_and_the_next_one_succeeds(tmp_path, xarm):
-    server = Server("--time-limit", "0.5", "--max-body-mb", "64")
-    try:
-        # 25 min at 100 Hz: over a second of tracking, as against ~20 ms for the short one
-        path = save(sway(xarm, 150_000), tmp_path / "long.npz")
-        before = children(server.proc.pid)
-        r = server.client.post("/v1/check", params={"robot": "xarm7", "search": "false"},
-                               content=path.read_bytes(),
-                               headers={"content-type": "application/octet-stream"})
-        assert r.status_code == 504, r.text
-        assert "time limit of 0.5 s" in r.json()["detail"]
-        ok = server.client.post("/v1/check", json={"demonstration": home_demo(xarm),
-                                                   "robot": "xarm7"})
-        assert ok.status_code == 200 and ok.json()["verdict"] == "feasible"
-        assert server.client.get("/readyz").json() == {"status": "ready", "workers": 1}
-        after = children(server.proc.pid)
-        if before is not None:  # the overrun worker is gone, a new one serves in its place
-            assert len(after) == len(before) and before - after
-    finally:
-        server.stop()
+def test_a_request_over_the_time_limit_is_504_and_the_next_one_succeeds(jobs, tmp_path, xarm):
+    # 42 min at 100 Hz: seconds of tracking (over the 1 s limit), the short one ~20 ms
+    path = save(sway(xarm, 250_000), tmp_path / "long.npz")
+    before = children(jobs.proc.pid)
+    r = jobs.client.post("/v1/check", params={"robot": "xarm7", "search": "false"},
+                         content=path.read_bytes(),
+                         headers={"content-type": "application/octet-stream"})
+    assert r.status_code == 504, r.text
+    assert "time limit of 1 s" in r.json()["detail"]
+    ok = jobs.client.post("/v1/check", json={"demonstration": home_demo(xarm),
+                                             "robot": "xarm7"})
+    assert ok.status_code == 200 and ok.json()["verdict"] == "feasible"
+    assert jobs.client.get("/readyz").json() == {"status": "ready", "workers": 1}
+    after = children(jobs.proc.pid)
+    if before is not None:  # the overrun worker is gone, a new one serves in its place
+        assert len(after) == len(before) and before - after
 
 
 def test_a_time_limit_must_be_a_positive_duration(capsys):
