@@ -197,9 +197,14 @@ def _robot_name(payload: dict[str, Any], required: bool) -> str | None:
 
 
 def _option(payload: dict[str, Any], key: str, kind: type, default: Any) -> Any:
-    """A request's option ``key`` of type ``kind`` (or None), or BadInput naming it."""
+    """A request's option ``key`` of type ``kind``, or BadInput naming it.
+
+    A null is the default, but for ``table``, where it means no table.
+    """
     value = payload.get(key, default)
-    if value is None or (kind is bool and isinstance(value, bool)):
+    if value is None:
+        return None if key == "table" else default
+    if kind is bool and isinstance(value, bool):
         return value
     if isinstance(value, bool):  # a bool is an int to Python, not a number to a user
         pass

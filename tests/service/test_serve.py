@@ -24,6 +24,15 @@ def test_health_robots_and_a_check_answer(server, xarm):
     assert "/v1/check" in server.get("/openapi.json").json()["paths"]
 
 
+def test_a_null_option_is_its_default(server, xarm):
+    r = server.post("/v1/check", json={"demonstration": _home_demo(xarm), "robot": "xarm7",
+                                       "solver": None, "search": None, "frame": None})
+    assert r.status_code == 200 and r.json()["verdict"] == "feasible", r.text
+    r = server.post("/v1/check", json={"demonstration": _home_demo(xarm), "robot": "xarm7",
+                                       "search": "yes"})
+    assert r.status_code == 422 and "'search'" in r.json()["detail"]
+
+
 def test_bad_input_is_422_with_the_clis_message_and_the_server_stays_up(server, xarm):
     demo = _home_demo(xarm)
     demo["time"][10] = demo["time"][9]  # not increasing
