@@ -96,6 +96,7 @@ def create_app(*, token: str | None = None, workers: int = 1,
         try:
             yield
         finally:
+            pool.closing()  # the jobs' cancelled calls kill their workers: none replaced
             running = dict(state["tasks"])
             for task in running.values():
                 task.cancel()

@@ -180,6 +180,10 @@ class WorkerPool:
             raise value
         return value
 
+    def closing(self) -> None:
+        """Replace no worker from now on (the server is stopping: calls are being cancelled)."""
+        self._closed = True
+
     def close(self) -> None:
         """Kill every worker (their calls end with :class:`WorkerDied`)."""
         self._closed = True
