@@ -124,15 +124,15 @@ def create_app(*, token: str | None = None, workers: int = 1,
         return HTTPException(413, f"the body is {size} bytes or more; at most {max_body} are "
                              "accepted (ifrecon serve --max-body-mb)")
 
-    @app.middleware("http")
-    async def limit_body(request: Request, call_next: Any) -> Any:
+    async def body(request: Request) -> bytes:
+        """The body, counted as it arrives (a chunked one has no length to check first).
+
+        Checked here rather than in an HTTP middleware: Starlette's wraps the connection's
+        messages, and a client's going away (see ``disconnected``) is then not seen.
+        """
         length = request.headers.get("content-length")
         if length is not None and length.isdigit() and int(length) > max_body:
-            return JSONResponse({"detail": too_large(int(length)).detail}, status_code=413)
-        return await call_next(request)
-
-    async def body(request: Request) -> bytes:
-        """The body, counted as it arrives (a chunked one has no length to check first)."""
+            raise too_large(int(length))
         chunks, size = [], 0
         async for chunk in request.stream():
             size += len(chunk)
@@ -188,10 +188,29 @@ def create_app(*, token: str | None = None, workers: int = 1,
         return payload
 
     async def answer(kind: str, request: Request, query: tuple[str, ...]) -> Any:
-        """The worker's answer, encoded there (JSON, or the CSV of ``?format=csv``)."""
-        media, content = await run(work.served, kind,
-                                   await request_payload(request, query, decode=False))
+        """The worker's answer, encoded there (JSON, or the CSV of ``?format=csv``).
+
+        A client that goes away before it is answered gets its work stopped: the worker's
+        call is cancelled (so the worker is replaced) rather than left to run for no one.
+        """
+        payload = await request_payload(request, query, decode=False)
+        call = asyncio.ensure_future(run(work.served, kind, payload))
+        gone = asyncio.ensure_future(disconnected(request))
+        try:
+            await asyncio.wait({call, gone}, return_when=asyncio.FIRST_COMPLETED)
+        finally:
+            gone.cancel()
+        if not call.done():
+            call.cancel()
+            await asyncio.gather(call, return_exceptions=True)
+            return Response(status_code=499)  # nobody reads it: nginx's "client closed"
+        media, content = call.result()
         return Response(content, media_type=media)
+
+    async def disconnected(request: Request) -> None:
+        """Return once the client has closed its connection (looked at 4 times a second)."""
+        while not await request.is_disconnected():
+            await asyncio.sleep(0.25)
 
     @app.get("/healthz")
     async def healthz() -> dict[str, str]:
@@ -200,11 +219,12 @@ def create_app(*, token: str | None = None, workers: int = 1,
 
     @app.get("/readyz", dependencies=[Depends(authorised)])
     async def readyz() -> Any:
-        """Every shipped robot's models are built in every worker."""
-        ready = state["pool"].ready
-        if ready < workers:
-            return JSONResponse({"status": "warming", "workers": ready}, status_code=503)
-        return {"status": "ready", "workers": workers}
+        """Every shipped robot's models are built in every worker; workers replaced, by why."""
+        pool = state["pool"]
+        if pool.ready < workers:
+            return JSONResponse({"status": "warming", "workers": pool.ready,
+                                 "replaced": pool.replaced}, status_code=503)
+        return {"status": "ready", "workers": workers, "replaced": pool.replaced}
 
     @app.get("/v1/version", dependencies=[Depends(authorised)])
     async def version() -> dict[str, str]:

@@ -107,6 +107,9 @@ class WorkerPool:
         self._all: set[_Worker] = set()
         self._starting: set[asyncio.Task[None]] = set()
         self._closed = False
+        # workers replaced since the start, by why: over the time limit, their call
+        # cancelled (a job cancelled, a client gone), or ended from outside
+        self.replaced = {"time_limit": 0, "cancelled": 0, "died": 0}
 
     @property
     def ready(self) -> int:
@@ -156,22 +159,25 @@ class WorkerPool:
             WorkerDied: the worker ended during the call; it was replaced.
         """
         worker = await self._idle.get()
-        healthy = False
+        why = "cancelled"  # unless the call ends otherwise below
         try:
             future = asyncio.get_running_loop().run_in_executor(self._threads, worker.call,
                                                                 fn, args)
             try:
                 kind, value = await asyncio.wait_for(future, timeout)
             except TimeoutError:
+                why = "time_limit"
                 raise TimedOut(float(timeout or 0.0)) from None
             except (EOFError, OSError, BrokenPipeError):
+                why = "died"
                 worker.process.join(1)
                 raise WorkerDied(worker.process.exitcode) from None
-            healthy = True
+            why = ""
         finally:
-            if healthy:
+            if not why:
                 self._idle.put_nowait(worker)
             else:  # overran, died or its caller was cancelled: a fresh one takes its place
+                self.replaced[why] += 1
                 self._all.discard(worker)
                 worker.kill()
                 if not self._closed:

@@ -3,6 +3,8 @@
 On the jobs' server (conftest.py: --time-limit 1), after the jobs' tests.
 """
 
+import time
+
 import pytest
 
 from ifrecon.io import save
@@ -15,6 +17,7 @@ def test_a_request_over_the_time_limit_is_504_and_the_next_one_succeeds(jobs, tm
     # 42 min at 100 Hz: seconds of tracking (over the 1 s limit), the short one ~20 ms
     path = save(sway(xarm, 250_000), tmp_path / "long.npz")
     before = children(jobs.proc.pid)
+    replaced = jobs.client.get("/readyz").json()["replaced"]
     r = jobs.client.post("/v1/check", params={"robot": "xarm7", "search": "false"},
                          content=path.read_bytes(),
                          headers={"content-type": "application/octet-stream"})
@@ -23,10 +26,31 @@ def test_a_request_over_the_time_limit_is_504_and_the_next_one_succeeds(jobs, tm
     ok = jobs.client.post("/v1/check", json={"demonstration": home_demo(xarm),
                                              "robot": "xarm7"})
     assert ok.status_code == 200 and ok.json()["verdict"] == "feasible"
-    assert jobs.client.get("/readyz").json() == {"status": "ready", "workers": 1}
+    ready = jobs.client.get("/readyz").json()
+    assert ready["status"] == "ready" and ready["workers"] == 1
+    assert ready["replaced"] == replaced | {"time_limit": replaced["time_limit"] + 1}
     after = children(jobs.proc.pid)
     if before is not None:  # the overrun worker is gone, a new one serves in its place
         assert len(after) == len(before) and before - after
+
+
+def test_a_client_that_goes_away_has_its_work_stopped(jobs, tmp_path, xarm):
+    path = save(sway(xarm, 250_000), tmp_path / "long.npz")
+    replaced = jobs.client.get("/readyz").json()["replaced"]
+    with pytest.raises(httpx.ReadTimeout):  # it gives up after 0.3 s and hangs up
+        jobs.client.post("/v1/check", params={"robot": "xarm7", "search": "false"},
+                         content=path.read_bytes(), timeout=0.3,
+                         headers={"content-type": "application/octet-stream"})
+    for _ in range(200):  # the worker it had is replaced: cancelled, not at the 1 s limit
+        now = jobs.client.get("/readyz").json()["replaced"]
+        if now != replaced:
+            break
+        time.sleep(0.05)
+    assert now == replaced | {"cancelled": replaced["cancelled"] + 1}
+    jobs.wait_ready()
+    ok = jobs.client.post("/v1/check", json={"demonstration": home_demo(xarm),
+                                             "robot": "xarm7"})
+    assert ok.status_code == 200
 
 
 def test_a_time_limit_must_be_a_positive_duration(capsys):
