@@ -39,6 +39,7 @@ from pathlib import Path
 from typing import Any
 
 from ifrecon.core.params import ReconstructionParams
+from ifrecon.core.untrusted import PARSE_ERRORS
 from ifrecon.exceptions import BadInput, MissingDependency
 from ifrecon.service import schema, work
 from ifrecon.service.pool import TimedOut, WorkerDied, WorkerPool
@@ -177,7 +178,7 @@ def create_app(*, token: str | None = None, workers: int = 1,
             return {"json": raw} if fmt is None else {"json": raw, "format": fmt}
         try:
             payload = json.loads(raw)
-        except ValueError:
+        except PARSE_ERRORS:  # not JSON, or nested too deep to parse
             raise HTTPException(422, "request: the body is not JSON; expected an object "
                                 "with 'demonstration' and its options") from None
         if not isinstance(payload, dict):

@@ -25,6 +25,7 @@ from ifrecon.core.demonstration import Demonstration
 from ifrecon.core.interface import BUILTIN, Interface, interface_from_dict
 from ifrecon.core.params import ReconstructionParams
 from ifrecon.core.trajectory import PoseTrajectory
+from ifrecon.core.untrusted import PARSE_ERRORS
 from ifrecon.exceptions import BadInput
 
 _ROBOTS: dict[str, Any] = {}
@@ -237,7 +238,7 @@ def served(kind: str, payload: dict[str, Any]) -> tuple[str, bytes]:
         options = dict(payload)
         try:
             decoded = json.loads(options.pop("json"))
-        except ValueError:
+        except PARSE_ERRORS:  # not JSON, or nested too deep to parse
             raise BadInput("request: the body is not JSON; expected an object with "
                            "'demonstration' and its options") from None
         if not isinstance(decoded, dict):

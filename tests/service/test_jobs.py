@@ -70,6 +70,9 @@ def test_a_path_outside_the_data_folder_is_refused(jobs, data, tmp_path):
                                            "params": {"epsilon": 0}})
     assert r.status_code == 422 and "epsilon" in r.json()["detail"]
     assert jobs.client.get("/v1/jobs/0123").status_code == 404
+    deep = b"[" * 100_000 + b"]" * 100_000
+    assert jobs.client.post("/v1/jobs", content=deep, headers={
+        "content-type": "application/json"}).status_code == 422
 
 
 def test_without_a_data_dir_jobs_say_to_start_with_one(server):

@@ -43,6 +43,9 @@ def test_bad_input_is_422_with_the_clis_message_and_the_server_stays_up(server, 
     assert r.status_code == 422 and "not served" in r.json()["detail"]
     assert server.post("/v1/check", content=b"{not json",
                        headers={"content-type": "application/json"}).status_code == 422
+    deep = b"[" * 100_000 + b"]" * 100_000  # JSON's parser gives up: RecursionError
+    r = server.post("/v1/check", content=deep, headers={"content-type": "application/json"})
+    assert r.status_code == 422 and "not JSON" in r.json()["detail"]
     assert server.get("/v1/robots/nope").status_code == 404
     assert server.post("/v1/check", content=b"x" * (2 * 1024 * 1024)).status_code == 413
     assert server.get("/healthz").status_code == 200
