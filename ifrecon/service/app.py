@@ -317,7 +317,12 @@ def create_app(*, token: str | None = None, workers: int = 1,
         if not folder.is_relative_to(data):
             raise HTTPException(403, f"request: 'path' {path[:200]!r} is outside the server's "
                                 "--data-dir; give a folder under it")
-        if not folder.exists():
+        try:
+            exists = folder.exists()
+        except OSError as err:  # a name too long for the file system, say
+            raise BadInput(f"request: 'path' {path[:200]!r} cannot be read ({err.strerror})"
+                           ) from None
+        if not exists:
             raise HTTPException(404, f"request: 'path' {path[:200]!r}: no such folder under "
                                 "the server's --data-dir")
         return folder

@@ -70,6 +70,9 @@ def test_a_path_outside_the_data_folder_is_refused(jobs, data, tmp_path):
                                            "params": {"epsilon": 0}})
     assert r.status_code == 422 and "epsilon" in r.json()["detail"]
     assert jobs.client.get("/v1/jobs/0123").status_code == 404
+    for path in ("x" * 5000, "a\x00b", 7):  # too long for the file system, NUL, no text
+        assert jobs.client.post("/v1/jobs", json={"kind": "check", "path": path,
+                                                  "robot": "xarm7"}).status_code == 422
     deep = b"[" * 100_000 + b"]" * 100_000
     assert jobs.client.post("/v1/jobs", content=deep, headers={
         "content-type": "application/json"}).status_code == 422
