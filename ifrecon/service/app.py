@@ -113,6 +113,12 @@ def create_app(*, token: str | None = None, workers: int = 1,
                   description="Interface-aware reconstruction of assistive-robot "
                   "demonstrations: lifts and feasibility checks on the real arm's kinematics.")
 
+    @app.exception_handler(Exception)
+    async def internal(request: Request, err: Exception) -> Any:
+        """A bug: said as one in JSON (uvicorn logs its traceback), and the server stays up."""
+        return JSONResponse({"detail": f"internal error: {type(err).__name__}: {err}"},
+                            status_code=500)
+
     def authorised(request: Request) -> None:
         if token is None:
             return
