@@ -1,7 +1,8 @@
 """The HTTP/JSON API of ``ifrecon serve`` (FastAPI; the OpenAPI schema at ``/openapi.json``).
 
 * ``GET /healthz`` — the process answers (no token needed);
-* ``GET /readyz`` — every worker process has built every shipped robot's models;
+* ``GET /readyz`` — every worker process has built every shipped robot's models (and how
+  many workers were replaced, by why);
 * ``GET /v1/version``, ``GET /v1/robots``, ``GET /v1/robots/{name}`` (joints, limits [rad,
   rad/s, rad/s²], home, tool frame), ``GET /v1/interfaces``;
 * ``POST /v1/check`` — ``{"demonstration": {"time": [...], "position": [[x, y, z], ...],
@@ -23,7 +24,8 @@
 
 The work runs in a pool of worker processes (``workers``), never in the event loop; each
 worker keeps the robot models it has built. A call over ``time_limit`` [s] is 504 and its
-worker is killed and replaced. With a token every endpoint but ``/healthz`` needs
+worker is killed and replaced, as is the worker of a client that hangs up before its answer.
+With a token every endpoint but ``/healthz`` needs
 ``Authorization: Bearer TOKEN`` (401 without it; compared in constant time). A body over
 ``max_body`` bytes is 413; bad input is 422 with the message the command line prints.
 """
