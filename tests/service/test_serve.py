@@ -65,3 +65,11 @@ def test_beyond_loopback_without_a_token_it_refuses_to_start(capsys):
 
     assert main(["serve", "--host", "0.0.0.0", "--port", str(free_port())]) == 2
     assert "needs a token" in capsys.readouterr().err
+
+
+def test_a_data_dir_that_is_not_a_folder_is_refused_before_serving(tmp_path, capsys):
+    from ifrecon.cli import main
+
+    assert main(["serve", "--port", str(free_port()), "--data-dir",
+                 str(tmp_path / "nope")]) == 2
+    assert "--data-dir" in capsys.readouterr().err
