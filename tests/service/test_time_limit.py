@@ -13,9 +13,15 @@ from tests.service.serving import children, home_demo, sway
 httpx = pytest.importorskip("httpx")
 
 
-def test_a_request_over_the_time_limit_is_504_and_the_next_one_succeeds(jobs, tmp_path, xarm):
-    # 42 min at 100 Hz: seconds of tracking (over the 1 s limit), the short one ~20 ms
-    path = save(sway(xarm, 250_000), tmp_path / "long.npz")
+@pytest.fixture(scope="module")
+def long(tmp_path_factory, xarm):
+    """83 min at 100 Hz (32 MB): 2.7 s of tracking in-process here (load 2.4), against a 1 s
+    limit; the short check below takes ~20 ms."""
+    return save(sway(xarm, 500_000), tmp_path_factory.mktemp("long") / "long.npz")
+
+
+def test_a_request_over_the_time_limit_is_504_and_the_next_one_succeeds(jobs, long, xarm):
+    path = long
     before = children(jobs.proc.pid)
     replaced = jobs.client.get("/readyz").json()["replaced"]
     r = jobs.client.post("/v1/check", params={"robot": "xarm7", "search": "false"},
@@ -34,8 +40,8 @@ def test_a_request_over_the_time_limit_is_504_and_the_next_one_succeeds(jobs, tm
         assert len(after) == len(before) and before - after
 
 
-def test_a_client_that_goes_away_has_its_work_stopped(jobs, tmp_path, xarm):
-    path = save(sway(xarm, 250_000), tmp_path / "long.npz")
+def test_a_client_that_goes_away_has_its_work_stopped(jobs, long, xarm):
+    path = long
     replaced = jobs.client.get("/readyz").json()["replaced"]
     with pytest.raises(httpx.ReadTimeout):  # it gives up after 0.3 s and hangs up
         jobs.client.post("/v1/check", params={"robot": "xarm7", "search": "false"},
