@@ -228,6 +228,11 @@ class Client:
         out: dict[str, Any] = self._call("GET", f"/v1/jobs/{job_id}").json()
         return out
 
+    def jobs(self) -> list[dict[str, Any]]:
+        """Every job's status and progress, the newest first."""
+        out: list[dict[str, Any]] = self._call("GET", "/v1/jobs").json()["jobs"]
+        return out
+
     def results(self, job_id: str) -> list[dict[str, Any]]:
         """Each file of a job: its status, result (the report) and output file."""
         out: list[dict[str, Any]] = self._call("GET", f"/v1/jobs/{job_id}/results").json()[

@@ -19,8 +19,9 @@
   ``application/octet-stream`` (an NPZ file), with the options as query parameters
   (``?robot=xarm7&epsilon=50&interface=sip-puff&name=demo.csv``);
 * ``POST /v1/jobs`` ``{"kind": "check"|"reconstruct", "path": "FOLDER", ...options}``,
-  ``GET /v1/jobs/{id}``, ``GET /v1/jobs/{id}/results``, ``DELETE /v1/jobs/{id}`` — every
-  demonstration file of a folder under ``data_dir`` (:mod:`ifrecon.service.jobs`).
+  ``GET /v1/jobs`` (every job), ``GET /v1/jobs/{id}``, ``GET /v1/jobs/{id}/results``,
+  ``DELETE /v1/jobs/{id}`` — every demonstration file of a folder under ``data_dir``
+  (:mod:`ifrecon.service.jobs`).
 
 The work runs in a pool of worker processes (``workers``), never in the event loop; each
 worker keeps the robot models it has built. A call over ``time_limit`` [s] is 504 and its
@@ -334,6 +335,11 @@ def create_app(*, token: str | None = None, workers: int = 1,
             raise HTTPException(404, f"request: 'path' {path[:200]!r}: no such folder under "
                                 "the server's --data-dir")
         return folder
+
+    @app.get("/v1/jobs", dependencies=[Depends(authorised)])
+    async def job_list() -> Any:
+        """Every job's status and progress, the newest first."""
+        return {"jobs": jobs().all()}
 
     @app.get("/v1/jobs/{job}", dependencies=[Depends(authorised)])
     async def job_state(job: str) -> Any:

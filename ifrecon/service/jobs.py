@@ -98,6 +98,15 @@ class JobStore:
         row = self.db.execute("SELECT * FROM jobs WHERE id = ?", (job,)).fetchone()
         if row is None:
             raise JobNotFound(job)
+        return self._state(row)
+
+    def all(self) -> list[dict[str, Any]]:
+        """Every job's status and progress, the newest first."""
+        rows = self.db.execute("SELECT * FROM jobs ORDER BY created DESC, id")
+        return [self._state(row) for row in rows]
+
+    @staticmethod
+    def _state(row: sqlite3.Row) -> dict[str, Any]:
         return {"id": row["id"], "kind": row["kind"], "path": row["path"],
                 "options": json.loads(row["options"]), "status": row["status"],
                 "progress": {"done": row["done"], "failed": row["failed"],

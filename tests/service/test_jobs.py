@@ -91,6 +91,7 @@ def test_the_client_runs_a_check_job_whose_reports_are_the_clis(jobs, data, caps
         job = client.submit_job("check", "demos", robot="xarm7")
         state = client.wait(job, timeout=60)
         results = {Path(r["file"]).name: r for r in client.results(job)}
+        assert client.jobs()[0] == state  # the newest first
     assert state["status"] == "done" and state["progress"]["failed"] == 1
     assert main(["check", str(data / "demos"), "--robot", "xarm7", "--json"]) == 2
     cli = {Path(e.get("input") or e["source"]).name: e
