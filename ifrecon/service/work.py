@@ -231,8 +231,9 @@ def served(kind: str, payload: dict[str, Any]) -> tuple[str, bytes]:
     """``POST /v1/check`` or ``/v1/reconstruct``: the answer's media type and body.
 
     A JSON request comes as its bytes (``payload["json"]``) and the answer leaves encoded:
-    both are this worker's work, not the event loop's that every request shares (a 10 s
-    check's JSON cost the loop about 9 ms a request when decoded and encoded there).
+    both are this worker's work, not the event loop's that every request shares (the server
+    process took 9.7 ms of CPU a 10 s check with them, 3.0 ms without: 320 requests, 2
+    workers, ``/proc`` CPU times).
     """
     if "json" in payload:
         options = dict(payload)
