@@ -60,6 +60,7 @@ from __future__ import annotations
 
 import codecs
 import csv
+import io
 import itertools
 import json
 import re
@@ -599,6 +600,19 @@ def write_csv(demo: Demonstration | PoseTrajectory, path: str | Path) -> None:
     clearance and joints). Rows are formatted a block at a time (module docstring), so
     memory stays bounded for long recordings.
     """
+    with atomic_write(path, "wb") as handle:
+        write_csv_to(demo, handle)
+
+
+def csv_bytes(demo: Demonstration | PoseTrajectory) -> bytes:
+    """The bytes :func:`write_csv` writes of ``demo``, in memory (the service's answer)."""
+    buffer = io.BytesIO()
+    write_csv_to(demo, buffer)
+    return buffer.getvalue()
+
+
+def write_csv_to(demo: Demonstration | PoseTrajectory, handle: IO[bytes]) -> None:
+    """Write ``demo`` as CSV to an open binary ``handle`` (what :func:`write_csv` writes)."""
     full = isinstance(demo, Demonstration)
     header = list(REQUIRED if full else POSE)
     columns: list[NDArray[Any]] = [demo.time]
@@ -625,6 +639,5 @@ def write_csv(demo: Demonstration | PoseTrajectory, path: str | Path) -> None:
     if isinstance(demo, Demonstration) and demo.task:
         preamble.append(f"# task: {demo.task}\n")
     preamble.append(",".join(header) + "\n")
-    with atomic_write(path, "wb") as handle:
-        handle.write("".join(preamble).encode("utf-8"))
-        _write_rows(handle, columns, len(demo))
+    handle.write("".join(preamble).encode("utf-8"))
+    _write_rows(handle, columns, len(demo))

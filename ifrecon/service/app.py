@@ -1,73 +1,126 @@
 """The HTTP/JSON API of ``ifrecon serve`` (FastAPI; the OpenAPI schema at ``/openapi.json``).
 
 * ``GET /healthz`` — the process answers (no token needed);
-* ``GET /readyz`` — the worker processes have built every shipped robot's models;
+* ``GET /readyz`` — every worker process has built every shipped robot's models (and how
+  many workers were replaced, by why);
 * ``GET /v1/version``, ``GET /v1/robots``, ``GET /v1/robots/{name}`` (joints, limits [rad,
   rad/s, rad/s²], home, tool frame), ``GET /v1/interfaces``;
 * ``POST /v1/check`` — ``{"demonstration": {"time": [...], "position": [[x, y, z], ...],
   "orientation": [[qx, qy, qz, qw], ...]}, "robot": "xarm7", "frame": null, "solver":
   "active-set", "search": true, "self_collision": true, "table": 0.0}`` → the report that
-  ``ifrecon check --json`` prints.
+  ``ifrecon check --json`` prints;
+* ``POST /v1/reconstruct`` — ``{"demonstration": {... "gripper": [...], "mode": [...],
+  "interface": "sip-puff"}, "params": {"epsilon": 100, "delta": 0.02}, "robot": null}`` →
+  the lifted ``demonstration`` (the same shape), the ``reconstruction`` (what ``ifrecon
+  reconstruct --json`` prints: segments, boundaries, the merge log) and with a robot the
+  lifted demonstration's ``feasibility`` report; ``?format=csv`` → the CSV ``ifrecon
+  reconstruct`` writes;
+* either POST takes a file instead: ``Content-Type: text/csv`` (a CSV file) or
+  ``application/octet-stream`` (an NPZ file), with the options as query parameters
+  (``?robot=xarm7&epsilon=50&interface=sip-puff&name=demo.csv``);
+* ``POST /v1/jobs`` ``{"kind": "check"|"reconstruct", "path": "FOLDER", ...options}``,
+  ``GET /v1/jobs`` (every job), ``GET /v1/jobs/{id}``, ``GET /v1/jobs/{id}/results``,
+  ``DELETE /v1/jobs/{id}`` — every demonstration file of a folder under ``data_dir``
+  (:mod:`ifrecon.service.jobs`).
 
-The checks run in a pool of worker processes (``workers``), never in the event loop; each
-worker keeps the robot models it has built. With a token every endpoint but ``/healthz``
-needs ``Authorization: Bearer TOKEN`` (401 without it; compared in constant time). A body
-over ``max_body`` bytes is 413; bad input is 422 with the message the command line prints.
+The work runs in a pool of worker processes (``workers``), never in the event loop; each
+worker keeps the robot models it has built. A call over ``time_limit`` [s] is 504 and its
+worker is killed and replaced, as is the worker of a client that hangs up before its answer.
+With a token every endpoint but ``/healthz`` needs
+``Authorization: Bearer TOKEN`` (401 without it; compared in constant time). A body over
+``max_body`` bytes is 413; bad input is 422 with the message the command line prints.
 """
 
 # no "from __future__ import annotations": FastAPI reads the endpoints' annotations (Request)
 # as objects, and they are imported inside create_app (the service extra is optional)
 import asyncio
 import hmac
-from concurrent.futures import ProcessPoolExecutor
+import json
+import math
 from contextlib import asynccontextmanager
+from pathlib import Path
 from typing import Any
 
+from ifrecon.core.params import ReconstructionParams
+from ifrecon.core.untrusted import PARSE_ERRORS
 from ifrecon.exceptions import BadInput, MissingDependency
-from ifrecon.service import work
+from ifrecon.service import schema, work
+from ifrecon.service.pool import TimedOut, WorkerDied, WorkerPool
 from ifrecon.version import __version__
+
+UPLOADS = {"text/csv": ".csv", "application/octet-stream": ".npz"}
+"""Content types of an uploaded demonstration file, and the file type each is read as."""
+
+_CHECK_QUERY = ("robot", "frame", "solver", "search", "self_collision", "table", "interface",
+                "name")
+_PARAMS = tuple(ReconstructionParams.__dataclass_fields__)
+_RECONSTRUCT_QUERY = ("robot", "frame", "solver", "interface", "name", "format", *_PARAMS)
+_JOB_KEYS = ("kind", "path", "robot", "frame", "solver", "search", "self_collision", "table",
+             "interface", "params")
 
 
 def create_app(*, token: str | None = None, workers: int = 1,
-               max_body: int = 64 * 1024 * 1024) -> Any:
+               max_body: int = 64 * 1024 * 1024, time_limit: float | None = 300.0,
+               data_dir: str | Path | None = None) -> Any:
     """The FastAPI application (module docstring).
 
     Args:
         token: The bearer token every endpoint but ``/healthz`` needs, or None for none.
         workers: Worker processes for the checks.
         max_body: The largest request body [bytes].
+        time_limit: The longest a request's work may take [s] (None: no limit).
+        data_dir: The folder jobs read from (and write under ``jobs/``), with the jobs'
+            database; None: no jobs.
     """
     try:
         from fastapi import Depends, FastAPI, HTTPException, Request
-        from fastapi.responses import JSONResponse
+        from fastapi.responses import JSONResponse, Response
     except ImportError as err:
         raise MissingDependency("ifrecon serve", "service") from err
     from ifrecon.core.interface import BUILTIN
     from ifrecon.robot.model import shipped_robots
+    from ifrecon.service.jobs import (
+        CANCELLED,
+        FINISHED,
+        INTERRUPTED,
+        JobNotFound,
+        JobStore,
+        run_job,
+    )
 
-    state: dict[str, Any] = {"ready": False}
+    data = None if data_dir is None else Path(data_dir).resolve()
+    state: dict[str, Any] = {"tasks": {}}
 
     @asynccontextmanager
     async def lifespan(app: Any) -> Any:
-        pool = ProcessPoolExecutor(max_workers=workers)
+        pool = WorkerPool(workers, work.warm, (shipped_robots(),))
         state["pool"] = pool
-        loop = asyncio.get_running_loop()
-        warming = [loop.run_in_executor(pool, work.warm, shipped_robots())
-                   for _ in range(workers)]
-
-        async def ready() -> None:
-            await asyncio.gather(*warming)
-            state["ready"] = True
-        task = asyncio.create_task(ready())
+        pool.start()
+        state["store"] = None if data is None else JobStore(data)
         try:
             yield
         finally:
-            task.cancel()
-            pool.shutdown(wait=False, cancel_futures=True)
+            pool.closing()  # the jobs' cancelled calls kill their workers: none replaced
+            running = dict(state["tasks"])
+            for task in running.values():
+                task.cancel()
+            await asyncio.gather(*running.values(), return_exceptions=True)
+            for job in running:  # stopped with the server, not by a user: said so
+                if state["store"].get(job)["status"] not in FINISHED:
+                    state["store"].stop(job, "interrupted", INTERRUPTED)
+            pool.close()
+            if state["store"] is not None:
+                state["store"].close()
 
     app = FastAPI(title="ifrecon", version=__version__, lifespan=lifespan,
                   description="Interface-aware reconstruction of assistive-robot "
-                  "demonstrations: feasibility checks on the real arm's kinematics.")
+                  "demonstrations: lifts and feasibility checks on the real arm's kinematics.")
+
+    @app.exception_handler(Exception)
+    async def internal(request: Request, err: Exception) -> Any:
+        """A bug: said as one in JSON (uvicorn logs its traceback), and the server stays up."""
+        return JSONResponse({"detail": f"internal error: {type(err).__name__}: {err}"},
+                            status_code=500)
 
     def authorised(request: Request) -> None:
         if token is None:
@@ -77,20 +130,97 @@ def create_app(*, token: str | None = None, workers: int = 1,
             raise HTTPException(401, "a bearer token is needed: Authorization: Bearer TOKEN",
                                 headers={"WWW-Authenticate": "Bearer"})
 
-    @app.middleware("http")
-    async def limit_body(request: Request, call_next: Any) -> Any:
+    def too_large(size: int) -> HTTPException:
+        return HTTPException(413, f"the body is {size} bytes or more; at most {max_body} are "
+                             "accepted (ifrecon serve --max-body-mb)")
+
+    async def body(request: Request) -> bytes:
+        """The body, counted as it arrives (a chunked one has no length to check first).
+
+        Checked here rather than in an HTTP middleware: Starlette's wraps the connection's
+        messages, and a client's going away (see ``disconnected``) is then not seen.
+        """
         length = request.headers.get("content-length")
         if length is not None and length.isdigit() and int(length) > max_body:
-            return JSONResponse({"detail": f"the body is {int(length)} bytes; at most "
-                                 f"{max_body} are accepted"}, status_code=413)
-        return await call_next(request)
+            raise too_large(int(length))
+        chunks, size = [], 0
+        async for chunk in request.stream():
+            size += len(chunk)
+            if size > max_body:
+                raise too_large(size)
+            chunks.append(chunk)
+        return b"".join(chunks)
 
     async def run(fn: Any, *args: Any) -> Any:
-        loop = asyncio.get_running_loop()
         try:
-            return await loop.run_in_executor(state["pool"], fn, *args)
+            return await state["pool"].run(fn, *args, timeout=time_limit)
         except BadInput as err:
             raise HTTPException(422, str(err)) from None
+        except TimedOut as err:
+            raise HTTPException(504, str(err)) from None
+        except WorkerDied as err:
+            raise HTTPException(503, str(err)) from None
+        except Exception as err:  # a bug: said as one, and the server stays up
+            raise HTTPException(500, f"internal error: {type(err).__name__}: {err}") from None
+
+    async def request_payload(request: Request, query: tuple[str, ...], decode: bool = True
+                              ) -> dict[str, Any]:
+        """The request's options and demonstration: a JSON body, or a file and a query.
+
+        Without ``decode`` a JSON body is left as its bytes (``"json"``) for the worker to
+        decode: the event loop, which every request shares, then only moves bytes.
+        """
+        kind = request.headers.get("content-type", "application/json").split(";")[0]
+        kind = kind.strip().lower()
+        raw = await body(request)
+        if kind in UPLOADS:
+            payload = query_options(request, query)
+            name = Path(str(payload.pop("name", None) or f"upload{UPLOADS[kind]}")).name[:200]
+            payload["upload"] = (raw, UPLOADS[kind], name)
+            return payload
+        if kind not in ("application/json", ""):
+            raise HTTPException(415, f"Content-Type {kind[:80]!r}: expected application/json, "
+                                "text/csv (a CSV file) or application/octet-stream (an NPZ "
+                                "file)")
+        fmt = query_options(request, ("format",)).get("format")
+        if not decode:
+            return {"json": raw} if fmt is None else {"json": raw, "format": fmt}
+        try:
+            payload = json.loads(raw)
+        except PARSE_ERRORS:  # not JSON, or nested too deep to parse
+            raise HTTPException(422, "request: the body is not JSON; expected an object "
+                                "with 'demonstration' and its options") from None
+        if not isinstance(payload, dict):
+            raise HTTPException(422, "request: the body is not a JSON object")
+        payload.pop("upload", None)  # only an uploaded file sets it
+        if fmt is not None:
+            payload["format"] = fmt
+        return payload
+
+    async def answer(kind: str, request: Request, query: tuple[str, ...]) -> Any:
+        """The worker's answer, encoded there (JSON, or the CSV of ``?format=csv``).
+
+        A client that goes away before it is answered gets its work stopped: the worker's
+        call is cancelled (so the worker is replaced) rather than left to run for no one.
+        """
+        payload = await request_payload(request, query, decode=False)
+        call = asyncio.ensure_future(run(work.served, kind, payload))
+        gone = asyncio.ensure_future(disconnected(request))
+        try:
+            await asyncio.wait({call, gone}, return_when=asyncio.FIRST_COMPLETED)
+        finally:
+            gone.cancel()
+        if not call.done():
+            call.cancel()
+            await asyncio.gather(call, return_exceptions=True)
+            return Response(status_code=499)  # nobody reads it: nginx's "client closed"
+        media, content = call.result()
+        return Response(content, media_type=media)
+
+    async def disconnected(request: Request) -> None:
+        """Return once the client has closed its connection (looked at 4 times a second)."""
+        while not await request.is_disconnected():
+            await asyncio.sleep(0.25)
 
     @app.get("/healthz")
     async def healthz() -> dict[str, str]:
@@ -99,10 +229,12 @@ def create_app(*, token: str | None = None, workers: int = 1,
 
     @app.get("/readyz", dependencies=[Depends(authorised)])
     async def readyz() -> Any:
-        """Every shipped robot's models are built in every worker."""
-        if not state["ready"]:
-            return JSONResponse({"status": "warming"}, status_code=503)
-        return {"status": "ready", "workers": workers}
+        """Every shipped robot's models are built in every worker; workers replaced, by why."""
+        pool = state["pool"]
+        if pool.ready < workers:
+            return JSONResponse({"status": "warming", "workers": pool.ready,
+                                 "replaced": pool.replaced}, status_code=503)
+        return {"status": "ready", "workers": workers, "replaced": pool.replaced}
 
     @app.get("/v1/version", dependencies=[Depends(authorised)])
     async def version() -> dict[str, str]:
@@ -127,19 +259,199 @@ def create_app(*, token: str | None = None, workers: int = 1,
         """The interfaces ifrecon ships."""
         return {"interfaces": sorted(BUILTIN)}
 
-    @app.post("/v1/check", dependencies=[Depends(authorised)])
+    @app.post("/v1/check", dependencies=[Depends(authorised)], openapi_extra=schema.CHECK)
     async def check(request: Request) -> Any:
         """Can the arm execute this trajectory? The report of ``ifrecon check --json``."""
+        return await answer("check", request, _CHECK_QUERY)
+
+    @app.post("/v1/reconstruct", dependencies=[Depends(authorised)],
+              openapi_extra=schema.RECONSTRUCT)
+    async def reconstruct(request: Request) -> Any:
+        """Lift a demonstration: the lifted one, its decision log, with a robot its check."""
+        return await answer("reconstruct", request, _RECONSTRUCT_QUERY)
+
+    def jobs() -> Any:
+        if state["store"] is None:
+            raise HTTPException(409, "this server runs no jobs: start it with --data-dir DIR "
+                                "(the folder jobs read from and write under)")
+        return state["store"]
+
+    @app.post("/v1/jobs", status_code=202, dependencies=[Depends(authorised)],
+              openapi_extra=schema.JOB)
+    async def submit(request: Request) -> Any:
+        """Run every demonstration file of a folder under --data-dir: the job's state."""
+        from ifrecon.io import demo_files
+
+        store = jobs()
+        payload = await request_payload(request, ())
+        if "upload" in payload or "format" in payload:
+            raise HTTPException(422, "request: a job takes a JSON body with 'kind' and 'path'")
+        unknown = sorted(set(payload) - set(_JOB_KEYS))
+        if unknown:
+            raise HTTPException(422, f"request: unknown key {unknown[0][:80]!r}; expected "
+                                f"{', '.join(_JOB_KEYS)}")
+        kind = payload.get("kind")
+        if kind not in ("check", "reconstruct"):
+            raise HTTPException(422, f"request: 'kind' is {str(kind)[:80]!r}; expected "
+                                "'check' or 'reconstruct'")
+        options = {k: v for k, v in payload.items() if k not in ("kind", "path")}
+        root = store.folder
         try:
-            payload = await request.json()
-        except ValueError:
-            raise HTTPException(422, "request: the body is not JSON; expected an object "
-                                "with 'demonstration' and 'robot'") from None
-        if not isinstance(payload, dict):
-            raise HTTPException(422, "request: the body is not a JSON object")
-        return await run(work.check, payload)
+            validate_options(kind, options)
+            folder = inside_data(root, payload.get("path"))
+            found = demo_files(folder)
+        except BadInput as err:
+            raise HTTPException(422, str(err)) from None
+        outside = [f for f in found if not f.resolve().is_relative_to(root)]
+        if outside:  # a link out of the data folder: the server reads nothing beyond it
+            raise HTTPException(403, f"request: {outside[0].relative_to(root)} links outside "
+                                "the server's --data-dir")
+        files = [str(f.relative_to(root)) for f in found]
+        name = str(folder.relative_to(root)) if folder != root else "."
+        job = store.create(kind, name, options, files)
+        task = asyncio.create_task(run_job(store, state["pool"], job, files, options,
+                                           time_limit))
+        state["tasks"][job] = task
+        task.add_done_callback(lambda _: state["tasks"].pop(job, None))
+        return store.get(job)
+
+    def inside_data(data: Path, path: Any) -> Path:
+        if not isinstance(path, str) or not path:
+            raise BadInput(f"request: 'path' is {str(path)[:80]!r}; expected a folder under "
+                           "the server's --data-dir")
+        try:
+            folder = (data / path).resolve()
+        except (OSError, ValueError, RuntimeError):
+            raise BadInput(f"request: 'path' {path[:200]!r} cannot be resolved") from None
+        if not folder.is_relative_to(data):
+            raise HTTPException(403, f"request: 'path' {path[:200]!r} is outside the server's "
+                                "--data-dir; give a folder under it")
+        try:
+            exists = folder.exists()
+        except OSError as err:  # a name too long for the file system, say
+            raise BadInput(f"request: 'path' {path[:200]!r} cannot be read ({err.strerror})"
+                           ) from None
+        if not exists:
+            raise HTTPException(404, f"request: 'path' {path[:200]!r}: no such folder under "
+                                "the server's --data-dir")
+        return folder
+
+    @app.get("/v1/jobs", dependencies=[Depends(authorised)])
+    async def job_list() -> Any:
+        """Every job's status and progress, the newest first."""
+        return {"jobs": jobs().all()}
+
+    @app.get("/v1/jobs/{job}", dependencies=[Depends(authorised)])
+    async def job_state(job: str) -> Any:
+        """A job's status and progress (files done, failed, total)."""
+        try:
+            return jobs().get(job)
+        except JobNotFound as err:
+            raise HTTPException(404, str(err)) from None
+
+    @app.get("/v1/jobs/{job}/results", dependencies=[Depends(authorised)])
+    async def job_results(job: str) -> Any:
+        """Each file's status and result (the report; for reconstruct the file written)."""
+        try:
+            return {"job": jobs().get(job), "results": jobs().results(job)}
+        except JobNotFound as err:
+            raise HTTPException(404, str(err)) from None
+
+    @app.delete("/v1/jobs/{job}", dependencies=[Depends(authorised)])
+    async def cancel(job: str) -> Any:
+        """Cancel a queued or running job: the files not finished are not run."""
+        store = jobs()
+        try:
+            status = store.get(job)["status"]
+        except JobNotFound as err:
+            raise HTTPException(404, str(err)) from None
+        if status in FINISHED:
+            raise HTTPException(409, f"job {job} is {status} already")
+        task = state["tasks"].pop(job, None)
+        if task is not None:
+            task.cancel()
+            await asyncio.gather(task, return_exceptions=True)
+        status = store.get(job)["status"]
+        if status in FINISHED:
+            raise HTTPException(409, f"job {job} is {status}: it finished before it could be "
+                                "cancelled")
+        store.stop(job, "cancelled", CANCELLED)
+        return store.get(job)
 
     return app
 
 
-__all__ = ["create_app"]
+def validate_options(kind: str, options: dict[str, Any]) -> None:
+    """A job's options, checked before it is queued (so that no file fails for them).
+
+    Raises:
+        BadInput: an option of the wrong type or value, named.
+    """
+    name = options.get("robot")
+    from ifrecon.robot.model import shipped_robots
+
+    if kind == "check" and name is None:
+        raise BadInput("request: 'robot' is None; a check needs a robot name, e.g. 'xarm7'")
+    if name is not None and name not in shipped_robots():
+        raise BadInput(f"request: robot {str(name)[:80]!r} is not served; expected one of "
+                       f"{', '.join(shipped_robots())}")
+    work.served_interface(options.get("interface"), "interface")
+    work.params(options.get("params"))
+    for key, kinds in (("frame", str), ("solver", str), ("search", bool),
+                       ("self_collision", bool)):
+        value = options.get(key)
+        if value is not None and not isinstance(value, kinds):
+            raise BadInput(f"request: {key!r} is {str(value)[:80]!r}; expected "
+                           f"{'true or false' if kinds is bool else 'a name'}")
+    table = options.get("table")
+    if table is not None and (isinstance(table, bool) or not isinstance(table, int | float)):
+        raise BadInput(f"request: 'table' is {str(table)[:80]!r}; expected a height [m] or null")
+
+
+def query_options(request: Any, allowed: tuple[str, ...]) -> dict[str, Any]:
+    """A request's query parameters as the options a JSON body would give.
+
+    ``search`` and ``self_collision`` are ``true``/``false``; ``table`` a height [m] or
+    ``none``; the lift's parameters (``epsilon``, ``delta`` …) numbers, gathered in ``params``.
+
+    Raises:
+        HTTPException: 422 naming an unknown parameter or a value of the wrong kind.
+    """
+    from fastapi import HTTPException
+
+    out: dict[str, Any] = {}
+    lift: dict[str, Any] = {}
+    for key, value in request.query_params.items():
+        if key not in allowed:
+            raise HTTPException(422, f"query parameter {key[:80]!r} is unknown here; expected "
+                                f"{', '.join(allowed) or 'none'}")
+        if key in ("search", "self_collision"):
+            if value.lower() not in ("true", "false", "1", "0"):
+                raise HTTPException(422, f"query parameter {key!r} is {value[:80]!r}; "
+                                    "expected true or false")
+            out[key] = value.lower() in ("true", "1")
+        elif key == "table" or key in _PARAMS:
+            if key == "table" and value.lower() in ("none", "null"):
+                out[key] = None
+                continue
+            try:
+                number = float(value)
+            except ValueError:
+                number = math.nan
+            if not math.isfinite(number):
+                raise HTTPException(422, f"query parameter {key!r} is {value[:80]!r}; "
+                                    "expected a finite number")
+            if key == "epsilon" and number == int(number):
+                lift[key] = int(number)
+            elif key in _PARAMS:
+                lift[key] = number
+            else:
+                out[key] = number
+        else:
+            out[key] = value
+    if lift:
+        out["params"] = lift
+    return out
+
+
+__all__ = ["UPLOADS", "create_app"]
