@@ -1,8 +1,11 @@
 """The paper's learning evaluation (Section 4.2, Table 4 and the Appendix sub-goal tables).
 
 For each task, interface and lift (raw, the paper's, kinematics-aware) on one arm: simulate the
-protocol's demonstrations, build the dataset, score leave-one-out (Table 4), train a policy on
-all demonstrations and roll it out on the simulated arm with the sub-goal checks.
+protocol's demonstrations, build the dataset, and leave each demonstration out in turn: train
+on the others, score the held-out one (Table 4's MSE) and roll the policy out on the simulated
+arm with the sub-goal checks, so that no policy is rolled out on the task it learned the very
+demonstration of (every simulated demonstration starts at the robot's home pose, as the
+rollout does). A pair with a single demonstration trains on it and says so (``held_out``).
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ import numpy as np
 
 from ifrecon.core.parallel import run_jobs
 from ifrecon.core.table import format_table
-from ifrecon.learn.bc import leave_one_out, train_dataset
+from ifrecon.learn.bc import heldout_mse, train_dataset
 from ifrecon.learn.dataset import prepare_dataset
 from ifrecon.learn.rollout import rollout
 from ifrecon.sim.simulate import run_protocol
@@ -49,23 +52,47 @@ class LearnResult:
     checks: dict[str, bool] = field(default_factory=dict)
     limit_row: int | None = None
     feasible: int = 0
+    rollouts: list[dict[str, bool]] = field(default_factory=list)
+    held_out: bool = True
+
+    def passed(self, question: str) -> str:
+        """``"k/n"``: the held-out rollouts that passed ``question``."""
+        if not self.rollouts:
+            return "yes" if self.checks.get(question) else "no"
+        k = sum(1 for r in self.rollouts if r.get(question))
+        return f"{k}/{len(self.rollouts)}"
+
+
+def _summary(rollouts: list[dict[str, bool]]) -> dict[str, bool]:
+    """Each question passed by at least half of the rollouts."""
+    questions = list(dict.fromkeys(q for r in rollouts for q in r))
+    return {q: 2 * sum(1 for r in rollouts if r.get(q)) >= len(rollouts) for q in questions}
 
 
 def evaluate_pair(task: str, interface: str, robot: str, seed: int, epochs: int
                   ) -> list[LearnResult]:
     """All three lifts of one task and interface."""
     demos = [a.demo for a in run_protocol(task, interface, robot, seed).successes]
-    clearance = min(float(np.min(d.clearance)) for d in demos if d.clearance is not None)
+    deepest = [float(np.min(d.clearance)) if d.clearance is not None else np.inf
+               for d in demos]
     out = []
     for lift in LIFTS:
         ds = prepare_dataset(demos, robot=robot, lift=lift, task=task)  # type: ignore[arg-type]
         res = LearnResult(task, interface, lift, len(demos),
-                          feasible=sum(1 for e in ds.episodes if e.feasible))
-        if len(ds.episodes) >= 2:
-            res.mse = leave_one_out(ds, epochs=epochs, seed=seed)
-        policy = train_dataset(ds, epochs=epochs, seed=seed)
-        r = rollout(policy, task, robot, min_clearance=clearance)
-        res.checks, res.limit_row = r.checks, r.limit_row
+                          feasible=sum(1 for e in ds.episodes if e.feasible),
+                          held_out=len(ds.episodes) >= 2)
+        held = range(len(ds.episodes)) if res.held_out else [None]
+        for k in held:
+            policy = train_dataset(ds, exclude=k, epochs=epochs, seed=seed)
+            if k is not None:
+                res.mse.append(heldout_mse(policy, ds.episode(k)[0]))
+            # the training demos' own deepest penetration: those the policy learned from
+            seen = [c for j, c in enumerate(deepest) if j != k] or deepest
+            r = rollout(policy, task, robot, min_clearance=min(seen))
+            res.rollouts.append(r.checks)
+            if res.limit_row is None:
+                res.limit_row = r.limit_row
+        res.checks = _summary(res.rollouts)
         out.append(res)
     return out
 
@@ -116,7 +143,8 @@ def report(results: list[LearnResult], robot: str) -> str:
         rows.append(cells)
     head = ["task", *names, "paper raw joy/sip, recon. joy/sip"]
     text = [format_table(head, rows, title=f"Table 4 on {robot} - held-out MSE (unit-scaled; "
-                                           "* = the policy's rollout succeeded)")]
+                                           "* = at least half of the held-out policies' "
+                                           "rollouts succeeded)")]
     for t in tasks:
         questions = list(dict.fromkeys(q for r in results if r.task == t for q in r.checks))
         if not questions:
@@ -126,12 +154,13 @@ def report(results: list[LearnResult], robot: str) -> str:
             cells = [q]
             for lift, i in columns:
                 r = by.get((t, i, lift))
-                cells.append("" if r is None else "yes" if r.checks.get(q) else "no")
+                cells.append("" if r is None else r.passed(q))
             rows.append(cells)
         ps = PAPER_SUCCESS.get(t)
         if ps:
             rows.append(["paper overall (raw joy/sip, recon joy/sip)",
                          *["yes" if v else "no" for v in ps]])
         text.append(format_table(["sub-goal", *names], rows,
-                                 title=f"{t} on {robot} - policy rollouts"))
+                                 title=f"{t} on {robot} - policy rollouts (held-out policies "
+                                       "that passed / rolled out)"))
     return "\n".join(text)

@@ -50,7 +50,8 @@ class PairResult:
         verdicts: The verdict class of every demonstration, per dataset (``feasible``,
             ``too fast``, ``collision``…; :attr:`FeasibilityReport.verdict`).
         decisions: Accepted / split / rejected merge counts of the kinematic reconstructions.
-        figure: Arrays of the first demonstration for the figures.
+        figure: Arrays for the figures of the demonstration whose path lifting changed most
+            (``demo``: its index among the successes; ``path_change``: |Δ path| / raw path).
     """
 
     task: str
@@ -115,8 +116,11 @@ def evaluate_pair(task: str, interface: str, robot_name: str, seed: int,
             save(raw, folder / f"raw_{k}.csv")
             save(rec.demo, folder / f"reconstructed_{k}.csv")
             save(kin.demo, folder / f"kinematic_{k}.csv")
-        if k == 0:
+        change = abs(res.metrics["reconstructed"][-1]["path_length_m"]
+                     / res.metrics["raw"][-1]["path_length_m"] - 1.0)
+        if k == 0 or change > res.figure["path_change"]:  # the demo lifting changed most
             res.figure = {
+                "demo": k, "path_change": change,
                 "raw_active": active_dimensions(raw, params).sum(axis=1).tolist(),
                 "rec_active": active_dimensions(rec.demo, params).sum(axis=1).tolist(),
                 "raw_time": raw.time[1:].tolist(), "rec_time": rec.demo.time[1:].tolist(),
@@ -170,6 +174,7 @@ def report(results: list[PairResult], robot: str) -> tuple[str, dict[str, Any]]:
         ["interface", "task", "demos ok/tried", "Table 1 ours", "Table 1 paper",
          "paper demos"], rows,
         title="Table 1 - max dimensions per constraint-bounded block (mean ± std)"))
+    text.append(_calibration(by, tasks, data))
     for i in INTERFACES:
         rows = []
         for t in tasks:
@@ -225,6 +230,41 @@ def report(results: list[PairResult], robot: str) -> tuple[str, dict[str, Any]]:
          "kinematic verdicts"], rows,
         title=f"Feasibility on {robot} (demos executable / demos)"))
     return "\n".join(text), data
+
+
+CALIBRATION_TOLERANCE = 0.25
+"""How far a simulated raw mean may lie from the paper's (ratio − 1): the operators are fitted
+to it (:data:`ifrecon.sim.operator.OPERATORS`, ``tools/fit_operator.py``)."""
+
+
+def _calibration(by: dict[tuple[str, str], PairResult], tasks: list[str],
+                 data: dict[str, Any]) -> str:
+    """The simulated raw demonstrations' duration and path beside the paper's raw rows."""
+    rows = []
+    data["calibration"] = {}
+    for i in INTERFACES:
+        for t in tasks:
+            m = by[(t, i)].metrics["raw"]
+            entry = {}
+            cells = []
+            for key, name, ref in (("time", "duration_s", paper.RAW_TIME),
+                                   ("dist", "path_length_m", paper.RAW_DIST)):
+                ours = [x[name] for x in m]
+                mean = float(np.mean(ours)) if ours else float("nan")
+                ratio = mean / ref[i][t][0]
+                within = bool(abs(ratio - 1.0) <= CALIBRATION_TOLERANCE)
+                entry[key] = {"ours": mean, "ours_std": float(np.std(ours)) if ours else None,
+                              "paper": ref[i][t][0], "paper_std": ref[i][t][1],
+                              "ratio": ratio, "within": within}
+                cells += [_ms(ours), paper.fmt(ref[i][t]), f"{ratio:.2f}{'' if within else ' *'}"]
+            data["calibration"][f"{i}/{t}"] = entry
+            rows.append([i, t, *cells])
+    outside = sum(not e[k]["within"] for e in data["calibration"].values() for k in e)
+    return format_table(
+        ["interface", "task", "raw time ours [s]", "paper", "ratio", "raw path ours [m]",
+         "paper", "ratio"], rows,
+        title=f"Calibration - simulated raw demonstrations against the paper's raw rows "
+              f"(* outside ±{100 * CALIBRATION_TOLERANCE:.0f} %: {outside} of {2 * len(rows)})")
 
 
 def _verdicts(verdicts: list[str]) -> str:

@@ -45,6 +45,18 @@ class OperatorModel:
         tremor: Joystick deflection noise (share of full deflection).
         habit: Chance per joystick move of driving one axis at a time.
         long_dwell: Chance that a mode passed while cycling shows for 2-3 samples.
+        pace: Standard deviation of the log of the operator's pace from one attempt to the
+            next (speeds and pauses scale together): a person is faster in one
+            demonstration than in another.
+        slip: Chance per sip/puff move of first blowing the wrong way (a sip for a puff) for a
+            reaction time before noticing it — a common sip/puff error.
+        perception: Standard deviations [m], [rad] of how far off a person judges the tool
+            to be when it is at a pose (per axis, drawn for each waypoint and held while
+            driving to it): the operator stops where the tool looks right, so a precise pose
+            is sometimes missed — the attempt's failure emerges from it.
+        aim: Standard deviation [rad] of the direction a 2-D joystick is pushed in, about the
+            intended one, drawn anew for each push: a person rarely pushes a stick exactly
+            along the axis or diagonal they mean, drifts across and corrects later.
     """
 
     linear_speed: float = 0.05
@@ -57,6 +69,28 @@ class OperatorModel:
     tremor: float = 0.03
     habit: float = 0.3
     long_dwell: float = 0.1
+    aim: float = 0.0
+    slip: float = 0.0
+    pace: float = 0.0
+    perception: tuple[float, float] = (0.0, 0.0)
+
+
+OPERATORS: dict[str, OperatorModel] = {
+    # fitted by tools/fit_operator.py (--attempts 4 --rounds 2) to the raw rows of the paper's
+    # Tables 2-3 on the xArm7; the README's simulator section lists them
+    "sip-puff": OperatorModel(linear_speed=0.0957, angular_speed=0.55, reaction=(0.2, 0.45),
+                              pause=(0.131, 0.298), slip=0.2, pace=0.1,
+                              perception=(0.0012, math.radians(0.5))),
+    "joystick": OperatorModel(linear_speed=0.0863, angular_speed=0.416, joystick_gain=0.331,
+                              aim=0.46, pace=0.1, perception=(0.0012, math.radians(0.5))),
+}
+"""The operator of each built-in interface, fitted to the paper's raw demonstrations
+(:mod:`ifrecon.sim.calibration`); other interfaces get the default :class:`OperatorModel`."""
+
+
+def operator_model(interface: Interface) -> OperatorModel:
+    """The fitted operator of ``interface`` (by name), else the default one."""
+    return OPERATORS.get(interface.name, OperatorModel())
 
 
 class Operator:
@@ -70,19 +104,32 @@ class Operator:
                  model: OperatorModel | None = None, dt: float = 0.01) -> None:
         self.interface = interface
         self.rng = rng
-        self.m = model or OperatorModel()
+        self.m = model or operator_model(interface)
         self.dt = dt
         self.mode = 1
         self.joystick = interface.max_dimensions > 1
         self._u = np.zeros(6)
         self._mode_of = {d: next(k for k, dims in enumerate(interface.modes, start=1)
                                  if d in dims) for d in DIMENSIONS}
-        self._speed = np.array([self.m.linear_speed] * 3 + [self.m.angular_speed] * 3)
+        self.pace = float(rng.lognormal(0.0, self.m.pace)) if self.m.pace > 0 else 1.0
+        self._speed = self.pace * np.array([self.m.linear_speed] * 3 +
+                                           [self.m.angular_speed] * 3)
         self.stuck: set[int] = set()  # dimensions the arm would not move along just now
         self.last_dim: int | None = None
 
+    def misjudgement(self) -> F64:
+        """How far off the operator will judge the tool at the next waypoint.
+
+        (dx, dy, dz [m], rotation vector [rad]): it drives until the error it sees, not the
+        true one, is within tolerance.
+        """
+        sp, sa = self.m.perception
+        if sp <= 0 and sa <= 0:
+            return np.zeros(6)
+        return np.r_[self.rng.normal(0.0, sp, 3), self.rng.normal(0.0, sa, 3)]
+
     def _ticks(self, seconds: tuple[float, float]) -> int:
-        return max(1, round(self.rng.uniform(*seconds) / self.dt))
+        return max(1, round(self.rng.uniform(*seconds) / (self.pace * self.dt)))
 
     def switch_to(self, target: int) -> list[tuple[int, F64, float]]:
         """Samples of a mode switch: the cycling transients, then a pause in the new mode."""
@@ -126,10 +173,10 @@ class Operator:
             return None
         # a person who sees the arm refuse one direction tries another first
         order = [int(i) for i in np.argsort(-ratio) if ratio[i] > 1.0]
-        if self.joystick:  # and finishes what the current mode can still do before switching
-            here = {DIMENSIONS.index(d) for d in self.interface.modes[self.mode - 1]
-                    if d != "g"}
-            order = [i for i in order if i in here] + [i for i in order if i not in here]
+        # and finishes what the current mode can still do before switching (a switch costs a
+        # hard puff or a button and a pause)
+        here = {DIMENSIONS.index(d) for d in self.interface.modes[self.mode - 1] if d != "g"}
+        order = [i for i in order if i in here] + [i for i in order if i not in here]
         for i in order:
             if i not in self.stuck:
                 return i
@@ -156,6 +203,12 @@ class Operator:
         twist = np.zeros(6)
         twist[dim] = math.copysign(v, e)
         reaction = self._ticks(self.m.reaction)
+        if self.m.slip > 0 and abs(e) > 5 * tolerance[dim] and self.rng.random() < self.m.slip:
+            wrong = np.zeros(6)
+            wrong[dim] = -twist[dim]
+            out += [(self.mode, wrong, 0.0)] * self._ticks(self.m.reaction)
+            out += [(self.mode, np.zeros(6), 0.0)] * self._ticks((0.05, 0.25))
+            return out  # the error is now larger; the next move starts from what the arm did
         need = abs(e) / (v * self.dt)
         if need > 2 * reaction:
             # a long puff: the user lets go a reaction time after the target: overshoot
@@ -178,6 +231,12 @@ class Operator:
             want[i] = np.clip(error[i] / (self._speed[i] * self.m.joystick_gain), -1.0, 1.0)
             if abs(error[i]) <= 0.5 * tolerance[i]:
                 want[i] = 0.0
+        if self.m.aim > 0 and len(dims) == 2:  # the stick pushed a little off the intent
+            a, b = dims
+            th = self.rng.normal(0.0, self.m.aim)
+            c, s = math.cos(th), math.sin(th)
+            want[a], want[b] = (np.clip(c * want[a] - s * want[b], -1.0, 1.0),
+                                np.clip(s * want[a] + c * want[b], -1.0, 1.0))
         alpha = self.dt / self.m.ramp
         for _ in range(30):
             self._u += alpha * (want - self._u)

@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 from ifrecon.core import quaternion as quat
 from ifrecon.core.demonstration import Demonstration
 from ifrecon.core.interface import DIMENSIONS, Interface, load_interface
+from ifrecon.feasibility.check import self_model
 from ifrecon.ik.differential_ik import DifferentialIK, IKSettings
 from ifrecon.robot.model import Robot, load_robot, pin
 from ifrecon.robot.scene import Obstacle, Scene
@@ -57,6 +58,21 @@ def waypoint_targets(t: Task, tf: TaskFrame) -> list[Targets]:
 
 
 SIM_IK = IKSettings(gamma=1e-3, posture_weight=1e-6, damping=1e-8)
+
+STOP_GAP = 0.003
+"""Gap [m] between two bodies of the arm (its links, tool, the table plane) that the controller
+keeps, as the arms' collision protection does: a motion that closes a gap is stopped when the
+gap, less the distance the motion needs to stop (closing speed² / (2 × the ramp of
+:data:`SLEW`) plus one sample), would fall below it. So the simulated operator cannot drive the
+tool into the table or the arm into itself (the recorder would otherwise write a demonstration
+no arm could have made). Commands along the stopped directions are refused until the gap
+opens again, the others pass. It stops what the commands close, not all drift: an elbow
+lowered slowly by commands along other directions can still reach the table (measured: one
+pick-and-place attempt of four, joystick, seed 2; `make demo`'s 60 raw demos are all free)."""
+
+NEAR_GAP = 0.08
+"""Below this gap [m] the gaps are computed every sample, above it every fifth (no body of the
+arm closes 8 cm in 5 samples at the arms' speed limits)."""
 SLEW = np.array([0.5, 0.5, 0.5, 2.0, 2.0, 2.0])
 """The teleoperation controller's ramp on the commanded twist: [m/s², m/s², m/s², rad/s²…].
 
@@ -127,8 +143,27 @@ def scale_twist(ik: DifferentialIK, twist: F64, dt: float, R_world: F64) -> F64:
     with np.errstate(divide="ignore"):
         ratio = np.abs(qdot) / robot.velocity
     s = min(1.0, 0.95 / ratio.max()) if ratio.max() > 0 else 1.0
-    out: F64 = twist * s
+    out: F64 = twist * min(s, _accelerated(qdot, ik._vprev, robot.acceleration * dt, s))
     return out
+
+
+def _accelerated(qdot: F64, previous: F64, step: F64, s: float) -> float:
+    """The largest scale ≤ ``s`` of joint rates ``qdot`` [rad/s] that the joints can reach.
+
+    Each joint stays within ``step`` [rad/s] (its acceleration limit times dt) of its
+    ``previous`` rate: a controller slows the commanded twist along its direction where the
+    joints cannot speed up faster. ``s`` where no scale keeps every joint within (the IK stage
+    then lags) or the previous rates are unknown.
+    """
+    if not np.isfinite(previous).all():
+        return s
+    lo, hi = 0.0, s
+    moving = np.abs(qdot) > 1e-12
+    b1 = (previous[moving] - 0.95 * step[moving]) / qdot[moving]
+    b2 = (previous[moving] + 0.95 * step[moving]) / qdot[moving]
+    lo = max(lo, float(np.minimum(b1, b2).max(initial=0.0)))
+    hi = min(hi, float(np.maximum(b1, b2).min(initial=s)))
+    return hi if lo <= hi else s
 
 
 def pose_error(target: Targets, position: F64, rotation: F64) -> F64:
@@ -144,8 +179,9 @@ class Attempt:
         demo: The recording.
         success: The task's success check passed.
         subgoals: The paper's sub-goal questions and whether each was met, in order.
-        fumble: The mistake injected in this attempt, if any (``offset``, ``drop``,
-            ``abort``), with the waypoint it hit.
+        fumble: Why the attempt failed ("" when it succeeded): a mistake injected with
+            :func:`simulate`'s ``fumble`` (tests), or, in the protocol, what the operator's
+            own errors made it miss.
         timed_out: The operator gave up on a waypoint after 30 s.
     """
 
@@ -215,7 +251,8 @@ def check_success(t: Task, robot: Robot, demo: Demonstration, route: bool = True
 
 def simulate(t: Task | str, interface: str | Interface, robot: str | Robot,
              rng: np.random.Generator, *, fumble: str = "", model: OperatorModel | None = None,
-             ik: DifferentialIK | None = None) -> tuple[Demonstration, str, bool]:
+             ik: DifferentialIK | None = None, protect: bool = True
+             ) -> tuple[Demonstration, str, bool]:
     """Record one attempt of a task.
 
     Args:
@@ -227,13 +264,15 @@ def simulate(t: Task | str, interface: str | Interface, robot: str | Robot,
             tolerances), ``"drop"`` (open the gripper too early), ``"abort"`` (stop early).
         model: Operator speeds and habits.
         ik: An IK stage to reuse (its state is reset).
+        protect: The controller's collision protection (:data:`STOP_GAP`); False records
+            what an arm without it would do, contacts and all (for tests of the checks).
 
     Returns:
         The demonstration, a description of the fumble made ("" if none), and whether a
         waypoint timed out.
     """
-    t = task(t) if isinstance(t, str) else t
     iface = load_interface(interface)
+    t = task(t, iface.name) if isinstance(t, str) else t
     robot = load_robot(robot)
     tf = TaskFrame(robot)
     ik = ik or simulator_ik(robot)
@@ -270,6 +309,9 @@ def simulate(t: Task | str, interface: str | Interface, robot: str | Robot,
         wp_index.append(k)
 
     record(0)
+    contact = self_model(robot, True, 0.0)
+    gap_was = np.inf
+    refused = np.zeros(6)  # per dimension: the sign of motion the controller refuses, or 0
     which = -1
     if fumble:
         candidates = {
@@ -307,15 +349,17 @@ def simulate(t: Task | str, interface: str | Interface, robot: str | Robot,
             g = goal.gripper
         tol = np.array([w.tolerance[0]] * 3 + [w.tolerance[1]] * 3)
         habit = bool(rng.random() < habit_p)
+        seen = op.misjudgement()  # the error the operator sees at the pose itself
         deadline = len(modes) + int(WAYPOINT_TIMEOUT_S * RATE_HZ)
         op.stuck.clear()
         while len(modes) < deadline:
-            err = pose_error(goal, current.translation, current.rotation)
+            err = pose_error(goal, current.translation, current.rotation) + seen
             chunk = op.drive(err, tol, habit)
             if not chunk:
                 break
             command = current.copy()  # integrated commands: the IK's feedback removes drift
             for _mode, asked, _ in chunk:
+                asked = np.where(np.sign(asked) * refused > 0, 0.0, asked)
                 twist = slew(executed, asked, dt)
                 if np.any(twist):
                     twist = scale_twist(ik, twist, dt, R_world)
@@ -326,8 +370,17 @@ def simulate(t: Task | str, interface: str | Interface, robot: str | Robot,
                 current = base_inv * ik.pose
                 if np.linalg.norm(current.translation - command.translation) > 1e-3:
                     command = current.copy()  # the arm could not follow: no wind-up
+                if protect and (gap_was < NEAR_GAP or len(modes) % 5 == 0):
+                    gap = contact.at(ik.angles).gap
+                    closing = max(0.0, (gap_was - gap) / dt) if np.isfinite(gap_was) else 0.0
+                    stop = closing ** 2 / (2 * SLEW[0]) + closing * dt
+                    if closing > 0 and gap - stop < STOP_GAP:  # stop the motion closing it
+                        refused = np.where(executed != 0, np.sign(executed), refused)
+                    elif closing == 0 and gap > STOP_GAP + 0.005:
+                        refused[:] = 0.0
+                    gap_was = gap
                 record(k)
-            op.progress(err, pose_error(goal, current.translation, current.rotation))
+            op.progress(err, pose_error(goal, current.translation, current.rotation) + seen)
         else:
             timed_out = True
     if fumble == "offset" and not made:
@@ -388,24 +441,25 @@ def run_protocol(t: Task | str, interface: str | Interface, robot: str | Robot, 
                  progress: Callable[[int], None] | None = None) -> ProtocolResult:
     """The paper's protocol: attempt until ``successes`` succeed, at most ``max_attempts``.
 
-    Each attempt fumbles with the task's per-interface difficulty as probability. Seeded:
-    the same arguments give the same attempts. ``progress`` is called with 1 after each
-    attempt.
+    No mistake is injected: an attempt fails where the simulated operator's own errors make
+    it fail (a pose misjudged beyond the check's tolerance, an arm driven against its limits
+    until the operator gives up on a waypoint). Seeded: the same arguments give the same
+    attempts. ``progress`` is called with 1 after each attempt.
     """
-    t = task(t) if isinstance(t, str) else t
     iface = load_interface(interface)
+    t = task(t, iface.name) if isinstance(t, str) else t
     robot = load_robot(robot)
     ik = simulator_ik(robot)
     result = ProtocolResult(t.name, iface.name, robot.name)
     seq = np.random.SeedSequence([seed, sum(map(ord, t.name)), sum(map(ord, iface.name))])
     for child in seq.spawn(max_attempts):
         rng = np.random.default_rng(child)
-        fumble = ""
-        if rng.random() < t.difficulty.get(iface.name, 0.1):
-            fumble = str(rng.choice(FUMBLES))
-        demo, made, timed_out = simulate(t, iface, robot, rng, fumble=fumble, model=model, ik=ik)
+        demo, _, timed_out = simulate(t, iface, robot, rng, model=model, ik=ik)
         ok, subgoals = check_success(t, robot, demo)
-        result.attempts.append(Attempt(demo, ok, subgoals, made, timed_out))
+        missed = [q for q, v in subgoals.items() if not v]
+        why = "" if ok else ("timed out at a waypoint" if timed_out else
+                             f"missed {missed[0]!r}" if missed else "missed a route waypoint")
+        result.attempts.append(Attempt(demo, ok, subgoals, why, timed_out))
         if progress is not None:
             progress(1)
         if len(result.successes) >= successes:

@@ -12,7 +12,7 @@ Appendix tables report ("Cup picked up?"...).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -92,7 +92,6 @@ class Task:
         objects: Obstacles (task frame) with the waypoints between which they stand.
         waypoints: In order.
         gripper: Gripper state at the start (closed where the tool is already held).
-        difficulty: Chance per attempt, per interface, that the operator fumbles.
     """
 
     name: str
@@ -100,7 +99,6 @@ class Task:
     objects: tuple[SceneObject, ...]
     waypoints: tuple[Waypoint, ...]
     gripper: float = OPEN
-    difficulty: dict[str, float] = field(default_factory=dict)
 
     @property
     def labels(self) -> list[str]:
@@ -127,11 +125,11 @@ ROUGH_CHECK = (0.04, math.radians(25.0))
 PRECISE_CHECK = (0.003, math.radians(4.0))
 
 
-def _circle(centre: tuple[float, float, float], radius: float, n: int
+def _circle(centre: tuple[float, float, float], radius: float, n: int, turns: int = 1
             ) -> list[tuple[float, float, float]]:
     cx, cy, cz = centre
     return [(cx + radius * math.cos(a), cy + radius * math.sin(a), cz)
-            for a in np.linspace(0.0, 2 * math.pi, n + 1)]
+            for a in np.linspace(0.0, 2 * math.pi * turns, n + 1)]
 
 
 def _meridian(centre: tuple[float, float, float], radius: float, degrees: list[float]
@@ -169,119 +167,152 @@ def _task(task: Task) -> None:
     TASKS[task.name] = task
 
 
+# The scenes are laid out at the scale of the paper's (Section 4.1.2, Figure 2): the objects
+# at the two ends of the workspace, 0.5-0.6 m apart across the table, the shelf and the head
+# raised above it, so that the raw demonstrations' paths and durations are those of the
+# paper's Tables 2 and 3 (ifrecon.sim.calibration prints them side by side).
+CUP_Y, PLACE_Y = 0.29, -0.29
+
 _task(Task(
     "pick-and-place",
     "Pick up an upright cup at one end of the workspace, carry it to the other end and "
     "place it upside-down.",
-    (TABLE, SceneObject(Obstacle("cup", "cylinder", (0.035, 0.10), (0.120, 0.10, 0.05)),
+    (TABLE, SceneObject(Obstacle("cup", "cylinder", (0.035, 0.10), (0.120, CUP_Y, 0.05)),
                         until=4, movable=True)),
     (
-        Waypoint("turn the gripper", (0.020, 0.10, 0.16), _rot(SIDE), OPEN, ROUGH, ROUGH_CHECK,
-                 route=True),
-        Waypoint("behind the cup", (0.020, 0.10, 0.08), route=True),
-        Waypoint("at the cup", (0.085, 0.10, 0.08)),
+        Waypoint("turn the gripper", (0.020, CUP_Y, 0.20), _rot(SIDE), OPEN, ROUGH,
+                 ROUGH_CHECK, route=True),
+        Waypoint("behind the cup", (0.020, CUP_Y, 0.08), route=True),
+        Waypoint("at the cup", (0.085, CUP_Y, 0.08)),
         Waypoint("grasp", gripper=CLOSED, label="Cup picked up?"),
-        Waypoint("lift", (0.085, 0.10, 0.17), route=True),
-        Waypoint("carry", (0.085, -0.10, 0.17), route=True),
+        Waypoint("lift", (0.085, CUP_Y, 0.24), route=True),
+        Waypoint("carry", (0.085, PLACE_Y, 0.24), route=True),
         Waypoint("flip", rotation=FLIP, label="Cup flipped?"),
-        Waypoint("lower", (0.085, -0.10, 0.09)),
+        Waypoint("lower", (0.085, PLACE_Y, 0.09)),
         Waypoint("release", gripper=OPEN, label="Cup placed down?"),
-        Waypoint("retreat", (0.020, -0.10, 0.10), route=True),
+        Waypoint("retreat", (0.000, PLACE_Y, 0.12), route=True),
     ),
-    difficulty={"sip-puff": 0.15, "joystick": 0.1},
 ))
+
+SHELF_Y, BOWL_Y = 0.26, -0.24
 
 _task(Task(
     "pour",
-    "Pick up a cereal box from a shelf and pour the cereal into a bowl on the table.",
-    (TABLE, SceneObject(Obstacle("shelf", "box", (0.20, 0.20, 0.02), (0.180, 0.12, 0.09))),
-     SceneObject(Obstacle("cereal box", "box", (0.06, 0.10, 0.14), (0.180, 0.12, 0.17)),
+    "Pick up a cereal box from a shelf, pour the cereal into a bowl on the table and put the "
+    "box back.",
+    (TABLE, SceneObject(Obstacle("shelf", "box", (0.20, 0.20, 0.02), (0.180, SHELF_Y, 0.13))),
+     SceneObject(Obstacle("cereal box", "box", (0.06, 0.10, 0.14), (0.180, SHELF_Y, 0.21)),
                  until=3, movable=True),
-     SceneObject(Obstacle("bowl", "cylinder", (0.07, 0.05), (0.170, -0.12, 0.025)))),
+     SceneObject(Obstacle("bowl", "cylinder", (0.07, 0.05), (0.170, BOWL_Y, 0.025)))),
     (
-        Waypoint("turn the gripper", (0.040, 0.12, 0.22), _rot(SIDE), OPEN, ROUGH, ROUGH_CHECK,
-                 route=True),
-        Waypoint("behind the box", (0.040, 0.12, 0.17), route=True),
-        Waypoint("at the box", (0.150, 0.12, 0.17)),
+        Waypoint("turn the gripper", (0.040, SHELF_Y, 0.26), _rot(SIDE), OPEN, ROUGH,
+                 ROUGH_CHECK, route=True),
+        Waypoint("behind the box", (0.040, SHELF_Y, 0.21), route=True),
+        Waypoint("at the box", (0.150, SHELF_Y, 0.21)),
         Waypoint("grasp", gripper=CLOSED, label="Cereal picked up?"),
-        Waypoint("lift off the shelf", (0.150, 0.12, 0.23), route=True),
-        Waypoint("over the bowl", (0.150, -0.10, 0.20)),
+        Waypoint("lift off the shelf", (0.150, SHELF_Y, 0.29), route=True),
+        Waypoint("over the bowl", (0.150, BOWL_Y + 0.02, 0.22)),
         Waypoint("pour", rotation=POUR, label="Cereal in bowl?"),
         Waypoint("upright", rotation=_rot(SIDE), route=True),
+        Waypoint("back over the shelf", (0.150, SHELF_Y, 0.29), route=True),
+        Waypoint("on the shelf", (0.150, SHELF_Y, 0.215), route=True),
+        Waypoint("let go", gripper=OPEN, route=True),
+        Waypoint("away from the shelf", (0.040, SHELF_Y, 0.215), route=True),
     ),
-    difficulty={"sip-puff": 0.2, "joystick": 0.1},
 ))
+
+HOLE_X, HOLE_Y = -0.02, -0.34
 
 _task(Task(
     "peg-in-hole",
     "Insert a marker held in the gripper into a pipe on an elevated surface, with a few "
     "millimetres of clearance.",
-    (TABLE, SceneObject(Obstacle("stand", "box", (0.20, 0.20, 0.08), (0.04, 0.0, 0.04))),
-     SceneObject(Obstacle("pipe", "cylinder", (0.02, 0.06), (0.04, 0.0, 0.11)))),
+    (TABLE, SceneObject(Obstacle("stand", "box", (0.20, 0.20, 0.08), (HOLE_X, HOLE_Y, 0.04))),
+     SceneObject(Obstacle("pipe", "cylinder", (0.02, 0.06), (HOLE_X, HOLE_Y, 0.11)))),
     (
-        Waypoint("above the hole", (0.04, 0.0, 0.20), tolerance=PRECISE, check=PRECISE_CHECK),
-        Waypoint("inserted", (0.04, 0.0, 0.13), tolerance=PRECISE, check=PRECISE_CHECK,
+        Waypoint("clear of the pipe", (0.0, 0.0, 0.24), route=True),
+        Waypoint("above the hole", (HOLE_X, HOLE_Y, 0.20), tolerance=PRECISE,
+                 check=PRECISE_CHECK),
+        Waypoint("inserted", (HOLE_X, HOLE_Y, 0.13), tolerance=PRECISE, check=PRECISE_CHECK,
                  label="Peg inserted in hole?"),
     ),
     gripper=CLOSED,
-    difficulty={"sip-puff": 0.3, "joystick": 0.2},
 ))
 
-_task(Task(
-    "stir",
-    "Move the whisk held in the gripper into a bowl and stir one full turn.",
-    # the whisk stirs 1.5 cm inside the bowl's wall: closer than δ, so lifting keeps the stir
-    (TABLE, *_bowl("bowl", (0.05, 0.0), 0.055, 0.08)),
-    (
-        Waypoint("above the bowl", (0.05, 0.0, 0.16), route=True),
-        Waypoint("in the bowl", (0.09, 0.0, 0.06)),
-        *[Waypoint(f"stir {k}", p) for k, p in enumerate(_circle((0.05, 0.0, 0.06), 0.04, 6)[1:])],
-        Waypoint("stirred", (0.09, 0.0, 0.06), label="Robot whisked?"),
-        Waypoint("out of the bowl", (0.05, 0.0, 0.16), route=True),
-    ),
-    gripper=CLOSED,
-    difficulty={"sip-puff": 0.15, "joystick": 0.1},
-))
+STIR_C, STIR_R = (0.05, 0.20), 0.05
+
+
+def _stir(turns: int) -> Task:
+    return Task(
+        "stir",
+        f"Move the whisk held in the gripper into a bowl and stir ({turns} turns).",
+        # the whisk circles 2.5 cm inside the bowl's wall, beyond δ = 2 cm: the lift may compose
+        # the stir's moves, as the paper's did (stir -21 % / -35 % time, Tables 2-3)
+        (TABLE, *_bowl("bowl", STIR_C, 0.075, 0.08)),
+        (
+            Waypoint("above the bowl", (STIR_C[0], STIR_C[1], 0.16), route=True),
+            Waypoint("in the bowl", (STIR_C[0] + STIR_R, STIR_C[1], 0.06)),
+            *[Waypoint(f"stir {k}", p) for k, p in enumerate(
+                _circle((STIR_C[0], STIR_C[1], 0.06), STIR_R, 6 * turns, turns)[1:])],
+            Waypoint("stirred", (STIR_C[0] + STIR_R, STIR_C[1], 0.06),
+                     label="Robot whisked?"),
+            Waypoint("out of the bowl", (STIR_C[0], STIR_C[1], 0.16), route=True),
+        ),
+        gripper=CLOSED,
+    )
+
+
+STIR_TURNS = {"sip-puff": 2, "joystick": 5}
+"""Turns of the stir: the paper's joystick users stirred about twice as far as its sip/puff
+users (2.5 m in 46 s against 1.5 m in 25 s, Tables 2-3), sip/puff drives one axis at a time."""
+
+_task(_stir(STIR_TURNS["sip-puff"]))
+VARIANTS: dict[tuple[str, str], Task] = {("stir", "joystick"): _stir(STIR_TURNS["joystick"])}
+"""Tasks as the users of one interface performed them, where they did it differently."""
+
+BOARD_Y = 0.22
 
 _task(Task(
     "cut-food",
-    "Cut the tofu on a cutting board twice with the knife held in the gripper.",
-    (TABLE, SceneObject(Obstacle("board", "box", (0.25, 0.20, 0.02), (0.05, 0.0, 0.01))),
-     SceneObject(Obstacle("tofu", "box", (0.08, 0.12, 0.04), (0.05, 0.0, 0.04)))),
+    "Cut the tofu on a cutting board twice with the knife held in the gripper, sawing as it "
+    "goes down.",
+    (TABLE, SceneObject(Obstacle("board", "box", (0.25, 0.20, 0.02), (0.05, BOARD_Y, 0.01))),
+     SceneObject(Obstacle("tofu", "box", (0.08, 0.12, 0.04), (0.05, BOARD_Y, 0.04)))),
     (
-        Waypoint("above cut 1", (0.03, 0.0, 0.12), route=True),
-        Waypoint("cut 1", (0.03, 0.0, 0.025)),
-        Waypoint("up from cut 1", (0.03, 0.0, 0.12), route=True),
-        Waypoint("above cut 2", (0.07, 0.0, 0.12), route=True),
-        Waypoint("cut 2", (0.07, 0.0, 0.025), label="Food cut?"),
-        Waypoint("up from cut 2", (0.07, 0.0, 0.12), route=True),
+        *[w for k, x in enumerate((0.03, 0.07), start=1) for w in (
+            Waypoint(f"above cut {k}", (x, BOARD_Y, 0.12), route=True),
+            Waypoint(f"saw {k} back", (x, BOARD_Y + 0.03, 0.06), route=True),
+            Waypoint(f"saw {k} forth", (x, BOARD_Y - 0.03, 0.045), route=True),
+            Waypoint(f"cut {k}", (x, BOARD_Y, 0.035), label="Food cut?" if k == 2 else ""),
+            Waypoint(f"up from cut {k}", (x, BOARD_Y, 0.12), route=True),
+        )],
     ),
     gripper=CLOSED,
-    difficulty={"sip-puff": 0.15, "joystick": 0.1},
 ))
+
+HEAD_X, HEAD_Y = 0.0, -0.25
 
 _task(Task(
     "brush-hair",
     "Brush one stroke with the brush held in the gripper, from the top of a head to the ends "
     "of the hair.",
-    (TABLE, SceneObject(Obstacle("head", "sphere", (0.09,), (0.12, 0.0, 0.16)))),
+    (TABLE, SceneObject(Obstacle("head", "sphere", (0.09,), (HEAD_X, HEAD_Y, 0.16)))),
     (
-        Waypoint("up, clear of the head", (0.0, 0.0, 0.29), route=True),
-        Waypoint("above the head", (0.12, 0.0, 0.29), route=True),
-        Waypoint("on the head", (0.12, 0.0, 0.255), label="Brush contacted head?"),
-        *_meridian((0.12, 0.0, 0.16), 0.10, [30.0, 60.0]),
-        Waypoint("hair ends", (0.12 - 0.105, 0.0, 0.09), _rot((0.0, -math.radians(70), 0.0)),
-                 label="Hair brushed?"),
+        Waypoint("up, clear of the head", (0.0, 0.0, 0.30), route=True),
+        Waypoint("above the head", (HEAD_X, HEAD_Y, 0.29), route=True),
+        Waypoint("on the head", (HEAD_X, HEAD_Y, 0.255), label="Brush contacted head?"),
+        *_meridian((HEAD_X, HEAD_Y, 0.16), 0.10, [30.0, 60.0]),
+        Waypoint("hair ends", (HEAD_X - 0.105, HEAD_Y, 0.09),
+                 _rot((0.0, -math.radians(70), 0.0)), label="Hair brushed?"),
     ),
     gripper=CLOSED,
-    difficulty={"sip-puff": 0.15, "joystick": 0.1},
 ))
 
 
-def task(name: str) -> Task:
-    """A task by name; unknown names list the six."""
+def task(name: str, interface: str | None = None) -> Task:
+    """A task by name, as the users of ``interface`` performed it; unknown names list the six."""
     if name not in TASKS:
         from ifrecon.exceptions import BadParameter
 
         raise BadParameter("task", name, f"one of {', '.join(TASKS)}")
-    return TASKS[name]
+    return VARIANTS.get((name, interface or ""), TASKS[name])

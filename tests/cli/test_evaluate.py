@@ -43,7 +43,8 @@ def test_json_prints_the_results_with_the_settings(fakes, capsys):
         (GENERATOR, "xarm7", 20, 0)
     assert data["results"] == [{"task": "stir", "interface": "joystick", "lift": "raw",
                                 "demos": 5, "mse": [0.5, 0.25], "checks": {},
-                                "limit_row": None, "feasible": 5}]
+                                "limit_row": None, "feasible": 5, "rollouts": [],
+                                "held_out": True}]
 
 
 def test_output_writes_the_same_json_to_a_file(tmp_path, fakes, capsys):

@@ -367,17 +367,19 @@ def test_every_verdict_class_through_the_cli_and_json(tmp_path, xarm, jaco, caps
 
 
 def test_a_recorded_path_on_the_table_is_a_collision_but_its_poses_have_a_free_path(xarm):
-    # the simulated operator's arm puts link6 on the table: the recording's joints collide,
-    # a fact of the recording. The same poses are executable, though: the path search keeps
-    # clear of the table, and the path it finds is free of contact and within every limit.
+    # an arm without collision protection, driven as the simulated operator drives, puts
+    # link6 on the table: the recording's joints collide, a fact of the recording. The same
+    # poses are executable, though: the path search keeps clear of the table, and the path
+    # it finds is free of contact and within every limit.
     from ifrecon.feasibility.motion import motion
     from ifrecon.feasibility.path_search import verify_path
     from ifrecon.robot.self_collision import SelfCollisionModel
     from ifrecon.sim.simulate import simulate
 
-    demo, _, _ = simulate("pick-and-place", "sip-puff", xarm, np.random.default_rng(0))
+    demo, _, _ = simulate("pick-and-place", "joystick", xarm, np.random.default_rng(2),
+                          protect=False)
     recorded = check_feasibility(demo, xarm)
-    assert recorded.verdict == "collision" and "table touches link6" in recorded.reason
+    assert recorded.verdict == "collision" and "table touches link4" in recorded.reason
     poses = demo.with_(joints=None)
     report = check_feasibility(poses, xarm)
     assert report.feasible, report.reason

@@ -20,7 +20,12 @@ def test_perturbed_pairs_point_back_to_the_demonstrated_path(dataset):
     assert len(s) == len(a) == 3 * n
     clean, noisy = s[:n], s[n:]
     np.testing.assert_array_equal(clean, dataset.states[dataset.episode_index != 0])
-    assert 0.005 < np.std(noisy[:, :3] - np.tile(clean[:, :3], (2, 1))) < 0.015
+    # the position noise alone (a phase shift also moves a copy along the path, by as much
+    # as the demonstration moves in 5 % of its duration)
+    s0, _ = perturbed_pairs(dataset, 2, position_sigma=0.01, phase_sigma=0.0, seed=1, exclude=0)
+    copied = np.concatenate([np.tile(dataset.states[dataset.episode_index == k][:, :3], (2, 1))
+                             for k in kept])  # each episode's copies follow one another
+    assert 0.009 < np.std(s0[n:, :3] - copied) < 0.011
     d = dataset.episodes[kept[0]].demo
     j = lookahead(len(d), dataset.horizon)
     m = len(d)

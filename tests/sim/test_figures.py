@@ -31,10 +31,12 @@ def test_write_figures_writes_the_three_into_a_new_folder(tmp_path, results):
     assert all(p.parent == out and p.read_bytes().startswith(PNG) for p in paths)
 
 
-def test_write_figures_draws_figure5_from_pick_and_place_under_the_joystick(tmp_path,
-                                                                         monkeypatch):
+def test_write_figures_draws_figure5_from_pick_and_place_under_the_joystick_and_figure6_from_the_largest_change(  # noqa: E501
+        tmp_path, monkeypatch):
     results = [pair(t, i) for t in ("peg-in-hole", "pick-and-place")
                for i in ("joystick", "sip-puff")]
+    for r, change in zip(results, (0.05, 0.31, 0.0, 0.2)):  # peg-in-hole / sip-puff changed most
+        r.figure["path_change"] = change
     drawn = {}
 
     def record(name):

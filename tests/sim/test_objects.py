@@ -14,7 +14,7 @@ from ifrecon.robot.model import load_robot
 from ifrecon.sim.geometry import TaskFrame
 from ifrecon.sim.objects import environment_state, objects_of
 from ifrecon.sim.simulate import simulate
-from ifrecon.sim.tasks import TASKS
+from ifrecon.sim.tasks import CUP_Y, TASKS
 
 XARM = load_robot("xarm7")
 
@@ -38,7 +38,7 @@ def test_the_cup_stands_until_grasped_moves_with_the_tool_and_stays_where_let_go
     assert env.objects == ("cup",) and env.values.shape == (len(pick), 7)
     cup, q = env.values[:, :3], env.values[:, 3:]
     tf = TaskFrame(XARM)
-    np.testing.assert_allclose(cup[0], tf.point(np.array([0.120, 0.10, 0.05])), atol=1e-12)
+    np.testing.assert_allclose(cup[0], tf.point(np.array([0.120, CUP_Y, 0.05])), atol=1e-12)
     closed = pick.gripper > 0.5
     grasp = int(np.flatnonzero(closed)[0])
     release = grasp + int(np.flatnonzero(~closed[grasp:])[0])

@@ -21,7 +21,8 @@ from ifrecon.sim.simulate import (
     simulator_ik,
     waypoint_targets,
 )
-from ifrecon.sim.tasks import TASKS
+from ifrecon.sim.tasks import CUP_Y, TASKS
+from ifrecon.sim.tasks import task as task_of
 
 ROBOTS = {name: load_robot(name) for name in ("xarm7", "jaco2")}
 
@@ -30,13 +31,15 @@ ROBOTS = {name: load_robot(name) for name in ("xarm7", "jaco2")}
 @pytest.mark.parametrize("interface", ["sip-puff", "joystick"])
 @pytest.mark.parametrize("task", sorted(TASKS))
 def test_every_task_succeeds_under_both_interfaces_on_both_arms(task, interface, robot):
-    if (task, interface, robot) == ("pick-and-place", "sip-puff", "jaco2"):
-        pytest.xfail("since the arm keeps its acceleration limits (issue 15) this attempt times "
-                     "out at a waypoint; the protocol retries it (issue 20 recalibrates)")
+    # the operator's own errors fail an attempt now and then (a pose misjudged, an arm
+    # driven against its limits): the protocol tries again, as the paper's did
     arm = ROBOTS[robot]
-    demo, fumble, _ = simulate(task, interface, arm, np.random.default_rng(0))
-    assert fumble == ""
-    ok, subgoals = check_success(TASKS[task], arm, demo)
+    result = run_protocol(task, interface, arm, 0, successes=1, max_attempts=4)
+    assert result.successes, [a.fumble for a in result.attempts]
+    for a in result.attempts[:-1]:
+        assert not a.success and a.fumble and (a.timed_out or "missed" in a.fumble)
+    demo = result.successes[0].demo
+    ok, subgoals = check_success(task_of(task, interface), arm, demo)
     assert ok and all(subgoals.values()), subgoals
     # recorded poses are the forward kinematics of the recorded joints
     for k in np.linspace(0, len(demo) - 1, 25).astype(int):
@@ -105,7 +108,7 @@ def test_a_waypoint_keeps_whatever_it_does_not_specify():
     np.testing.assert_array_equal(targets["grasp"].rotation, targets["at the cup"].rotation)
     assert (targets["at the cup"].gripper, targets["grasp"].gripper) == (0.0, 1.0)
     np.testing.assert_allclose(targets["at the cup"].position,
-                               tf.point(np.array([0.085, 0.10, 0.08])), atol=1e-15)
+                               tf.point(np.array([0.085, CUP_Y, 0.08])), atol=1e-15)
 
 
 def test_the_scene_of_a_task_is_its_obstacles_in_the_base_frame():

@@ -11,7 +11,7 @@ from ifrecon.exceptions import BadParameter
 from ifrecon.robot.model import pin
 from ifrecon.sim.geometry import point_clearance
 from ifrecon.sim.paper import TASK_ORDER
-from ifrecon.sim.tasks import FLIP, SIDE, TASKS, rotation_matrix, task
+from ifrecon.sim.tasks import FLIP, SIDE, STIR_C, STIR_R, STIR_TURNS, TASKS, rotation_matrix, task
 
 
 def test_the_six_tasks_are_the_papers():
@@ -49,28 +49,34 @@ def test_labels_are_the_reported_sub_goals_in_order():
     assert TASKS["peg-in-hole"].labels == ["Peg inserted in hole?"]
 
 
-def test_every_task_reports_a_sub_goal_and_has_a_difficulty_per_interface():
+def test_every_task_reports_a_sub_goal_and_no_drawn_mistake():
     for t in TASKS.values():
         assert t.labels, t.name
-        assert set(t.difficulty) == {"sip-puff", "joystick"}
-        assert all(0.0 <= p < 1.0 for p in t.difficulty.values())
+        assert not hasattr(t, "difficulty")  # failures emerge from the operator (issue 20)
 
 
-def test_the_stir_goes_round_once_and_ends_where_it_began():
-    waypoints = {w.name: w for w in TASKS["stir"].waypoints}
-    circle = [waypoints[f"stir {k}"].position for k in range(6)]
+@pytest.mark.parametrize("interface", ["sip-puff", "joystick"])
+def test_the_stir_goes_round_its_turns_and_ends_where_it_began(interface):
+    t = task("stir", interface)
+    waypoints = {w.name: w for w in t.waypoints}
+    turns = STIR_TURNS[interface]
+    circle = [waypoints[f"stir {k}"].position for k in range(6 * turns)]
     assert circle[-1] == pytest.approx(waypoints["in the bowl"].position)
-    for p in circle:  # 4 cm from the bowl's centre, at the whisk's height
-        assert math.hypot(p[0] - 0.05, p[1]) == pytest.approx(0.04)
+    cx, cy = STIR_C
+    for p in circle:  # 5 cm from the bowl's centre, 2.5 cm inside its wall
+        assert math.hypot(p[0] - cx, p[1] - cy) == pytest.approx(STIR_R) and STIR_R == 0.05
         assert p[2] == 0.06
+    # the paper's joystick users stirred further than its sip/puff users (Tables 2-3)
+    assert STIR_TURNS["joystick"] > STIR_TURNS["sip-puff"]
+    assert task("stir") is TASKS["stir"] and task("stir", "sip-puff") is TASKS["stir"]
 
 
 def test_the_bowl_walls_stand_at_its_inner_radius():
     walls = [o.obstacle for o in TASKS["stir"].objects if "wall" in o.obstacle.name]
     assert len(walls) == 12
-    # from the bowl's centre, at wall height, the nearest wall face is 5.5 cm away
-    d = point_clearance(walls, np.array([[0.05, 0.0, 0.04]]))
-    assert d[0] == pytest.approx(0.055, abs=1e-12)
+    # from the bowl's centre, at wall height, the nearest wall face is 7.5 cm away
+    d = point_clearance(walls, np.array([[*STIR_C, 0.04]]))
+    assert d[0] == pytest.approx(0.075, abs=1e-12)
 
 
 def test_the_brush_strokes_follow_the_head_at_ten_centimetres():
