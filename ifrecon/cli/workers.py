@@ -35,6 +35,14 @@ def built(key: Any, build: Callable[[], Any]) -> Any:
     return _BUILT[key]
 
 
+def _size(path: Path) -> float:
+    """A file's size [bytes] (0 when it cannot be read: it fails in its worker anyway)."""
+    try:
+        return float(path.stat().st_size)
+    except OSError:
+        return 0.0
+
+
 def run_in_workers(batch: Batch, files: Sequence[Path], fn: Callable[..., Any],
                    tasks: Sequence[tuple[Any, ...]], jobs: int,
                    done: Callable[[Path, Any], None], *, shared: Any = None,
@@ -44,11 +52,13 @@ def run_in_workers(batch: Batch, files: Sequence[Path], fn: Callable[..., Any],
     ``shared`` (the parent's robot and scene) reaches each worker process once; Ray tasks get
     None instead and build their own, once per worker (:func:`built`). ``done(path, result)``
     runs in input order for those that succeed; failures are recorded by ``batch``. ``fn`` is
-    a module-level function (it is pickled to the workers).
+    a module-level function (it is pickled to the workers). The largest files are handed out
+    first (:func:`~ifrecon.core.batch.map`'s ``costs``), so that the batch ends together.
     """
     with progress_bar(len(files), batch.label, "file") as step:
         outcomes = batch_map(fn, tasks, shared=shared if executor == "processes" else None,
-                             jobs=jobs, executor=executor, address=address, progress=step)
+                             jobs=jobs, executor=executor, address=address, progress=step,
+                             costs=[_size(f) for f in files])
     for path, outcome in zip(files, outcomes, strict=True):
         with batch.each(path):
             if outcome.kind == "bad":

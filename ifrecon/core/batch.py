@@ -96,8 +96,8 @@ def _pool_task(fn: Callable[..., Any], *args: Any) -> Outcome:
 
 def map(fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]], *,
         shared: Any = None, jobs: int | None = None, executor: str = "processes",
-        address: str | None = None, progress: Callable[[int], None] | None = None
-        ) -> list[Outcome]:
+        address: str | None = None, progress: Callable[[int], None] | None = None,
+        costs: Sequence[float] | None = None) -> list[Outcome]:
     """``fn(shared, *task)`` for every task, in parallel (module docstring).
 
     Args:
@@ -110,6 +110,10 @@ def map(fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]], *,
         address: A running Ray cluster's address (``"auto"``, ``"HOST:6379"``,
             ``"ray://HOST:10001"``); None starts a local instance for the call.
         progress: Called with 1 as each task finishes (in any order).
+        costs: Each task's expected cost (any unit: its input's size, say). The tasks are
+            then handed out the costliest first, so that no long task starts last and holds
+            up the batch alone (longest-processing-time-first scheduling); the outcomes keep
+            the order of ``tasks``.
 
     Returns:
         One outcome a task, in the order of ``tasks``.
@@ -126,17 +130,28 @@ def map(fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]], *,
         raise BadParameter("address", address, "no address: it is a Ray cluster's (executor "
                            "'ray')")
     workers = jobs or usable_cores()
-    if executor == "ray":
-        return _ray_map(fn, tasks, shared, workers, address, progress)
-    if workers <= 1 or len(tasks) <= 1:
+    if executor != "ray" and (workers <= 1 or len(tasks) <= 1):
         out = []
         for task in tasks:
             out.append(_guarded(fn, shared, *task))
             if progress is not None:
                 progress(1)
         return out
-    return run_jobs(_pool_task, [(fn, *t) for t in tasks], workers, progress,
-                    initializer=_set_shared, initargs=(shared,))
+    order = list(range(len(tasks)))
+    if costs is not None:
+        if len(costs) != len(tasks):
+            raise BadParameter("costs", len(costs), f"one a task ({len(tasks)})")
+        order.sort(key=lambda k: -costs[k])
+    ordered = [tasks[k] for k in order]
+    if executor == "ray":
+        done = _ray_map(fn, ordered, shared, workers, address, progress)
+    else:
+        done = run_jobs(_pool_task, [(fn, *t) for t in ordered], workers, progress,
+                        initializer=_set_shared, initargs=(shared,))
+    out_of: list[Outcome | None] = [None] * len(tasks)
+    for k, o in zip(order, done, strict=True):
+        out_of[k] = o
+    return [o for o in out_of if o is not None]
 
 
 def _ray_task(fn: Callable[..., Any], box: list[Any], *args: Any) -> Outcome:

@@ -101,3 +101,23 @@ def test_ray_retries_a_worker_that_dies_mid_task(ray_local, tmp_path):
     out = batch_map(_dies_once, [(marker, k) for k in range(4)], executor="ray")
     assert os.path.exists(marker)  # the worker did die, once
     assert out == [Outcome(0), Outcome(10), Outcome(20), Outcome(30)]
+
+
+def _started(shared, k):
+    import time
+
+    started = time.monotonic()
+    time.sleep(0.3)  # each worker takes its next task only after this one
+    return started, k
+
+
+def test_the_costliest_tasks_are_handed_out_first_and_the_outcomes_keep_their_order():
+    # two workers take the tasks in the order they are handed out
+    out = batch_map(_started, [(k,) for k in range(6)], jobs=2,
+                    costs=[1.0, 5.0, 2.0, 6.0, 3.0, 4.0])
+    assert [o.value[1] for o in out] == list(range(6))  # in the order of the tasks
+    starts = sorted((o.value[0], o.value[1]) for o in out)
+    first_two = {k for _, k in starts[:2]}
+    assert first_two == {3, 1}  # costs 6 and 5 went first
+    with pytest.raises(BadParameter, match="costs"):
+        batch_map(_started, [(1,), (2,)], jobs=2, costs=[1.0])
