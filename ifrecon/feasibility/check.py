@@ -43,7 +43,7 @@ from ifrecon.feasibility.motion import SLACK, Motion, acceleration_at, motion
 from ifrecon.feasibility.path_search import PathSearch, search_path
 from ifrecon.feasibility.reach import SEEDS, Reach, reach
 from ifrecon.ik.differential_ik import DifferentialIK, IKSettings
-from ifrecon.ik.path_tracking import Tracking, measure_path, track_path
+from ifrecon.ik.path_tracking import Tracking, measure_path, track_path, velocity_ratio
 from ifrecon.robot.model import Robot, load_robot, pin
 from ifrecon.robot.scene import ClearanceModel, Scene, load_scene
 from ifrecon.robot.self_collision import Contact, SelfCollisionModel
@@ -94,7 +94,8 @@ class FeasibilityReport:
         joints: Tracked joint angles [rad] (N, nv), continuous joints unwrapped.
         position_error: Tracking error of the position [m] (N,).
         orientation_error: Tracking error of the orientation [rad] (N,).
-        velocity_ratio: |θ̇| / θ̇_max per joint (N, nv); row 0 is 0.
+        speed_ratio: max over joints of |θ̇| / θ̇_max at every row (N,) (row 0 is 0;
+            per joint: :attr:`velocity_ratio`).
         acceleration_ratio: max over joints of |θ̈| / θ̈_max at every row (N,)
             (:mod:`ifrecon.feasibility.motion`); 0 without acceleration limits.
         singularity: σ_min/σ_max of the scaled Jacobian (N,).
@@ -105,6 +106,8 @@ class FeasibilityReport:
         singular_from: First row flagged singular (σ_min/σ_max below the tolerance), or None.
         lower: The joints' lower limits [rad] (nv,).
         upper: Their upper limits [rad] (nv,).
+        time: The checked rows' times [s] (N,).
+        velocity: The joints' velocity limits [rad/s] (nv,).
         slowdown: When the demo fails on speed or tracking lag, the smallest uniform
             slow-down factor (of :data:`SLOWDOWNS`) at which the same path executes, or None.
         clearance: With a scene, the joint path's clearance [m] to it at every row checked
@@ -125,7 +128,7 @@ class FeasibilityReport:
     joints: F64
     position_error: F64
     orientation_error: F64
-    velocity_ratio: F64
+    speed_ratio: F64
     acceleration_ratio: F64
     singularity: F64
     manipulability: F64
@@ -135,6 +138,8 @@ class FeasibilityReport:
     singular_from: int | None = None
     lower: F64 = field(default_factory=lambda: np.zeros(0), repr=False)
     upper: F64 = field(default_factory=lambda: np.zeros(0), repr=False)
+    time: F64 = field(default_factory=lambda: np.zeros(0), repr=False)
+    velocity: F64 = field(default_factory=lambda: np.zeros(0), repr=False)
     slowdown: float | None = None
     clearance: F64 | None = None
     failure: Failure | None = None
@@ -159,6 +164,15 @@ class FeasibilityReport:
             out: F64 = np.subtract(self.joints, self.lower)
             np.minimum(out, np.subtract(self.upper, self.joints), out=out)
         return out
+
+    @cached_property
+    def velocity_ratio(self) -> F64:
+        """|θ̇| / θ̇_max of every joint at every row (N, nv) [1]; row 0 is 0.
+
+        Computed from :attr:`joints` and :attr:`time` when first asked for (an hour at 100 Hz
+        is 20 MB that a verdict does not need: :attr:`speed_ratio` is its maximum per row).
+        """
+        return velocity_ratio(self.joints, self.time, self.velocity)
 
     @property
     def worst_margin(self) -> tuple[float, str]:
@@ -186,7 +200,8 @@ class FeasibilityReport:
             "min_singularity": float(self.singularity.min()),
             "max_position_error_m": float(self.position_error.max()),
             "max_orientation_error_rad": float(self.orientation_error.max()),
-            "max_velocity_ratio": float(self.velocity_ratio.max()),
+            "max_velocity_ratio": float(self.speed_ratio.max()) if len(self.speed_ratio)
+            else 0.0,
             "max_acceleration_ratio": float(self.acceleration_ratio.max())
             if len(self.acceleration_ratio) else 0.0,
             "solver": self.solver, "samples": len(self.joints),
@@ -312,7 +327,6 @@ def track(ik: DifferentialIK, start: F64, position: F64, orientation: F64, time:
     joints = np.zeros((n, nv))
     pos_err, rot_err = np.zeros(n), np.zeros(n)
     ratio, manip = np.zeros(n), np.zeros(n)
-    vel = np.zeros((n, nv))
     failed: list[int] = []
     base = robot.to_world(pin.SE3.Identity())
     targets = np.concatenate((position, orientation), axis=1)
@@ -324,13 +338,11 @@ def track(ik: DifferentialIK, start: F64, position: F64, orientation: F64, time:
     sv = ik.singular_values
     ratio[0], manip[0] = float(sv[-1] / sv[0]), float(np.prod(sv))
     dts = np.diff(time)
-    vmax = robot.velocity
     st = ik.state
     done = n
     for k in range(1, n):
-        dq = ik.step(base * pin.XYZQUATToSE3(targets[k]), float(dts[k - 1]))
+        ik.step(base * pin.XYZQUATToSE3(targets[k]), float(dts[k - 1]))
         joints[k] = ik.angles
-        vel[k] = np.abs(dq) / (vmax * dts[k - 1])
         pos_err[k], rot_err[k] = st.position_error, st.orientation_error
         ratio[k], manip[k] = st.ratio, st.manipulability
         if not st.solved:
@@ -342,8 +354,9 @@ def track(ik: DifferentialIK, start: F64, position: F64, orientation: F64, time:
             done = k + 1
             break
     cut = slice(0, done)
-    return Tracking(joints[cut], pos_err[cut], rot_err[cut], ratio[cut], manip[cut], vel[cut],
-                    failed, done == n)
+    return Tracking(joints[cut], pos_err[cut], rot_err[cut], ratio[cut], manip[cut],
+                    np.asarray(time[cut]), np.asarray(robot.velocity, dtype=float), failed,
+                    done == n)
 
 
 def judge(tr: Tracking, robot: Robot, tol: Tolerances, ik_margin: float,
@@ -364,7 +377,7 @@ def judge(tr: Tracking, robot: Robot, tol: Tolerances, ik_margin: float,
     bad_sing = (tr.ratio < tol.singular) if tol.fail_on_singular else np.zeros_like(bad_track)
     rows = np.flatnonzero(bad_track | bad_sing)
     if time is not None:  # TODO(issue 15): the lift's calls pass their times
-        moved = moved or motion(tr.joints, time[:n], robot.acceleration)
+        moved = moved or motion(tr.joints, time[:n], robot.acceleration, robot.velocity)
         over = _over_limits(tr, moved, robot, time[:n],
                             upto=int(rows[0]) + 1 if len(rows) else n)
         if over is not None and (not len(rows) or over.row <= rows[0]):
@@ -382,13 +395,14 @@ def judge(tr: Tracking, robot: Robot, tol: Tolerances, ik_margin: float,
 def _over_limits(tr: Tracking, moved: Motion, robot: Robot, time: F64, upto: int
                  ) -> Failure | None:
     """The first of rows [0, upto) where a joint exceeds its speed or acceleration limit."""
-    fast = np.flatnonzero((tr.velocity_ratio[:upto] > 1.0 + SLACK).any(axis=1))
+    fast = np.flatnonzero(moved.speed_ratio[:upto] > 1.0 + SLACK)
     jerky = np.flatnonzero(moved.acceleration_ratio[:upto] > 1.0 + SLACK)
     if len(fast) and (not len(jerky) or fast[0] <= jerky[0]):
         row = int(fast[0])
-        k = int(np.argmax(tr.velocity_ratio[row]))
+        speeds = tr.speeds(row, row + 1)[0]
+        k = int(np.argmax(speeds))
         name = robot.joint_names[k]
-        ratio = float(tr.velocity_ratio[row, k])
+        ratio = float(speeds[k])
         return Failure(row, "velocity", f"velocity: {name} needs "
                        f"{ratio * robot.velocity[k]:.3g} rad/s, {ratio:.2f}× its limit "
                        f"{robot.velocity[k]:.3g} rad/s, at row {row}", name, ratio)
@@ -421,7 +435,7 @@ def _diagnose(row: int, robot: Robot, tr: Tracking, tol: Tolerances, ik_margin: 
     ``window`` rows earlier count, since the error grows for a few samples after a joint
     stops.
     """
-    angles, vel = tr.joints[:row + 1], tr.velocity_ratio[:row + 1]  # nothing later counts
+    angles, vel = tr.joints[:row + 1], tr.speeds(0, row + 1)  # nothing later counts
     slack = ik_margin + tol.at_limit
     with np.errstate(invalid="ignore"):
         at_lower = angles - robot.lower <= slack
@@ -541,12 +555,8 @@ def measured(joints: F64, demo: Demonstration | PoseTrajectory, robot: Robot,
     else:
         pos_err, rot_err, ratio, manip = _measured_by_pinocchio(joints, demo, robot, ik.fid,
                                                                 base)
-    vel = np.zeros((n, robot.nv))  # |Δθ| / (θ̇_max Δt), in place: no (N, nv) temporaries
-    np.subtract(joints[1:], joints[:-1], out=vel[1:])
-    np.abs(vel, out=vel)
-    vel[1:] /= np.diff(demo.time)[:, None]
-    vel /= robot.velocity
-    return Tracking(joints, pos_err, rot_err, ratio, manip, vel, [])
+    return Tracking(joints, pos_err, rot_err, ratio, manip, np.asarray(demo.time[:n]),
+                    np.asarray(robot.velocity, dtype=float), [])
 
 
 def _measured_by_pinocchio(joints: F64, demo: Demonstration | PoseTrajectory, robot: Robot,
@@ -685,7 +695,7 @@ def check_feasibility(
     own = recorded(demo, robot, frame, tol) if q0 is None else None
     tr = own if own is not None else track(ik, start, demo.position, demo.orientation,
                                            demo.time)
-    moved = motion(tr.joints, demo.time[:len(tr.joints)], robot.acceleration)
+    moved = motion(tr.joints, demo.time[:len(tr.joints)], robot.acceleration, robot.velocity)
     if own is not None:
         failure = judge_recorded(tr, robot, tol, moved, demo.time)
     elif failure is None:
@@ -702,7 +712,7 @@ def check_feasibility(
                              avoid=avoid)
         if search.found and search.joints is not None:  # verified by the search; judged
             tr = measured(search.joints, demo, robot, frame)
-            moved = motion(tr.joints, demo.time, robot.acceleration)
+            moved = motion(tr.joints, demo.time, robot.acceleration, robot.velocity)
             failure = judge_recorded(tr, robot, tol, moved, demo.time)
         else:
             failure = replace(failure, reason=f"{failure.reason}; a path search "
@@ -722,7 +732,7 @@ def check_feasibility(
                 search = found or search
                 if found is not None and found.found and found.joints is not None:
                     tr = measured(found.joints, demo, robot, frame)
-                    moved = motion(tr.joints, demo.time, robot.acceleration)
+                    moved = motion(tr.joints, demo.time, robot.acceleration, robot.velocity)
                     failure = judge_recorded(tr, robot, tol, moved, demo.time)
     clearance = None
     if scene is not None:
@@ -758,12 +768,14 @@ def check_feasibility(
         reason="" if failure is None else failure.reason, joint_names=robot.joint_names,
         joints=tr.joints, position_error=tr.position_error,
         orientation_error=tr.orientation_error,
-        velocity_ratio=tr.velocity_ratio, acceleration_ratio=moved.acceleration_ratio,
+        speed_ratio=moved.speed_ratio, acceleration_ratio=moved.acceleration_ratio,
         singularity=tr.ratio,
         manipulability=tr.manipulability, tolerances=tol, solver=solver,
         failed_steps=tuple(tr.failed_steps),
         singular_from=int(flagged[0]) if len(flagged) else None,
-        lower=np.array(robot.lower), upper=np.array(robot.upper), slowdown=slowdown,
+        lower=np.array(robot.lower), upper=np.array(robot.upper),
+        time=np.asarray(demo.time[:len(tr.joints)]), velocity=np.array(robot.velocity),
+        slowdown=slowdown,
         clearance=clearance, failure=failure, search=search,
     )
 

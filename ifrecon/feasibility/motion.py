@@ -33,11 +33,15 @@ class Motion:
             no joint has an acceleration limit.
         peak_velocity: Largest |θ̇| of each joint [rad/s] (nv,).
         peak_acceleration: Largest |θ̈| of each joint [rad/s²] (nv,).
+        speed_ratio: max over joints of |θ̇ₖ| / θ̇_max at every sample (N,) (row 0 is 0);
+            0 where no joint has a velocity limit. Per joint:
+            :func:`~ifrecon.ik.path_tracking.velocity_ratio`.
     """
 
     acceleration_ratio: F64
     peak_velocity: F64
     peak_acceleration: F64
+    speed_ratio: F64
 
 
 def velocity_column(angles: F64, time: F64, out: F64) -> F64:
@@ -56,28 +60,33 @@ def acceleration_column(velocity: F64, time: F64, out: F64) -> F64:
     return out
 
 
-def motion(joints: F64, time: F64, acceleration: F64) -> Motion:
+def motion(joints: F64, time: F64, acceleration: F64, velocity: F64) -> Motion:
     """Speeds and accelerations of ``joints`` [rad] (N, nv) at ``time`` [s] (N,).
 
     Args:
         joints: Joint angles [rad] (N, nv), continuous joints unwrapped.
         time: Sample times [s] (N,), strictly increasing.
         acceleration: Acceleration limits [rad/s²] (nv,); inf for none.
+        velocity: Velocity limits [rad/s] (nv,); inf for none.
     """
     n, nv = joints.shape
-    ratio = np.zeros(n)
+    ratio, speed = np.zeros(n), np.zeros(n)
     peak_v, peak_a = np.zeros(nv), np.zeros(nv)
     vel, acc = np.empty(n), np.empty(n)
     for j in range(nv):
         velocity_column(joints[:, j], time, vel)
         acceleration_column(vel, time, acc)
         np.abs(acc, out=acc)
-        peak_v[j] = float(np.abs(vel).max()) if n else 0.0
+        np.abs(vel, out=vel)
+        peak_v[j] = float(vel.max()) if n else 0.0
         peak_a[j] = float(acc.max()) if n else 0.0
         if np.isfinite(acceleration[j]):
             acc /= acceleration[j]
             np.maximum(ratio, acc, out=ratio)
-    return Motion(ratio, peak_v, peak_a)
+        if np.isfinite(velocity[j]):
+            vel /= velocity[j]
+            np.maximum(speed, vel, out=speed)
+    return Motion(ratio, peak_v, peak_a, speed)
 
 
 def acceleration_at(joints: F64, time: F64, row: int) -> F64:

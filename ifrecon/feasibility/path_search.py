@@ -557,7 +557,7 @@ class _Search:
         errors = (float(tr.position_error[last]), float(tr.orientation_error[last]))
         # what held the tracker back: a joint at its speed limit or at the band's edge
         recent = slice(max(0, last - 5), last + 1)
-        speed = tr.velocity_ratio[recent].max(axis=0)
+        speed = tr.speeds(recent.start, recent.stop).max(axis=0)
         with np.errstate(invalid="ignore"):
             low = (joints[recent] - self.band[0]).min(axis=0) <= 1e-6
             high = (self.band[1] - joints[recent]).min(axis=0) <= 1e-6

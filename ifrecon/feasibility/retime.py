@@ -233,7 +233,7 @@ def retime(demo: Demonstration, joints: F64, robot: Robot, *, frame: str | None 
         s_t[t >= total] = grid[-1]
         q: F64 = np.asarray(path(s_t), dtype=np.float64)[:, :-1]  # type: ignore[operator]
         q[0], q[-1] = joints[0], joints[-1]  # endpoints kept exactly
-        moved = motion(q, t, robot.acceleration)
+        moved = motion(q, t, robot.acceleration, robot.velocity)
         vel = moved.peak_velocity / robot.velocity
         acc = float(moved.acceleration_ratio.max())
         if vel.max() <= 1.0 + SLACK and acc <= 1.0 + SLACK:

@@ -1034,16 +1034,17 @@ static PyObject *py_frame_kinematics(PyObject *self, PyObject *args)
 
 /* track(w, layout, n, iw, index, q, q_mid, chain, base_R, base_t, position, orientation,
  *       time, stop, stop_position, stop_orientation, stop_singular,
- *       joints, pos_err, rot_err, ratio, manip, vel, failed) -> rows done */
+ *       joints, pos_err, rot_err, ratio, manip, failed) -> rows done
+ * (joint speeds are derived from the joints when asked: ifrecon.feasibility.motion) */
 static PyObject *py_track(PyObject *self, PyObject *args)
 {
     PyObject *w, *layout, *iwo, *indexo, *qo, *qmo, *chain, *bRo, *bto, *poso, *orio, *timeo;
-    PyObject *jo, *peo, *reo, *rao, *mao, *veo, *fao;
+    PyObject *jo, *peo, *reo, *rao, *mao, *fao;
     int n, stop;
     double sp, so, ss, bR[9], bt[3];
-    if (!PyArg_ParseTuple(args, "OOiOOOOOOOOOOpdddOOOOOOO", &w, &layout, &n, &iwo, &indexo, &qo,
+    if (!PyArg_ParseTuple(args, "OOiOOOOOOOOOOpdddOOOOOO", &w, &layout, &n, &iwo, &indexo, &qo,
                           &qmo, &chain, &bRo, &bto, &poso, &orio, &timeo, &stop, &sp, &so, &ss,
-                          &jo, &peo, &reo, &rao, &mao, &veo, &fao))
+                          &jo, &peo, &reo, &rao, &mao, &fao))
         return NULL;
     Bufs B = {.n = 0};
     WS ws;
@@ -1057,7 +1058,7 @@ static PyObject *py_track(PyObject *self, PyObject *args)
     Py_ssize_t N = tb.len / 8;
     PyBuffer_Release(&tb);
     int64_t *iw, *index;
-    double *q, *qm, *pos, *ori, *time, *joints, *pe, *re, *ra, *ma, *vel;
+    double *q, *qm, *pos, *ori, *time, *joints, *pe, *re, *ra, *ma;
     uint8_t *failed;
     Py_ssize_t nq;
     NEED(get_step(&B, iwo, indexo, qo, qmo, n, &iw, &index, &q, &qm, &nq));
@@ -1070,7 +1071,6 @@ static PyObject *py_track(PyObject *self, PyObject *args)
     NEED(re = arr(&B, reo, 'd', N, 1, "rot_err"));
     NEED(ra = arr(&B, rao, 'd', N, 1, "ratio"));
     NEED(ma = arr(&B, mao, 'd', N, 1, "manip"));
-    NEED(vel = arr(&B, veo, 'd', (Py_ssize_t)n * N, 1, "vel"));
     NEED(failed = arr(&B, fao, 'B', N, 1, "failed"));
     if (N < 1) { release(&B); return PyLong_FromLong(0); }
     Py_ssize_t done = N;
@@ -1091,7 +1091,6 @@ static PyObject *py_track(PyObject *self, PyObject *args)
         frame_kinematics(&c, q, 0, p, R, Jw, n);
         measure_ws(&ws, Jw, p, R, tp, tR);
         memcpy(joints + k * n, v[ANGLES], sizeof(double) * n);
-        for (int i = 0; i < n; i++) vel[k * n + i] = fabs(v[DQ][i]) / (v[VMAX][i] * dt);
         pe[k] = out[0]; re[k] = out[1]; ra[k] = out[2]; ma[k] = out[3];
         if (stop && (out[0] > sp || out[1] > so || out[2] < ss)) { done = k + 1; break; }
     }

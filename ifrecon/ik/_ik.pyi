@@ -31,7 +31,7 @@ def track(w: F64, layout: I64, n: int, iw: I64, index: I64, q: F64, q_mid: F64,
           chain: tuple[Any, ...], base_R: Pose, base_t: Pose, position: F64,
           orientation: F64, time: F64, stop: bool, stop_position: float,
           stop_orientation: float, stop_singular: float, joints: F64, pos_err: F64,
-          rot_err: F64, ratio: F64, manip: F64, vel: F64,
+          rot_err: F64, ratio: F64, manip: F64,
           failed: NDArray[np.uint8]) -> int: ...
 def measure_path(w: F64, layout: I64, n: int, index: I64, chain: tuple[Any, ...],
                  base_R: Pose, base_t: Pose, position: F64, orientation: F64, joints: F64,

@@ -31,6 +31,34 @@ F64 = NDArray[np.float64]
 I64 = NDArray[np.int64]
 
 
+def velocity_ratio(joints: F64, time: F64, velocity: F64, start: int = 0,
+                   stop: int | None = None) -> F64:
+    """|θ̇ₖ| / θ̇_max of every joint at rows [start, stop) (rows, nv) [1]; row 0 is 0.
+
+    The numbers whose per-row maximum :class:`ifrecon.feasibility.motion.Motion` keeps,
+    computed only for the rows asked for: an hour of them for every joint is 20 MB that a
+    verdict rarely needs.
+
+    Args:
+        joints: Joint angles [rad] (N, nv).
+        time: Sample times [s] (N,).
+        velocity: Velocity limits [rad/s] (nv,); inf for none (ratio 0).
+        start: First row.
+        stop: Row after the last (default N).
+    """
+    stop = len(joints) if stop is None else min(stop, len(joints))
+    start = min(max(start, 0), stop)
+    out = np.zeros((stop - start, joints.shape[1]))
+    first = max(start, 1)  # row 0 has no interval before it
+    if stop > first:
+        done = out[first - start:]
+        np.subtract(joints[first:stop], joints[first - 1:stop - 1], out=done)
+        done /= np.subtract(time[first:stop], time[first - 1:stop - 1])[:, None]
+        np.abs(done, out=done)
+        done /= velocity
+    return out
+
+
 @dataclass
 class Tracking:
     """Per-sample record of one IK tracking run (arrays have one row per tracked sample).
@@ -41,7 +69,8 @@ class Tracking:
         orientation_error: Angle from the frame's orientation to the target's [rad] (n,).
         ratio: σ_min/σ_max of the scaled Jacobian (n,).
         manipulability: ∏σᵢ of the scaled Jacobian (n,).
-        velocity_ratio: |θ̇| / θ̇_max per joint (n, nv); row 0 is 0.
+        time: The tracked samples' times [s] (n,) (a view of the caller's).
+        velocity: The joints' velocity limits [rad/s] (nv,).
         failed_steps: Rows where the QP solver failed (a clipped fallback step was taken).
         complete: False when tracking stopped early at a failure.
     """
@@ -51,9 +80,18 @@ class Tracking:
     orientation_error: F64
     ratio: F64
     manipulability: F64
-    velocity_ratio: F64
+    time: F64
+    velocity: F64
     failed_steps: list[int]
     complete: bool = True
+
+    def speeds(self, start: int = 0, stop: int | None = None) -> F64:
+        """|θ̇| / θ̇_max of every joint at rows [start, stop) (rows, nv) [1]; row 0 is 0.
+
+        Derived from the joints when asked (:func:`velocity_ratio`), not kept: an hour of
+        them is 20 MB.
+        """
+        return velocity_ratio(self.joints, self.time, self.velocity, start, stop)
 
 
 def track_path(ik: DifferentialIK, chain: SerialChain, start: F64, position: F64,
@@ -79,7 +117,7 @@ def track_path(ik: DifferentialIK, chain: SerialChain, start: F64, position: F64
             acceleration limits too.
     """
     n_rows, nv = len(time), ik.robot.nv
-    joints, vel = np.zeros((n_rows, nv)), np.zeros((n_rows, nv))
+    joints = np.zeros((n_rows, nv))
     pos_err, rot_err = np.zeros(n_rows), np.zeros(n_rows)
     ratio, manip = np.zeros(n_rows), np.zeros(n_rows)
     failed = np.zeros(n_rows, dtype=np.uint8)
@@ -90,15 +128,16 @@ def track_path(ik: DifferentialIK, chain: SerialChain, start: F64, position: F64
     done = _ik.track(w, layout, nv, iw, index, q, q_mid, tuple(chain), base_R, base_t,
                      f64(position, dtype=float), f64(orientation, dtype=float),
                      f64(time, dtype=float), stop is not None, float(stop_p), float(stop_r),
-                     float(stop_s), joints, pos_err, rot_err, ratio, manip, vel, failed)
+                     float(stop_s), joints, pos_err, rot_err, ratio, manip, failed)
     ik.sync()
     ik.state.solved = not failed[done - 1]  # as a last step from Python would leave it
     if done < n_rows:  # copies of the rows tracked, so that the rest is freed
-        joints, pos_err, rot_err, ratio, manip, vel = (
-            a[:done].copy() for a in (joints, pos_err, rot_err, ratio, manip, vel))
-    for a in (joints, pos_err, rot_err, ratio, manip, vel):
+        joints, pos_err, rot_err, ratio, manip = (
+            a[:done].copy() for a in (joints, pos_err, rot_err, ratio, manip))
+    for a in (joints, pos_err, rot_err, ratio, manip):
         a.flags.writeable = False  # a record: shared, not copied, by what is built from it
-    return Tracking(joints, pos_err, rot_err, ratio, manip, vel,
+    return Tracking(joints, pos_err, rot_err, ratio, manip, np.asarray(time[:done]),
+                    np.asarray(ik.robot.velocity, dtype=float),
                     np.flatnonzero(failed[:done]).tolist(), done == n_rows)
 
 

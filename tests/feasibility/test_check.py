@@ -94,6 +94,8 @@ def test_too_fast_a_path_fails_on_velocity(xarm):
     assert report.reason.startswith("velocity: joint1 at its limit 3.14 rad/s from row ")
     assert 31 <= int(report.reason.split("from row ")[1].split(";")[0]) <= 57
     assert report.velocity_ratio.max() <= 1 + 1e-9
+    # the per-row maximum the report keeps is the per-joint ratio's, derived when asked
+    np.testing.assert_array_equal(report.speed_ratio, report.velocity_ratio.max(axis=1))
     # the same path, slowed down by the factor reported, executes; by the one before, not
     s = report.slowdown
     assert s in SLOWDOWNS and f"slowed down {s:g}×" in report.reason
@@ -386,8 +388,8 @@ def test_a_recorded_path_on_the_table_is_a_collision_but_its_poses_have_a_free_p
     assert SelfCollisionModel(xarm).along(report.joints).free
     assert verify_path(xarm, report.joints, poses.position, poses.orientation, poses.time,
                        acceleration=xarm.acceleration) is None
-    assert motion(report.joints, poses.time, xarm.acceleration).acceleration_ratio.max() \
-        <= 1 + 1e-6
+    moved = motion(report.joints, poses.time, xarm.acceleration, xarm.velocity)
+    assert moved.acceleration_ratio.max() <= 1 + 1e-6
 
 
 def test_winding_past_the_base_joints_range_needs_reconfiguration_naming_the_break(xarm):

@@ -227,7 +227,7 @@ def test_a_search_stops_at_its_budget_and_says_so(xarm):
     from ifrecon.ik.path_tracking import Tracking
 
     tracking = Tracking(tr.joints, tr.position_error, tr.orientation_error, tr.singularity,
-                        tr.manipulability, tr.velocity_ratio, [])
+                        tr.manipulability, tr.time, tr.velocity, [])
     out = search_path(xarm, demo.position, demo.orientation, demo.time, path[0], True,
                       tracking, report.first_failure, tolerances=Tolerances(), budget=0.0)
     assert not out.found and out.tries == ()

@@ -37,7 +37,7 @@ def test_a_velocity_step_is_retimed_within_the_limits_and_becomes_feasible(robot
     assert not before.feasible and before.verdict == "too fast"
     out = retime(demo, path, robot)
     # verified at the output's own rate, not trusted: every sample within the limits
-    moved = motion(out.demo.joints, out.demo.time, robot.acceleration)
+    moved = motion(out.demo.joints, out.demo.time, robot.acceleration, robot.velocity)
     assert (moved.peak_velocity <= robot.velocity * (1 + 1e-6)).all()
     assert moved.acceleration_ratio.max() <= 1 + 1e-6
     assert out.peak_acceleration_ratio == pytest.approx(moved.acceleration_ratio.max())

@@ -44,7 +44,7 @@ def test_property_feasible_joints_keep_every_limit_and_out_of_reach_is_never_rea
             bad = verify_path(robot, report.joints, demo.position, demo.orientation,
                               demo.time, acceleration=robot.acceleration)
             assert bad is None, bad
-            moved = motion(report.joints, demo.time, robot.acceleration)
+            moved = motion(report.joints, demo.time, robot.acceleration, robot.velocity)
             assert moved.acceleration_ratio.max() <= 1 + 1e-6
             assert (moved.peak_velocity <= robot.velocity * (1 + 1e-6)).all()
             assert (robot.margins(report.joints) >= 0).all()

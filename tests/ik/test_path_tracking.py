@@ -48,7 +48,8 @@ def test_the_compiled_loop_takes_the_steps_of_the_stepped_stage(name, request):
     assert len(record.joints) == len(demo)
     np.testing.assert_allclose(record.joints, joints, atol=1e-10)
     np.testing.assert_allclose(record.position_error[1:], errors[1:], atol=1e-12)
-    np.testing.assert_allclose(record.velocity_ratio, speeds, atol=1e-9)
+    np.testing.assert_allclose(record.speeds(), speeds, atol=1e-9)
+    np.testing.assert_array_equal(record.speeds(5, 9), record.speeds()[5:9])
     assert record.failed_steps == []
     # and it tracks: within 10 µm, but where the lift joins segments with a step in speed,
     # which the joints take up within their acceleration limits (4 rad/s² on the Jaco2)
@@ -70,7 +71,7 @@ def test_tracking_stops_after_the_first_sample_beyond_the_tolerance(xarm):
     assert record.position_error[200] > 1e-3 and record.position_error[:200].max() < 1e-3
     assert not record.complete
     # the record holds the rows tracked, in arrays of their own: the rest is freed
-    for a in (record.joints, record.velocity_ratio, record.position_error):
+    for a in (record.joints, record.position_error):
         assert a.base is None and not a.flags.writeable
 
 
