@@ -72,7 +72,9 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--frame", metavar="NAME",
                    help="with --robot: frame the demonstration poses are of (default: tool)")
     p.add_argument("--scene", metavar="FILE",
-                   help="with --robot: obstacles (TOML or JSON); merges must keep clearance δ")
+                   help="with --robot: obstacles (TOML or JSON); merges must keep clearance δ "
+                   "(default: the scene file a demonstration's '# scene:' names, as ifrecon "
+                   "simulate writes)")
     add_solver_arg(p, "with --robot: ")
     add_recording_args(p, "each episode is lifted (OUT: a file for one episode; else, of a "
                        "bag, a folder of episode_000.csv, …, of a LeRobot dataset, a LeRobot "
@@ -142,8 +144,8 @@ def run(args: argparse.Namespace) -> int:
                 # only the lifted one is in memory while it is written
                 lifted = lift_file(path, robot, scene, options)
                 target = out / path.name if folder is not None else out
-                save(lifted.demo, folder / path.name if folder is not None else out,
-                     overwrite=args.force)
+                save(_rebased(lifted.demo, target), folder / path.name if folder is not None
+                     else out, overwrite=args.force)
                 record(path, target, lifted.summary, lifted.infeasible, folder)
                 del lifted
 
@@ -180,9 +182,17 @@ class LiftOptions(NamedTuple):
 
 
 def lift_file(path: Path, robot: Any, scene: Any, o: LiftOptions) -> Lifted:
-    """One input lifted, and all that is written or printed of it."""
-    rec = reconstruct(load(path, o.interface), params=o.params, robot=robot, scene=scene,
-                      frame=o.frame, solver=o.solver)
+    """One input lifted, and all that is written or printed of it.
+
+    With a robot and no ``scene``, the scene the demonstration's metadata names is used.
+    """
+    demo = load(path, o.interface)
+    if robot is not None and scene is None and isinstance(demo, Demonstration) and demo.scene:
+        from ifrecon.robot.scene import load_scene, recorded_scene
+
+        scene = load_scene(recorded_scene(demo))  # type: ignore[arg-type]
+    rec = reconstruct(demo, params=o.params, robot=robot, scene=scene, frame=o.frame,
+                      solver=o.solver)
     bad = rec.feasibility is not None and not (rec.feasibility.feasible
                                                and rec.raw_feasibility.feasible)
     return Lifted(rec.demo, rec.to_dict() if o.json else str(rec), bad)
@@ -198,8 +208,18 @@ def _lift_in_worker(shared: tuple[Any, Any] | None, path: str, o: LiftOptions,
     robot, scene = shared if shared is not None else built(
         ("reconstruct", o.robot, o.scene), lambda: _models(o))
     lifted = lift_file(Path(path), robot, scene, o)
-    save(lifted.demo, Path(target), overwrite=o.force)
+    save(_rebased(lifted.demo, target), Path(target), overwrite=o.force)
     return lifted.summary, lifted.infeasible
+
+
+def _rebased(demo: Demonstration, target: str | Path) -> Demonstration:
+    """``demo`` with its ``# scene:`` relative to the folder of ``target``, where it is saved."""
+    from dataclasses import replace
+
+    from ifrecon.robot.scene import rebased_scene
+
+    value = rebased_scene(demo.scene, demo.source, target)
+    return demo if value == demo.scene else replace(demo, scene=value)
 
 
 def _models(o: LiftOptions) -> tuple[Any, Any]:

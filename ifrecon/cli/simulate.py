@@ -14,7 +14,9 @@ def add_parser(sub: Any) -> None:
     p = sub.add_parser(
         "simulate", help="simulate demonstrations of an ADL task through an interface",
         description="Teleoperate the arm through an interface model until N demonstrations "
-        "succeed (at most 4N attempts, as the paper's 5 in 20) and write them as CSV files.",
+        "succeed (at most 4N attempts, as the paper's 5 in 20) and write them as CSV files, "
+        "with the task's obstacles as scene.toml beside them (each demonstration's '# scene:' "
+        "names it, so view and reconstruct --robot use it).",
     )
     p.add_argument("--task", required=True,
                    help="pick-and-place, pour, peg-in-hole, stir, cut-food or brush-hair")
@@ -36,11 +38,14 @@ def add_parser(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Execute the command."""
+    from dataclasses import replace
+
     from ifrecon.cli.common import claim
     from ifrecon.exceptions import BadParameter
     from ifrecon.io import save
     from ifrecon.io.atomic import atomic_directory
-    from ifrecon.sim.simulate import run_protocol
+    from ifrecon.robot.scene import format_scene
+    from ifrecon.sim.simulate import SCENE_FILE, run_protocol, scene_of
 
     if args.n < 1:
         raise BadParameter("n", args.n, "at least 1")
@@ -57,11 +62,16 @@ def run(args: argparse.Namespace) -> int:
         elif args.keep_failures:
             name = f"failed_{k}.csv"
         if name != "-":
-            files[name] = a.demo
+            files[name] = replace(a.demo, scene=SCENE_FILE)
         rows.append([str(k), "yes" if a.success else "no", f"{a.demo.duration:.1f}",
                      ", ".join(f"{q} {'✓' if v else '✗'}" for q, v in a.subgoals.items()),
                      a.fumble or "-", name])
     with atomic_directory(final, "simulated demonstrations", overwrite=args.force) as stage:
+        (stage / SCENE_FILE).write_text(format_scene(
+            scene_of(result.task, args.robot),
+            f"The obstacles of the task {result.task} for {result.robot}, in its base frame "
+            f"[m, rad]\n(written by ifrecon simulate; format: ifrecon.robot.scene)"),
+            encoding="utf-8")
         for name, demo in files.items():
             save(demo, stage / name)
     ok = sum(1 for a in result.attempts if a.success)
@@ -69,7 +79,8 @@ def run(args: argparse.Namespace) -> int:
         import json
 
         print(json.dumps({"task": result.task, "interface": result.interface,
-                          "robot": result.robot, "output": str(final), "attempts": [
+                          "robot": result.robot, "output": str(final),
+                          "scene": str(final / SCENE_FILE), "attempts": [
                               {"attempt": int(r[0]), "success": r[1] == "yes",
                                "duration_s": a.demo.duration, "subgoals": dict(a.subgoals),
                                "mistake": a.fumble or None, "file": None if r[5] == "-"

@@ -169,6 +169,9 @@ class Demonstration:
         task: The simulated task it records (a task name of :mod:`ifrecon.sim`, e.g.
             ``"pour"``), optional: it tells the LeRobot export which objects to place in
             ``observation.environment_state``. None for a recording.
+        scene: The scene file of its obstacles, as its file records it (``# scene:``): a
+            path relative to the demonstration file's folder (or absolute), optional; see
+            :func:`~ifrecon.robot.scene.recorded_scene`. ``ifrecon simulate`` writes one.
     """
 
     # Annotated as any ndarray so that callers may pass float or int arrays; after
@@ -185,6 +188,7 @@ class Demonstration:
     robot: str | None = None
     source: str | None = None
     task: str | None = None
+    scene: str | None = None
 
     def __post_init__(self) -> None:
         try:
@@ -206,7 +210,7 @@ class Demonstration:
                 "interface", None, _described(self.interface),
                 "an Interface, a built-in interface name ('sip-puff', 'joystick') or the "
                 "path of an interface TOML file")
-        for name in ("robot", "source", "task"):
+        for name in ("robot", "source", "task", "scene"):
             value = getattr(self, name)
             if value is not None and not isinstance(value, str):
                 raise BadDemonstration(name, None, _described(value), "a str or None")
@@ -310,6 +314,7 @@ class Demonstration:
             and self.interface == other.interface
             and self.robot == other.robot
             and self.task == other.task
+            and self.scene == other.scene
         )
 
 

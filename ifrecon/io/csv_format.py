@@ -1,7 +1,8 @@
 """CSV demonstration files.
 
 Layout: optional metadata comment lines ``# key: value`` (keys ``interface``, ``robot``,
-``source``, ``generator``, ``task``: the simulated task a demonstration records), then a
+``source``, ``generator``, ``task``: the simulated task a demonstration records, ``scene``:
+the scene file of its obstacles, relative to the CSV's folder), then a
 header row, then one row per sample. Column order is free.
 A UTF-8 byte-order mark is accepted. Other ``#`` lines are comments.
 
@@ -89,7 +90,7 @@ from ifrecon.version import GENERATOR
 POSE = ("time", "x", "y", "z", "qx", "qy", "qz", "qw")
 REQUIRED = (*POSE, "gripper", "mode")
 MASK_COLUMNS = tuple(f"mask_{d}" for d in DIMENSIONS)
-META_KEYS = ("interface", "robot", "source", "generator", "task")
+META_KEYS = ("interface", "robot", "source", "generator", "task", "scene")
 _META_LINE = re.compile(r"#\s*(?P<key>[A-Za-z][A-Za-z0-9_-]*)\s*:(?P<value>.*)$")
 _JOINT = re.compile(r"joint_([1-9]\d*)$")
 _JOINT_LIKE = re.compile(r"joint_\d+$")  # joint_0, joint_01: meant as joints, misnumbered
@@ -525,7 +526,8 @@ def _demonstration(table: CsvTable, interface: str | Interface | None) -> Demons
         mask = table.blocks.get("mask")
         return Demonstration(gripper=cols["gripper"], mode=cols["mode"], interface=iface,
                              mask=mask,  # type: ignore[arg-type]
-                             task=table.meta.get("task") or None, **_pose_fields(table))
+                             task=table.meta.get("task") or None,
+                             scene=table.meta.get("scene") or None, **_pose_fields(table))
     except BadDemonstration as err:
         raise table.error(err.field, err.row, err.found, err.expected) from None
 
@@ -638,6 +640,8 @@ def write_csv_to(demo: Demonstration | PoseTrajectory, handle: IO[bytes]) -> Non
         preamble.append(f"# robot: {demo.robot}\n")
     if isinstance(demo, Demonstration) and demo.task:
         preamble.append(f"# task: {demo.task}\n")
+    if isinstance(demo, Demonstration) and demo.scene:
+        preamble.append(f"# scene: {demo.scene}\n")
     preamble.append(",".join(header) + "\n")
     handle.write("".join(preamble).encode("utf-8"))
     _write_rows(handle, columns, len(demo))

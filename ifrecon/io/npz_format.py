@@ -4,8 +4,9 @@ Keys: ``time`` (N,) [s], ``position`` (N, 3) [m], ``orientation`` (N, 4) quatern
 (x, y, z, w), ``gripper`` (N,), ``mode`` (N,) int, ``mask`` (N, 7) bool; optional
 ``clearance`` (N,) [m] and ``joints`` (N, n) [rad]; ``meta``, a JSON object with
 ``interface`` (a built-in name, a TOML file relative to the NPZ's folder, or the definition
-inline as an object), optionally ``robot`` and ``task`` (the simulated task a
-demonstration records), and ``generator``. Exact round trip.
+inline as an object), optionally ``robot``, ``task`` (the simulated task a
+demonstration records) and ``scene`` (its scene file, relative to the NPZ's folder), and
+``generator``. Exact round trip.
 
 Reading never trusts the archive: each member's header is read first and its shape, dtype
 and size checked against what the member holds before any data is loaded; object, complex,
@@ -44,7 +45,7 @@ from ifrecon.version import GENERATOR
 POSE = ("time", "position", "orientation")
 REQUIRED = (*POSE, "gripper", "mode", "mask", "meta")
 OPTIONAL = ("clearance", "joints")
-META_KEYS = ("interface", "robot", "generator", "source", "task")
+META_KEYS = ("interface", "robot", "generator", "source", "task", "scene")
 _NUMERIC_KINDS = "biuf"
 _META_LIMIT = 1 << 20  # [characters]: a metadata string longer than this is not ours
 _NPY_MAGIC = b"\x93NUMPY"
@@ -235,10 +236,11 @@ def _demonstration(arrays: dict[str, NDArray[Any]], meta: dict[str, Any], source
     if missing:
         raise _bad(source, missing[0], f"no array '{missing[0]}'",
                    f"the arrays {', '.join(REQUIRED)}")
-    task = meta.get("task")
+    task, scene = meta.get("task"), meta.get("scene")
     return Demonstration(gripper=arrays["gripper"], mode=arrays["mode"],
                          interface=meta_interface(meta, source, interface), mask=arrays["mask"],
                          task=task if isinstance(task, str) and task else None,
+                         scene=scene if isinstance(scene, str) and scene else None,
                          **_pose_fields(arrays, meta, source))
 
 
@@ -287,6 +289,8 @@ def write_npz(demo: Demonstration | PoseTrajectory, path: str | Path) -> None:
         arrays |= {"gripper": demo.gripper, "mode": demo.mode, "mask": demo.mask}
         if demo.task:
             meta["task"] = demo.task
+        if demo.scene:
+            meta["scene"] = demo.scene
     arrays["meta"] = np.array(json.dumps(meta))
     if demo.clearance is not None:
         arrays["clearance"] = demo.clearance

@@ -83,6 +83,7 @@ def assemble(raw: Demonstration, segments: list[Segment]) -> Assembly:
     lifted = Demonstration(
         time=t, position=p, orientation=q, gripper=g, mode=mode, interface=raw.interface,
         mask=mask, clearance=c, joints=None, robot=raw.robot, source=raw.source, task=raw.task,
+        scene=raw.scene,
     )
     sources = None
     if all(segments[i].source_rows is not None for i in live):

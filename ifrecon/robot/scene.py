@@ -278,6 +278,69 @@ def parse_scene(data: dict[str, Any], path: str) -> Scene:
     return Scene(tuple(out), path)
 
 
+def recorded_scene(demo: Any) -> Path | None:
+    """The scene file a demonstration's metadata names (``# scene:``), or None if none.
+
+    A relative path is relative to the folder of the demonstration's file (its ``source``).
+
+    Raises:
+        BadInput: the file it names does not exist (the message names the demonstration,
+            the metadata field and the file, and how to give another).
+    """
+    value = getattr(demo, "scene", None)
+    if not value:
+        return None
+    source = getattr(demo, "source", None) or ""
+    path = Path(value)
+    if not path.is_absolute() and source:
+        path = Path(source).parent / path
+    if not path.is_file():
+        raise BadInput(f"{source or 'demonstration'}: metadata scene: {value} names {path}, "
+                       "which is not a file; give the scene with --scene FILE")
+    return path
+
+
+def rebased_scene(value: str | None, source: str | Path | None, target: str | Path
+                  ) -> str | None:
+    """A ``# scene:`` value of a file at ``source`` as a file at ``target`` must record it."""
+    if not value or Path(value).is_absolute() or not source:
+        return value
+    import os
+
+    where = Path(source).parent / value
+    return os.path.relpath(where.resolve(), Path(target).resolve().parent)
+
+
+def format_scene(scene: Scene, title: str = "") -> str:
+    """``scene`` as a scene file's TOML (the format in the module docstring).
+
+    Numbers are written in the shortest form that reads back as the same float, so
+    ``load_scene`` of the text gives the same obstacles. A mesh's file is written as given
+    (relative to the scene file, for it to load).
+    """
+    def num(v: float) -> str:
+        return repr(float(v))
+
+    def vec(v: tuple[float, ...]) -> str:
+        return "[" + ", ".join(num(x) for x in v) + "]"
+
+    out = [f"# {line}\n" for line in title.splitlines()] + (["\n"] if title else [])
+    for o in scene.obstacles:
+        out.append("[[obstacle]]\n")
+        out.append(f"name = {json.dumps(o.name)}\n")
+        out.append(f'type = "{o.kind}"\n')
+        if o.kind == "box":
+            out.append(f"size = {vec(o.size)}\n")
+        elif o.kind == "sphere":
+            out.append(f"radius = {num(o.size[0])}\n")
+        elif o.kind == "cylinder":
+            out.append(f"radius = {num(o.size[0])}\nlength = {num(o.size[1])}\n")
+        else:
+            out.append(f"file = {json.dumps(o.file)}\nscale = {vec(o.size)}\n")
+        out.append(f"xyz = {vec(o.xyz)}\nrpy = {vec(o.rpy)}\n\n")
+    return "".join(out)
+
+
 def load_scene(path: str | Path | Scene) -> Scene:
     """Read a scene from a ``.toml`` or ``.json`` file.
 

@@ -405,6 +405,10 @@ def simulate(t: Task | str, interface: str | Interface, robot: str | Robot,
     return demo, made, timed_out
 
 
+SCENE_FILE = "scene.toml"
+"""The name of the scene file ``ifrecon simulate`` writes beside its demonstrations."""
+
+
 def scene_of(t: Task | str, robot: str | Robot) -> Scene:
     """The task's obstacles in the robot's base frame (for ``reconstruct(scene=)``)."""
     t = task(t) if isinstance(t, str) else t

@@ -35,7 +35,8 @@ def protocol(monkeypatch):
 def test_successes_are_numbered_demo_files_in_order(tmp_path, protocol, capsys):
     out = tmp_path / "demos"
     assert main(["simulate", "--task", "pour", "-n", "2", "-o", str(out)]) == 0
-    assert sorted(p.name for p in out.iterdir()) == [MARKER, "demo_0.csv", "demo_1.csv"]
+    assert sorted(p.name for p in out.iterdir()) == [MARKER, "demo_0.csv", "demo_1.csv",
+                                                     "scene.toml"]
     assert len(load(out / "demo_0.csv")) == 5 and len(load(out / "demo_1.csv")) == 7
 
 
@@ -43,7 +44,8 @@ def test_keep_failures_writes_them_named_by_attempt(tmp_path, protocol, capsys):
     out = tmp_path / "demos"
     assert main(["simulate", "--task", "pour", "-o", str(out), "--keep-failures"]) == 0
     assert sorted(p.name for p in out.iterdir()) == [MARKER, "demo_0.csv", "demo_1.csv",
-                                                     "failed_1.csv", "failed_3.csv"]
+                                                     "failed_1.csv", "failed_3.csv",
+                                                     "scene.toml"]
     assert len(load(out / "failed_3.csv")) == 8
 
 
@@ -87,3 +89,60 @@ def test_the_output_is_claimed_before_simulating(tmp_path, protocol, capsys):
     (out / "notes.txt").write_text("mine")
     assert main(["simulate", "--task", "pour", "-o", str(out), "--force"]) == 2
     assert protocol == [] and (out / "notes.txt").read_text() == "mine"
+
+
+@pytest.fixture(scope="module")
+def simulated(tmp_path_factory):
+    """A real ``simulate --task stir -n 1`` folder (with its scene.toml)."""
+    pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
+    out = tmp_path_factory.mktemp("sim") / "stir"
+    assert main(["simulate", "--task", "stir", "-n", "1", "-o", str(out)]) == 0
+    return out
+
+
+@pytest.mark.parametrize("name", ["pour", "brush-hair"])
+def test_the_scene_file_holds_the_tasks_obstacles_in_the_robots_base_frame(tmp_path, protocol,
+                                                                          capsys, name):
+    from ifrecon.robot.scene import load_scene
+    from ifrecon.sim.simulate import scene_of
+
+    out = tmp_path / "demos"
+    assert main(["simulate", "--task", name, "-n", "1", "-o", str(out), "--robot",
+                 "jaco2"]) == 0
+    assert load_scene(out / "scene.toml").obstacles == scene_of(name, "jaco2").obstacles
+    assert load(out / "demo_0.csv").scene == "scene.toml"
+
+
+def test_the_demos_name_their_scene_and_reconstruct_uses_it(simulated, tmp_path, capsys):
+    from ifrecon.robot.scene import load_scene, recorded_scene
+
+    demo = load(simulated / "demo_0.csv")
+    assert recorded_scene(demo) == simulated / "scene.toml"
+    assert {o.name for o in load_scene(simulated / "scene.toml").obstacles} >= {
+        "table", "bowl base", "bowl wall 0"}
+    capsys.readouterr()
+    # the recorded scene and the same file given with --scene: the same verdicts
+    out = tmp_path / "auto.csv"
+    auto = main(["reconstruct", str(simulated / "demo_0.csv"), "-o", str(out),
+                 "--robot", "xarm7"])
+    said = capsys.readouterr().out
+    given = main(["reconstruct", str(simulated / "demo_0.csv"), "-o", str(tmp_path / "g.csv"),
+                  "--robot", "xarm7", "--scene", str(simulated / "scene.toml")])
+    assert auto == given and said.split("wrote")[0] == capsys.readouterr().out.split("wrote")[0]
+    assert "bowl wall" in said  # the task's bowl is an obstacle of the check
+    # the lifted file names the same scene, relative to its own folder
+    assert recorded_scene(load(out)).resolve() == (simulated / "scene.toml").resolve()
+
+
+def test_a_recorded_scene_that_is_gone_is_exit_2_naming_it(simulated, tmp_path, capsys):
+    import shutil
+
+    moved = tmp_path / "moved"
+    moved.mkdir()
+    shutil.copy(simulated / "demo_0.csv", moved / "demo_0.csv")
+    assert main(["reconstruct", str(moved / "demo_0.csv"), "-o", str(tmp_path / "o.csv"),
+                 "--robot", "xarm7"]) == 2
+    err = capsys.readouterr().err
+    assert "metadata scene: scene.toml" in err and "--scene FILE" in err
+    assert main(["reconstruct", str(moved / "demo_0.csv"), "-o", str(tmp_path / "o.csv"),
+                 "--robot", "xarm7", "--scene", str(simulated / "scene.toml")]) in (0, 3)

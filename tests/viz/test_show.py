@@ -33,11 +33,11 @@ def page(reconstruction, tmp_path_factory):
     return path
 
 
-def test_static_page_is_self_contained(page):
+def test_static_page_is_self_contained_and_light(page):
     text = page.read_text()
     assert "MeshCat.Viewer" in text
     assert "src=\"http" not in text and "src='http" not in text  # no network needed
-    assert text.count("data:application/octet-binary;base64") == 1  # one decoder, many blobs
+    assert page.stat().st_size <= 2_000_000  # a 24 s lifted stir demo with its raw ghost
 
 
 def test_scene_has_both_arms_paths_boundaries_and_animation(reconstruction):
@@ -47,20 +47,50 @@ def test_scene_has_both_arms_paths_boundaries_and_animation(reconstruction):
     cmds = [umsgpack.unpackb(c) for c in view.window.commands]
     paths = {c.get("path", "") for c in cmds}
     assert any(p.startswith("/meshcat/robot/") for p in paths)
-    assert any(p.startswith("/meshcat/ghost/") for p in paths)
-    assert {"/meshcat/paths/raw", "/meshcat/paths/smoothed",
-            "/meshcat/paths/reconstructed"} <= paths
+    assert any(p.startswith("/meshcat/demos/raw/arm/") for p in paths)
+    assert {"/meshcat/demos/raw/path", "/meshcat/demos/smoothed/path"} <= paths
+    assert any(p.startswith("/meshcat/demos/reconstructed/path/") for p in paths)
     assert any(p.startswith("/meshcat/boundaries/") for p in paths)
     anim = [c for c in cmds if c["type"] == "set_animation"]
     assert len(anim) == 1 and anim[0]["options"]["play"]
     colours = {c["object"]["materials"][0]["color"] for c in cmds
-               if c["type"] == "set_object" and c["path"].startswith("/meshcat/paths/")}
-    assert {0x000000, 0x2ca02c, 0xd62ad6} <= colours  # Figure 6's black, green, magenta
+               if c["type"] == "set_object" and c["path"].startswith("/meshcat/demos/")
+               and "/path" in c["path"]}
+    assert {0x000000, 0x2ca02c} <= colours  # Figure 6's black and green
 
 
-def test_infeasible_samples_are_marked(tmp_path):
+def test_the_lifted_path_is_coloured_by_the_lifts_decision_on_each_segment(reconstruction):
     import umsgpack
 
+    from ifrecon.viz.show import DECISION_COLOURS
+    from ifrecon.viz.verdict import segment_decisions
+
+    view = show(reconstruction, "xarm7")
+    drawn = {c["path"].rsplit("/", 1)[1]: c["object"]["materials"][0]["color"]
+             for c in map(umsgpack.unpackb, view.window.commands)
+             if c["type"] == "set_object"
+             and c["path"].startswith("/meshcat/demos/reconstructed/path/")}
+    decisions = segment_decisions(reconstruction)
+    assert len(decisions) == len(reconstruction.segments)
+    assert reconstruction.count("accepted") and "accepted" in decisions
+    for name, colour in drawn.items():
+        k, decision = name.split("_", 1)
+        assert decisions[int(k)] == decision and colour == DECISION_COLOURS[decision]
+    assert "merge accepted" in view.panel  # the legend
+
+
+def test_arms_share_their_meshes_in_the_page(reconstruction):
+    view = show(reconstruction, "xarm7")
+    from ifrecon.viz.meshes import link_meshes
+
+    mesh = link_meshes(load_robot("xarm7"))[3]
+    assert view.window.page.blob.count(mesh.vertices.tobytes()) == 1
+    assert sum(c.count(mesh.vertices.tobytes()) for c in view.window.commands) == 2
+
+
+@pytest.fixture(scope="module")
+def bent():
+    """An infeasible demo: joint 4 driven from 60° to -20°, the tool into the table."""
     from ifrecon.feasibility.check import check_feasibility
     from tests.kinematics_helpers import demo_from_joints
 
@@ -68,10 +98,51 @@ def test_infeasible_samples_are_marked(tmp_path):
     path = np.tile(robot.home, (200, 1))
     path[:, 3] = np.radians(np.linspace(60, -20, 200))
     demo = demo_from_joints(robot, path)
-    report = check_feasibility(demo, robot)
-    view = show(report, robot, compare=demo)
-    assert any(umsgpack.unpackb(c).get("path") == "/meshcat/infeasible"
-               for c in view.window.commands)
+    return demo, check_feasibility(demo, robot)
+
+
+def test_an_infeasible_demo_marks_its_first_failure_on_the_path_and_on_the_arm(bent):
+    import umsgpack
+
+    demo, report = bent
+    assert not report.feasible
+    view = show(report, "xarm7", compare=demo)
+    cmds = [umsgpack.unpackb(c) for c in view.window.commands]
+    placed = {c["path"]: c for c in cmds}
+    assert "/meshcat/verdict/infeasible" in placed and "/meshcat/verdict/label" in placed
+    at = np.asarray(placed["/meshcat/verdict/failure"]["matrix"]).reshape(4, 4).T[:3, 3]
+    np.testing.assert_allclose(at, demo.position[report.first_failure], atol=1e-6)
+    red = {c["path"].rsplit("/", 1)[1] for c in cmds if c["type"] == "set_object"
+           and c["path"].startswith("/meshcat/verdict/arm/")
+           and c["object"]["materials"][0]["color"] == 0xe00000}
+    assert "touches tool" in report.failure.reason
+    assert red == {"link7_0"}  # the tool hangs on the flange's link
+    assert report.failure.reason in view.panel
+
+
+def test_a_feasible_demo_marks_its_nearest_approach_to_a_limit_and_no_failure(swept):
+    import umsgpack
+
+    view = show(swept, "xarm7")
+    paths = {umsgpack.unpackb(c).get("path") for c in view.window.commands}
+    assert {"/meshcat/verdict/nearest-limit", "/meshcat/verdict/least-singular"} <= paths
+    assert not any(p and p.startswith(("/meshcat/verdict/failure", "/meshcat/verdict/arm"))
+                   for p in paths)
+    assert view.marks.feasible and view.marks.joint in load_robot("xarm7").joint_names
+
+
+def test_more_demos_compare_in_one_view_each_with_its_colour_and_toggle(reconstruction):
+    import umsgpack
+
+    view = show(reconstruction, "xarm7", others=[("paper lift", reconstruction.raw)])
+    cmds = [umsgpack.unpackb(c) for c in view.window.commands]
+    lines = {c["path"]: c["object"]["materials"][0]["color"] for c in cmds
+             if c["type"] == "set_object" and c["path"].endswith("/path")}
+    assert lines["/meshcat/demos/compare_0/path"] not in (0x000000, 0x2ca02c)
+    assert any(c["path"].startswith("/meshcat/demos/compare_0/arm/") for c in cmds)
+    assert view.demos == ["reconstructed", "raw", "smoothed", "compare_0"]
+    for key in view.demos:
+        assert f'data-path="/meshcat/demos/{key}"' in view.panel
 
 
 @pytest.fixture(scope="module")
@@ -97,10 +168,10 @@ def alone(swept):
 
 def test_a_demonstration_alone_is_one_black_path_and_no_ghost(alone):
     paths = {c.get("path", "") for c in alone}
-    assert not any(p.startswith("/meshcat/ghost/") for p in paths)
+    assert not any("/arm/" in p and p.startswith("/meshcat/demos/") for p in paths)
     lines = {c["path"]: c["object"]["materials"][0]["color"] for c in alone
-             if c["type"] == "set_object" and c["path"].startswith("/meshcat/paths/")}
-    assert lines == {"/meshcat/paths/demonstration": 0x000000}
+             if c["type"] == "set_object" and c["path"].startswith("/meshcat/demos/")}
+    assert lines == {"/meshcat/demos/demonstration/path": 0x000000}
 
 
 def test_boundaries_are_coloured_by_their_first_reason(alone):
@@ -119,16 +190,20 @@ def test_boundaries_sit_at_their_samples(alone, swept):
                         swept.position[5], atol=1e-6)
 
 
-def test_recorded_joints_are_shown_without_tracking(swept, monkeypatch):
+def test_recorded_joints_are_shown_as_recorded(swept, monkeypatch):
     import importlib
 
     module = importlib.import_module("ifrecon.viz.show")  # ifrecon.viz.show is the function
+    reports = []
+    real = module._report_for
 
-    def no_tracking(*args):
-        raise AssertionError("tracked although the demonstration has its joints")
+    def judged(*args):
+        reports.append(real(*args))
+        return reports[-1]
 
-    monkeypatch.setattr(module, "_joints_for", no_tracking)
+    monkeypatch.setattr(module, "_report_for", judged)
     assert show(swept, "xarm7").window.commands
+    np.testing.assert_array_equal(reports[0].joints, swept.joints)
 
 
 def test_an_object_it_cannot_show_is_refused():

@@ -11,7 +11,7 @@ pytest.importorskip("meshcat", reason="the viz extra (meshcat) is not installed"
 import umsgpack  # a dependency of meshcat
 
 from ifrecon.version import GENERATOR
-from ifrecon.viz.window import RecordingWindow
+from ifrecon.viz.window import SHARED_AT_LEAST, RecordingWindow, page_commands
 
 
 class Command:
@@ -33,8 +33,7 @@ class Live:
 
 
 def _commands_of(page):
-    blobs = re.search(r"var commands = \[(.*?)\];", page).group(1)
-    return [umsgpack.unpackb(base64.b64decode(b.strip('"'))) for b in blobs.split(",") if b]
+    return [umsgpack.unpackb(c) for c in page_commands(page)]
 
 
 def test_send_records_each_command_packed_in_order():
@@ -62,13 +61,45 @@ def test_the_page_replays_the_recorded_commands_in_order():
 
 
 def test_an_empty_window_gives_a_page_with_no_commands():
-    assert "var commands = [];" in RecordingWindow().html()
+    assert page_commands(RecordingWindow().html()) == []
 
 
-def test_the_page_embeds_the_viewer_and_fetches_nothing_from_the_network():
+def test_the_page_embeds_the_viewer_compressed_and_fetches_nothing_from_the_network():
+    import gzip
+    import os
+
+    import meshcat
+
     page = RecordingWindow().html()
-    assert "MeshCat.Viewer" in page and len(page) > 100_000  # main.min.js inline
+    packed = re.search(r'<script id="ifrecon-viewer" type="application/octet-stream">([^<]*)<',
+                       page).group(1)
+    viewer = os.path.join(os.path.dirname(meshcat.__file__), "viewer", "dist", "main.min.js")
+    with open(viewer, "rb") as f:
+        assert gzip.decompress(base64.b64decode(packed)) == f.read()
+    assert len(page) < 400_000  # 850 kB of script, compressed
     assert not re.search(r"""src=["']?http""", page)
+
+
+class Mesh:
+    """A command with a large binary payload, as meshcat packs a mesh's arrays."""
+
+    def __init__(self, path, data):
+        self.path, self.data = path, data
+
+    def lower(self):
+        return {"type": "set_object", "path": self.path,
+                "object": {"geometries": [{"array": umsgpack.Ext(0x17, self.data)}]}}
+
+
+def test_a_payload_two_commands_share_is_stored_once_and_replayed_in_both():
+    data = bytes(range(256)) * (SHARED_AT_LEAST // 256 + 4)
+    window = RecordingWindow()
+    window.send(Mesh("/meshcat/robot/a", data))
+    window.send(Mesh("/meshcat/ghost/a", data))
+    assert window.page.blob.count(data) == 1
+    replayed = _commands_of(window.html())
+    assert [c["path"] for c in replayed] == ["/meshcat/robot/a", "/meshcat/ghost/a"]
+    assert all(c["object"]["geometries"][0]["array"].data == data for c in replayed)
 
 
 def test_the_page_names_ifrecon_as_its_generator():
