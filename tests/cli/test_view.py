@@ -110,3 +110,48 @@ def test_seconds_must_be_a_positive_duration(demo_file, shown, value, capsys):
     with pytest.raises(SystemExit) as stop:
         main(["view", str(demo_file), "--robot", "xarm7", "--seconds", value])
     assert stop.value.code == 2 and shown == []
+
+
+@pytest.fixture
+def with_scene(tmp_path):
+    """A demo file whose metadata names a scene file beside it."""
+    from dataclasses import replace
+
+    from ifrecon.robot.scene import format_scene
+    from ifrecon.sim.simulate import scene_of
+
+    (tmp_path / "scene.toml").write_text(format_scene(scene_of("stir", "xarm7")))
+    f = tmp_path / "d.csv"
+    save(replace(simple_demo(300), scene="scene.toml"), f)
+    return f
+
+
+def test_the_scene_a_demo_records_is_drawn_and_scene_overrides_it(with_scene, tmp_path, shown,
+                                                                  capsys):
+    main(["view", str(with_scene), "--robot", "xarm7", "--seconds", "0.01"])
+    assert str(shown[-1][2]["scene"]) == str(tmp_path / "scene.toml")
+    other = tmp_path / "other.toml"
+    other.write_text('[[obstacle]]\ntype = "sphere"\nradius = 0.1\n')
+    main(["view", str(with_scene), "--robot", "xarm7", "--seconds", "0.01", "--scene",
+          str(other)])
+    assert shown[-1][2]["scene"] == str(other)
+
+
+def test_camera_and_further_demos_reach_show(tmp_path, pick_place, shown, capsys):
+    files = []
+    for name, demo in (("lifted", reconstruct(pick_place).demo), ("raw", pick_place),
+                       ("other", pick_place)):
+        files.append(tmp_path / f"{name}.csv")
+        save(demo, files[-1])
+    assert main(["view", str(files[0]), "--compare", str(files[1]), "--compare",
+                 str(files[2]), "--robot", "xarm7", "--camera", "top",
+                 "--seconds", "0.01"]) == 0
+    kw = shown[0][2]
+    assert kw["camera"] == "top" and kw["compare"].source == str(files[1])
+    assert [name for name, _ in kw["others"]] == [str(files[2])]
+
+
+def test_an_unknown_camera_is_exit_2(demo_file, shown, capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["view", str(demo_file), "--robot", "xarm7", "--camera", "below"])
+    assert stop.value.code == 2 and shown == []

@@ -225,7 +225,7 @@ def test_a_feasibility_report_needs_its_demonstration(swept):
 ATTEMPTS = 5
 
 
-def _screenshot(page: Path, budget_ms: int, out: Path) -> np.ndarray:
+def _screenshot(page: Path, budget_ms: int, out: Path, size: str = "800,600") -> np.ndarray:
     from PIL import Image  # matplotlib brings pillow
 
     hung = 0
@@ -239,7 +239,7 @@ def _screenshot(page: Path, budget_ms: int, out: Path) -> np.ndarray:
                 subprocess.run(
                     [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
                      "--disable-background-networking", "--disable-component-update",
-                     "--disable-sync", f"--user-data-dir={profile}", "--window-size=800,600",
+                     "--disable-sync", f"--user-data-dir={profile}", f"--window-size={size}",
                      f"--virtual-time-budget={budget_ms}", f"--screenshot={out}",
                      page.as_uri()], capture_output=True, timeout=15, check=False)
             except subprocess.TimeoutExpired:
@@ -275,3 +275,83 @@ def test_real_browser_renders_the_robot_and_the_animation_moves(page, tmp_path):
     assert fg.mean() > 0.02, f"only {fg.mean():.3%} non-background pixels where the arm stands"
     moved = (np.abs(early - late).sum(axis=2) > 30)[centre]
     assert moved.mean() > 0.002, "the two animation times look the same"
+
+
+def _pane(img: np.ndarray) -> np.ndarray:
+    """The 3-D view: left of the panel (PANEL_WIDTH px on the right)."""
+    from ifrecon.viz.show import PANEL_WIDTH
+
+    return img[:, : img.shape[1] - PANEL_WIDTH]
+
+
+def _share(mask: np.ndarray) -> float:
+    return float(mask.mean())
+
+
+def _red(img: np.ndarray) -> np.ndarray:
+    """The failure's red (0xe00000, lit): strong red, little green and blue."""
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return (r > 150) & (g < 70) & (b < 70)
+
+
+def _brown(img: np.ndarray) -> np.ndarray:
+    """The obstacles' brown (0x8c6d46, lit, over the sky): red > green > blue, muted."""
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return (r > g + 8) & (g > b + 8) & (r - b > 30) & (r < 235) & (g > 40)
+
+
+@pytest.fixture(scope="module")
+def pages(tmp_path_factory):
+    """Two pages of a simulated stir demo lifted on the xArm7, rendered at 1280×800.
+
+    Judged with the task's scene, the lifted demo is infeasible (the tool capsule inside
+    the bowl's wall); without it, feasible.
+    """
+    if CHROMIUM is None:
+        pytest.skip("Chromium is not installed (apt-get install chromium); CI installs it")
+    pytest.importorskip("PIL")
+    from ifrecon.sim.simulate import scene_of
+
+    robot = load_robot("xarm7")
+    demo, _, _ = simulate("stir", "sip-puff", robot, np.random.default_rng(0))
+    scene = scene_of("stir", robot)
+    out = tmp_path_factory.mktemp("pixels")
+    shots = {}
+    for name, kw in (("infeasible", {"scene": scene}), ("feasible", {})):
+        rec = reconstruct(demo, robot=robot, **kw)
+        assert rec.feasibility.feasible == (name == "feasible")
+        page = show(rec, robot, **kw).save_html(out / f"{name}.html")
+        shots[name] = _screenshot(page, 2500, out / f"{name}.png", size="1280,800")
+    shots["late"] = _screenshot(out / "feasible.html", 9000, out / "late.png", size="1280,800")
+    return shots
+
+
+@pytest.mark.slow
+def test_the_arm_and_paths_fill_a_good_share_of_the_frame(pages):
+    fg = _foreground(_pane(pages["feasible"]))
+    assert _share(fg) > 0.06, f"only {_share(fg):.1%} of the 3-D view is not background"
+
+
+@pytest.mark.slow
+def test_the_scenes_obstacles_render(pages):
+    with_scene, without = _share(_brown(_pane(pages["infeasible"]))), \
+        _share(_brown(_pane(pages["feasible"])))
+    assert with_scene > 0.10 and without < 0.02, (with_scene, without)
+
+
+@pytest.mark.slow
+def test_the_failure_marker_shows_for_an_infeasible_demo_only(pages):
+    bad, good = _share(_red(_pane(pages["infeasible"]))), _share(_red(_pane(pages["feasible"])))
+    assert bad > 0.002 and good < 0.0002, (bad, good)
+
+
+@pytest.mark.slow
+def test_the_plots_render_and_their_cursor_follows_the_animation(pages):
+    from ifrecon.viz.show import PANEL_WIDTH
+
+    panel = pages["feasible"][:, -PANEL_WIDTH:]
+    r, g, b = panel[..., 0], panel[..., 1], panel[..., 2]
+    coloured = (np.abs(r - g) + np.abs(g - b) + np.abs(r - b)) > 120  # the series' lines
+    assert _share(coloured) > 0.003, f"{_share(coloured):.2%} coloured pixels in the panel"
+    moved = np.abs(pages["late"][:, -PANEL_WIDTH:] - panel).sum(axis=2) > 100
+    assert moved.sum() > 50, "the plots' cursor did not move with the animation"
