@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from ifrecon.viz.colours import COLOURS, DECISION_COLOURS
 from ifrecon.viz.plots import PALETTE, Series, svg_plot
 
 DECISION_NAMES = {"accepted": "merge accepted", "split": "merge split",
@@ -35,8 +36,6 @@ def panel(report: Any, verdict: Any, demo: Any, demos: Sequence[tuple[str, str, 
         boundaries: The boundaries marked, ``(sample, reasons)``.
         clearance: Clearance [m] per sample, or None.
     """
-    from ifrecon.viz.show import COLOURS, DECISION_COLOURS
-
     time = np.asarray(demo.time, dtype=float)
     t0 = float(time[0])
     out = []

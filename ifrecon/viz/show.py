@@ -35,19 +35,10 @@ from ifrecon.core.demonstration import Demonstration
 from ifrecon.core.trajectory import PoseTrajectory
 from ifrecon.exceptions import BadInput, MissingDependency
 from ifrecon.lift.reconstruction import Reconstruction
+from ifrecon.viz.colours import COLOURS, COMPARE_COLOURS, DECISION_COLOURS
+from ifrecon.viz.panel import panel
 
 F64 = NDArray[np.float64]
-COLOURS = {"raw": 0x000000, "smoothed": 0x2ca02c, "reconstructed": 0xd62ad6,
-           "task": 0x1f77b4, "environment": 0xff7f0e, "short": 0x888888,
-           "interface-preserved": 0x9467bd, "infeasible": 0xe00000, "obstacle": 0x8c6d46,
-           "arm": 0xd8d8d8, "ghost": 0x6a8cff, "nearest-limit": 0xe6a800,
-           "least-singular": 0x9467bd, "failing-arm": 0xffb0b0}
-DECISION_COLOURS = {"accepted": 0xd62ad6, "split": 0xe6a800, "rejected": 0x3050e0,
-                    "kept": 0x00a0a0, "unchanged": 0x909090}
-"""Colour of a final segment's path by the lift's decision (see
-:data:`~ifrecon.viz.verdict.DECISIONS`)."""
-COMPARE_COLOURS = (0x1f77b4, 0xff7f0e, 0x2ca02c, 0x8c564b, 0x17becf, 0xbcbd22)
-"""Colours of further demonstrations compared in one view, in order."""
 FPS = 25
 PANEL_WIDTH = 340
 """Width [px] of the page's panel beside the 3-D view."""
@@ -394,8 +385,6 @@ def show(obj: Demonstration | Reconstruction | Any, robot: Any, *,
                     node = parts_k[j][0]
                     frame_vis[node.path.lower().split("/", 2)[2]].set_transform(mats[i][j])
     vis.set_animation(anim, play=True, repetitions=1)
-    from ifrecon.viz.panel import panel
-
     page = panel(report, verdict, lifted, demos, decisions, boundaries,
                  lifted.clearance if report.clearance is None else report.clearance)
     return View(vis, window, url, server, page, verdict, [k for k, _, _ in demos])

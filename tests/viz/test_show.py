@@ -62,7 +62,7 @@ def test_scene_has_both_arms_paths_boundaries_and_animation(reconstruction):
 def test_the_lifted_path_is_coloured_by_the_lifts_decision_on_each_segment(reconstruction):
     import umsgpack
 
-    from ifrecon.viz.show import DECISION_COLOURS
+    from ifrecon.viz.colours import DECISION_COLOURS
     from ifrecon.viz.verdict import segment_decisions
 
     view = show(reconstruction, "xarm7")
