@@ -102,7 +102,7 @@ class FeasibilityReport:
         manipulability: ∏σᵢ of the scaled Jacobian (N,).
         tolerances: The tolerances applied.
         solver: QP backend used.
-        failed_steps: Rows where the QP solver failed and a clipped fallback step was taken.
+        failed_steps: Rows where the QP backend failed and its exact fallback was used.
         singular_from: First row flagged singular (σ_min/σ_max below the tolerance), or None.
         lower: The joints' lower limits [rad] (nv,).
         upper: Their upper limits [rad] (nv,).

@@ -71,7 +71,7 @@ class Tracking:
         manipulability: ∏σᵢ of the scaled Jacobian (n,).
         time: The tracked samples' times [s] (n,) (a view of the caller's).
         velocity: The joints' velocity limits [rad/s] (nv,).
-        failed_steps: Rows where the QP solver failed (a clipped fallback step was taken).
+        failed_steps: Rows where the QP backend failed (its exact fallback was used).
         complete: False when tracking stopped early at a failure.
     """
 

@@ -67,7 +67,7 @@ def _record(robot, joints, bad_row, error):
     pos = np.zeros(n)
     pos[bad_row:] = error
     return Tracking(joints, pos, np.zeros(n), np.full(n, 0.1), np.ones(n),
-                    np.zeros((n, robot.nv)), [])
+                    np.arange(n) * 0.01, np.asarray(robot.velocity), [])
 
 
 def test_judge_never_calls_a_reachable_pose_unreachable(xarm):

@@ -6,6 +6,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ifrecon.exceptions import MissingDependency
+from ifrecon.ik.solvers.polish import polished
 
 F64 = NDArray[np.float64]
 
@@ -40,5 +41,4 @@ class OsqpBoxQP:
         res = self._solver.solve(raise_error=False)
         if res.info.status not in self._ok:
             return None
-        out: F64 = res.x
-        return out
+        return polished(H, g, lo, hi, res.x)

@@ -6,6 +6,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ifrecon.exceptions import MissingDependency
+from ifrecon.ik.solvers.polish import polished
 
 F64 = NDArray[np.float64]
 
@@ -32,9 +33,9 @@ class ProxqpBoxQP:
         self._update, self._solve = self._qp.update, self._qp.solve
 
     def solve(self, H: F64, g: F64, lo: F64, hi: F64) -> F64 | None:
-        """Update the problem's numbers and solve it.
+        """Update the problem's numbers, solve it and polish the answer (:mod:`.polish`).
 
-        The answer is a view of the solver's result (its next warm start): read, don't write.
+        ProxQP's answer stays the solver's next warm start; the polished one is a new array.
         """
         # The preconditioner must follow H: kept from the first problem, proxqp reported
         # "solved" for answers 0.09 off the exact minimiser (tests/test_qp.py).
@@ -42,4 +43,4 @@ class ProxqpBoxQP:
         self._solve()
         if self._info.status != self._ok:
             return None
-        return self._x
+        return polished(H, g, lo, hi, self._x)

@@ -6,6 +6,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ifrecon.exceptions import BadParameter, MissingDependency
+from ifrecon.ik.solvers.polish import polished
 
 F64 = NDArray[np.float64]
 
@@ -25,6 +26,6 @@ class QpsolversBoxQP:
         self._solve = qpsolvers.solve_qp
 
     def solve(self, H: F64, g: F64, lo: F64, hi: F64) -> F64 | None:
-        """Solve with qpsolvers."""
+        """Solve with qpsolvers and polish the answer (:mod:`.polish`: many are iterative)."""
         x = self._solve(H, g, lb=lo, ub=hi, solver=self.name)
-        return None if x is None else np.asarray(x, dtype=float)
+        return None if x is None else polished(H, g, lo, hi, np.asarray(x, dtype=float))

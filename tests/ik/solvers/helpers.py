@@ -27,6 +27,34 @@ def assert_finds_the_exact_box_minimiser(solver, atol):
     assert active > 100  # the bounds were in play, not just the unconstrained optimum
 
 
+def redundant_problems(count, seed=0):
+    """Box QPs shaped like the IK step's: H = JᵀJ + 1e-4 I for a random 6×7 Jacobian J.
+
+    The near-null direction (a redundant arm's self-motion) is where an iterative solver's
+    residual tolerance leaves its answer far from the minimiser (ProxQP at 1e-7: up to 0.05).
+    """
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        J = rng.normal(size=(6, 7))
+        lo = -0.02 * rng.uniform(0.5, 1.5, 7)
+        yield J.T @ J + 1e-4 * np.eye(7), rng.normal(size=7) * 0.1, lo, \
+            0.02 * rng.uniform(0.5, 1.5, 7)
+
+
+def assert_exact_or_none_on_redundant_problems(solver, answered):
+    """Every answer of ``solver`` is the exact minimiser (1e-9), or None; at least
+    ``answered`` of 300 are answered."""
+    qp = make_qp(solver, 7)
+    got = 0
+    for H, g, lo, hi in redundant_problems(300):
+        exact = box_qp_active_set(H, g, lo, hi)
+        x = qp.solve(H, g, lo, hi)
+        if x is not None:
+            np.testing.assert_allclose(x, exact, rtol=0, atol=1e-9)
+            got += 1
+    assert got >= answered, f"{solver} answered {got} of 300"
+
+
 INDEFINITE = (-np.eye(3), np.ones(3), -np.ones(3), np.ones(3))
 """A box QP whose Hessian is negative definite: no minimiser to find."""
 INCONSISTENT = (np.eye(3), np.ones(3), np.ones(3), -np.ones(3))

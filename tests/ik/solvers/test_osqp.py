@@ -6,13 +6,23 @@ import pytest
 pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
 
 from ifrecon.ik.solvers import box_qp_active_set, make_qp
-from tests.ik.solvers.helpers import assert_finds_the_exact_box_minimiser
+from tests.ik.solvers.helpers import (
+    INDEFINITE,
+    assert_exact_or_none_on_redundant_problems,
+    assert_finds_the_exact_box_minimiser,
+    solves_to,
+)
 
 
 def test_osqp_finds_the_exact_box_minimiser():
     pytest.importorskip("osqp")
-    # iterative: agrees with the exact solver to its residual tolerance
-    assert_finds_the_exact_box_minimiser("osqp", 1e-4)
+    # iterative, then polished on the active set its answer suggests: exact
+    assert_finds_the_exact_box_minimiser("osqp", 1e-9)
+
+
+def test_osqp_answers_the_ik_shaped_problems_exactly():
+    pytest.importorskip("osqp")
+    assert_exact_or_none_on_redundant_problems("osqp", 290)
 
 
 def test_osqp_reads_every_entry_of_the_upper_triangle():
@@ -26,13 +36,9 @@ def test_osqp_reads_every_entry_of_the_upper_triangle():
     np.testing.assert_allclose(x, np.linalg.solve(H, -g), atol=1e-6)
 
 
-@pytest.mark.xfail(strict=True, reason="bug: OsqpBoxQP.solve returns OSQP's 'solved' answer "
-                   "after OSQP rejected the update of an indefinite H (it prints 'new KKT "
-                   "matrix is not quasidefinite'); the answer is the stationary point (1, 1, 1), "
-                   "the maximiser, not None")
 def test_osqp_gives_none_for_an_indefinite_hessian():
+    # OSQP rejects the update of an indefinite H ("new KKT matrix is not quasidefinite") yet
+    # reports the stationary point (1, 1, 1), the maximiser, as solved: the polish refuses it
     pytest.importorskip("osqp")
-    qp = make_qp("osqp", 3)
-    H, g, lo, hi = -np.eye(3), np.ones(3), -np.ones(3), np.ones(3)
-    assert box_qp_active_set(H, g, lo, hi) is None
-    assert qp.solve(H, g, lo, hi) is None
+    assert box_qp_active_set(*INDEFINITE) is None
+    assert solves_to("osqp", INDEFINITE) is None

@@ -4,18 +4,29 @@ import pytest
 
 pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
 
-from tests.ik.solvers.helpers import INDEFINITE, assert_finds_the_exact_box_minimiser, solves_to
+from tests.ik.solvers.helpers import (
+    INDEFINITE,
+    assert_exact_or_none_on_redundant_problems,
+    assert_finds_the_exact_box_minimiser,
+    solves_to,
+)
 
 
 def test_proxqp_finds_the_exact_box_minimiser():
     pytest.importorskip("proxsuite")
-    # iterative: agrees with the exact solver to its residual tolerance (and fails by 0.09
-    # when the preconditioner is kept from the first problem instead of following H)
-    assert_finds_the_exact_box_minimiser("proxqp", 1e-4)
+    # iterative, then polished on the active set its answer suggests: exact (it fails by
+    # 0.09 when the preconditioner is kept from the first problem instead of following H)
+    assert_finds_the_exact_box_minimiser("proxqp", 1e-9)
 
 
-@pytest.mark.xfail(strict=True, reason="bug: ProxqpBoxQP.solve returns ProxQP's 'solved' "
-                   "stationary point (1, 1, 1) of an indefinite H, the maximiser, instead of None")
+def test_proxqp_answers_the_ik_shaped_problems_exactly_or_not_at_all():
+    # warm-started ProxQP reports "solved" for answers up to 0.05 off on these (eps 1e-7,
+    # near-null self-motion direction); polished, each is exact or None (the exact fallback)
+    pytest.importorskip("proxsuite")
+    assert_exact_or_none_on_redundant_problems("proxqp", 240)
+
+
 def test_proxqp_gives_none_for_an_indefinite_hessian():
+    # ProxQP reports the stationary point (1, 1, 1), the maximiser, as solved
     pytest.importorskip("proxsuite")
     assert solves_to("proxqp", INDEFINITE) is None
