@@ -710,8 +710,10 @@ EQUIVALENT = {"0.0": ["0", "+0.0", "0e0", "0.000", "-0.0"], "1.0": ["1", "1e0", 
 
 
 def c_number_formats(draw: Any, b: Build, doc: CsvDoc, base: str) -> None:
-    spots = [(r, c) for r, row in enumerate(doc.rows) for c, v in enumerate(row)
-             if v in EQUIVALENT and doc.names[c] in doc.known()]
+    known = set(doc.known())  # once: per cell it made a 3000-column case take minutes
+    columns = [c for c, name in enumerate(doc.names) if name in known]
+    spots = [(r, c) for r, row in enumerate(doc.rows) for c in columns
+             if c < len(row) and row[c] in EQUIVALENT]
     if not spots:
         b.note(GOOD, "no number to rewrite")
         return

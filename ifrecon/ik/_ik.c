@@ -24,6 +24,7 @@
 
 #define SOLVED 0
 #define NOT_POSITIVE_DEFINITE 1
+#define NOT_OPTIMAL 2
 #define MAXN 32 /* joints */
 
 /* ------------------------------------------------------------------ small helpers */
@@ -414,6 +415,66 @@ static int box_qp(const double *H, int n, const double *g, const double *lo, con
     }
     for (int i = 0; i < n; i++) x[i] = dmin(dmax(x[i], lo[i]), hi[i]);
     return SOLVED;
+}
+
+/* The minimiser with the bounds `at` active (the others free, solved for exactly), checked
+ * against the KKT conditions of the whole box QP to relative tolerance ktol: SOLVED (out
+ * holds it), NOT_POSITIVE_DEFINITE or NOT_OPTIMAL. */
+static int polish_on(const double *H, int n, const double *g, const double *lo,
+                     const double *hi, const double *x, const int64_t *at, double *out,
+                     double *W, double *r, int64_t *free_, double ktol)
+{
+    for (int i = 0; i < n; i++) out[i] = at[i] < 0 ? lo[i] : at[i] > 0 ? hi[i] : x[i];
+    if (!solve_free(H, n, g, at, out, W, r, free_)) return NOT_POSITIVE_DEFINITE;
+    double gmax = 0.0, hmax = 0.0, xmax = 0.0;
+    for (int i = 0; i < n; i++) {
+        double row = 0.0;
+        for (int j = 0; j < n; j++) row += fabs(H[i * n + j]);
+        gmax = dmax(gmax, fabs(g[i])); hmax = dmax(hmax, row); xmax = dmax(xmax, fabs(out[i]));
+    }
+    double tol = ktol * (1.0 + gmax + hmax * xmax);
+    for (int i = 0; i < n; i++) {
+        double slack = ktol * (1.0 + dmax(fabs(lo[i]), fabs(hi[i])));
+        if (out[i] < lo[i] - slack || out[i] > hi[i] + slack) return NOT_OPTIMAL;
+        if (at[i] != 0) {
+            double grad = g[i];
+            for (int j = 0; j < n; j++) grad += H[i * n + j] * out[j];
+            if ((at[i] < 0 && grad < -tol) || (at[i] > 0 && grad > tol)) return NOT_OPTIMAL;
+        }
+    }
+    for (int i = 0; i < n; i++) out[i] = dmin(dmax(out[i], lo[i]), hi[i]);
+    return SOLVED;
+}
+
+/* Polish an approximate box-QP minimiser x (ifrecon/ik/solvers/polish.py): H must be
+ * positive definite; the bounds x lies within `band` of are tried as the active set, then
+ * also those within room * (hi - lo) that its gradient pushes it toward. */
+static int polish(const double *H, int n, const double *g, const double *lo, const double *hi,
+                  const double *x, double *out, double band, double room, double ktol)
+{
+    double W[MAXN * MAXN], r[MAXN], grad[MAXN];
+    int64_t at[MAXN] = {0}, free_[MAXN];
+    for (int i = 0; i < n; i++) {
+        if (!isfinite(x[i]) || lo[i] > hi[i]) return NOT_OPTIMAL;
+        at[i] = 0;
+        out[i] = 0.0;
+    }
+    if (!solve_free(H, n, g, at, out, W, r, free_)) return NOT_POSITIVE_DEFINITE;  /* all of H */
+    for (int i = 0; i < n; i++) {
+        grad[i] = g[i];
+        for (int j = 0; j < n; j++) grad[i] += H[i * n + j] * x[j];
+    }
+    int status = NOT_OPTIMAL;
+    for (int guess = 0; guess < 2 && status != SOLVED; guess++) {
+        for (int i = 0; i < n; i++) {
+            double near = guess ? room * (hi[i] - lo[i]) : -1.0;
+            if (x[i] - lo[i] <= band || (x[i] - lo[i] <= near && grad[i] > 0)) at[i] = -1;
+            else if (hi[i] - x[i] <= band || (hi[i] - x[i] <= near && grad[i] < 0)) at[i] = 1;
+            else at[i] = 0;
+        }
+        status = polish_on(H, n, g, lo, hi, x, at, out, W, r, free_, ktol);
+    }
+    return status;
 }
 
 /* q of angles + fraction*dq; index = [nl, nc, lin_q..., lin_a..., cs_q..., cs_a...]. */
@@ -1273,6 +1334,33 @@ static PyObject *py_box_qp(PyObject *self, PyObject *args)
     return PyLong_FromLong(status);
 }
 
+static PyObject *py_polish(PyObject *self, PyObject *args)
+{
+    PyObject *Ho, *go, *loo, *hio, *xo, *outo;
+    double band, room, ktol;
+    if (!PyArg_ParseTuple(args, "OOOOOOddd", &Ho, &go, &loo, &hio, &xo, &outo, &band, &room,
+                          &ktol))
+        return NULL;
+    int r, c;
+    if (!dims2(Ho, &r, &c)) return NULL;
+    if (r != c || r > MAXN) {
+        PyErr_SetString(PyExc_ValueError, "H: expected a square matrix of at most MAX_JOINTS");
+        return NULL;
+    }
+    int n = r;
+    Bufs B = {.n = 0};
+    double *H, *g, *lo, *hi, *x, *out;
+    NEED(H = arr(&B, Ho, 'd', n * n, 0, "H"));
+    NEED(g = arr(&B, go, 'd', n, 0, "g"));
+    NEED(lo = arr(&B, loo, 'd', n, 0, "lo"));
+    NEED(hi = arr(&B, hio, 'd', n, 0, "hi"));
+    NEED(x = arr(&B, xo, 'd', n, 0, "x"));
+    NEED(out = arr(&B, outo, 'd', n, 1, "out"));
+    int status = polish(H, n, g, lo, hi, x, out, band, room, ktol);
+    release(&B);
+    return PyLong_FromLong(status);
+}
+
 static PyObject *py_log6_body(PyObject *self, PyObject *args)
 {
     PyObject *po, *Ro, *tpo, *tRo, *xio;
@@ -1316,6 +1404,7 @@ static PyMethodDef methods[] = {
     {"jparse", py_jparse, METH_VARARGS, "JParse safety Jacobian and task."},
     {"null_space_projector", py_null_space_projector, METH_VARARGS, "Null-space projector."},
     {"box_qp", py_box_qp, METH_VARARGS, "Exact box-constrained QP (active set)."},
+    {"polish", py_polish, METH_VARARGS, "Polish an approximate box-QP minimiser (KKT-checked)."},
     {"log6_body", py_log6_body, METH_VARARGS, "Body twist log(T^-1 T_target)."},
     {"log_jacobian", py_log_jacobian, METH_VARARGS, "Left Jacobian inverse of SE(3)."},
     {NULL, NULL, 0, NULL},
@@ -1333,6 +1422,7 @@ PyMODINIT_FUNC PyInit__ik(void)
     if (m == NULL) return NULL;
     if (PyModule_AddIntConstant(m, "SOLVED", SOLVED) < 0
         || PyModule_AddIntConstant(m, "NOT_POSITIVE_DEFINITE", NOT_POSITIVE_DEFINITE) < 0
+        || PyModule_AddIntConstant(m, "NOT_OPTIMAL", NOT_OPTIMAL) < 0
         || PyModule_AddIntConstant(m, "N_ARRAYS", N_ARRAYS) < 0
         || PyModule_AddIntConstant(m, "MAX_JOINTS", MAXN) < 0) {
         Py_DECREF(m);

@@ -23,10 +23,16 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from ifrecon.ik import _ik
+
 F64 = NDArray[np.float64]
 
 BAND = 1e-6
 """A variable within this distance [units of x] of a bound counts as on it."""
+
+ROOM = 1e-3
+"""The second guess also takes a bound within this share [1] of the box's width that the
+answer's gradient pushes it toward."""
 
 KKT_TOLERANCE = 1e-9
 """Relative tolerance [1] of the optimality test (the scale is ‖g‖∞ + ‖H‖∞ ‖x‖∞ + 1)."""
@@ -34,6 +40,8 @@ KKT_TOLERANCE = 1e-9
 
 def polished(H: F64, g: F64, lo: F64, hi: F64, x: F64) -> F64 | None:
     """The exact minimiser of ½xᵀHx + gᵀx on lo ≤ x ≤ hi on the active set ``x`` suggests.
+
+    Compiled (``_ik.polish``): about a microsecond for the IK's 7 variables.
 
     Args:
         H: Hessian (n, n), symmetric.
@@ -44,49 +52,11 @@ def polished(H: F64, g: F64, lo: F64, hi: F64, x: F64) -> F64 | None:
 
     Returns:
         A new array (n,) satisfying the KKT conditions to :data:`KKT_TOLERANCE`, or None when
-        the active set ``x`` suggests is not the minimiser's or H is not positive definite
-        on its free variables.
+        neither guess of the active set is the minimiser's or H is not positive definite.
     """
-    H, g, lo, hi = (np.asarray(v, dtype=float) for v in (H, g, lo, hi))
-    x = np.asarray(x, dtype=float)
-    if not np.isfinite(x).all() or (lo > hi).any():
-        return None
-    try:  # the exact solver's condition: H positive definite (a unique minimiser)
-        np.linalg.cholesky(H)
-    except np.linalg.LinAlgError:
-        return None
-    grad = H @ x + g
-    room = 1e-3 * (hi - lo)
-    # first the bounds x sits on; then also those it is near and its gradient pushes it
-    # toward (an answer stopped short of a bound by its tolerance)
-    for at_lo, at_hi in ((x - lo <= BAND, hi - x <= BAND),
-                         ((x - lo <= BAND) | ((x - lo <= room) & (grad > 0)),
-                          (hi - x <= BAND) | ((hi - x <= room) & (grad < 0)))):
-        out = _on(H, g, lo, hi, x, at_lo, at_hi & ~at_lo)
-        if out is not None:
-            return out
-    return None
-
-
-def _on(H: F64, g: F64, lo: F64, hi: F64, x: F64, at_lo: NDArray[np.bool_],
-        at_hi: NDArray[np.bool_]) -> F64 | None:
-    """The minimiser with the bounds ``at_lo``/``at_hi`` active, or None.
-
-    None when it breaks the KKT conditions: outside the box, or a multiplier of the wrong sign.
-    """
-    free = ~(at_lo | at_hi)
-    out = np.where(at_lo, lo, np.where(at_hi, hi, x))
-    if free.any():
-        fixed = ~free
-        rhs = -(g[free] + H[np.ix_(free, fixed)] @ out[fixed])
-        out[free] = np.linalg.solve(H[np.ix_(free, free)], rhs)
-    scale = 1.0 + float(np.abs(g).max(initial=0.0)) + \
-        float(np.abs(H).sum(axis=1).max(initial=0.0)) * float(np.abs(out).max(initial=0.0))
-    tol = KKT_TOLERANCE * scale
-    grad = H @ out + g
-    slack = KKT_TOLERANCE * (1.0 + np.maximum(np.abs(lo), np.abs(hi)))
-    inside = bool(((out >= lo - slack) & (out <= hi + slack)).all())
-    if not inside or (grad[at_lo] < -tol).any() or (grad[at_hi] > tol).any():
-        return None
-    clipped: F64 = np.clip(out, lo, hi)
-    return clipped
+    f64 = np.ascontiguousarray
+    out = np.empty(len(g))
+    status = _ik.polish(f64(H, dtype=float), f64(g, dtype=float), f64(lo, dtype=float),
+                        f64(hi, dtype=float), f64(x, dtype=float), out, BAND, ROOM,
+                        KKT_TOLERANCE)
+    return out if status == _ik.SOLVED else None
