@@ -64,10 +64,12 @@ class IKSettings:
         posture_weight: μ, weight of the mid-range posture term.
         posture_gain: k, fraction of the distance to mid-range asked for per step.
         limit_margin: m [rad], distance kept from every position limit (default 1°).
-        gamma: JParse threshold γ on σ_min/σ_max of the scaled Jacobian. 0.05, half of the
-            JParse paper's 0.1: at a tool frame 0.17 m beyond the xArm7's flange, ordinary
-            table-top configurations measure 0.07–0.11, and the treatment should act only
-            where the arm nears a singularity (0.02 at the wrist singularity).
+        gamma: JParse threshold γ on σ_min/σ_max of the scaled Jacobian. 0.02, a fifth of
+            the JParse paper's 0.1: at a tool frame 0.17 m beyond the xArm7's flange,
+            ordinary table-top configurations measure 0.07–0.11, and a 7-DoF arm keeps rank
+            6 at its wrist singularity (0.025 there), where the bounded QP step tracks
+            without help; at 0.05 the treatment lagged the tool by 0.07 mm along a line
+            through it (``tools/bench_ik.py``). It acts nearer a loss of rank.
     """
 
     length_scale: float = 0.3
@@ -75,7 +77,7 @@ class IKSettings:
     posture_weight: float = 1e-4
     posture_gain: float = 0.02
     limit_margin: float = math.radians(1.0)
-    gamma: float = 0.05
+    gamma: float = 0.02
 
     def __post_init__(self) -> None:
         for name in ("length_scale", "gamma"):

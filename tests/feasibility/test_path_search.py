@@ -12,7 +12,7 @@ from scipy.spatial.transform import Rotation, Slerp
 from ifrecon.exceptions import BadInput, IfreconError
 from ifrecon.feasibility.check import track
 from ifrecon.feasibility.path_search import PathSearch, search_path, verify_path
-from ifrecon.ik.differential_ik import DifferentialIK
+from ifrecon.ik.differential_ik import DifferentialIK, IKSettings
 from ifrecon.robot.model import pin
 from tests.kinematics_helpers import demo_from_joints
 
@@ -41,8 +41,8 @@ def _first_lost(tr):
     return int(bad[0]) if len(bad) else None
 
 
-def _plain(robot, start, position, orientation, time):
-    tr = track(DifferentialIK(robot), start, position, orientation, time)
+def _plain(robot, start, position, orientation, time, settings=None):
+    tr = track(DifferentialIK(robot, settings=settings), start, position, orientation, time)
     return tr, _first_lost(tr)
 
 
@@ -113,14 +113,17 @@ def test_a_free_start_is_also_found_by_restarting_from_other_ik_solutions(xarm):
 
 def test_a_lag_from_the_damping_alone_is_found_by_retracking(xarm):
     # a joint path through the wrist singularity (joint6 from 10° to -10°, joints 5 and 7
-    # turning against each other): JParse's damping lags, the undamped step does not
+    # turning against each other): with JParse acting from σ_min/σ_max 0.05 (the default
+    # until 2026-12; the path stays below it throughout) the damped tracker lags, the
+    # undamped step does not
     s = 0.5 - 0.5 * np.cos(np.linspace(0.0, math.pi, 80))[:, None]  # starts and ends at rest
     path = np.radians([0, 0, 0, 40, 0, 10, 0] + s * [0, 0, 0, 0, -60, -20, 60])
     demo = demo_from_joints(xarm, path)
-    tr, lost = _plain(xarm, path[0], demo.position, demo.orientation, demo.time)
+    damped = IKSettings(gamma=0.05)
+    tr, lost = _plain(xarm, path[0], demo.position, demo.orientation, demo.time, damped)
     assert lost is not None
     found = search_path(xarm, demo.position, demo.orientation, demo.time, path[0], True, tr,
-                        lost)
+                        lost, settings=damped)
     assert found.found and found.method == "retrack"
     _assert_executes(xarm, found.joints, demo.position, demo.orientation, demo.time)
 
