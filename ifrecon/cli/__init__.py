@@ -31,6 +31,7 @@ from ifrecon.cli import (
     train,
     view,
 )
+from ifrecon.cli.allocator import hand_back_large_blocks
 from ifrecon.cli.common import set_quiet
 from ifrecon.exceptions import BadInput
 from ifrecon.version import __version__
@@ -180,10 +181,8 @@ def _complete(parser: argparse.ArgumentParser) -> None:
 def entry_point() -> None:
     """Console-script entry point.
 
-    A command is one process: Arrow (the CSV reader and writer) allocates from the system
-    allocator, which hands freed memory back, instead of its own pool, which keeps ≈ 20 MB
-    an hour of 100 Hz data cached in its worker threads (measured by tools/bench_io.py). A
-    user's own ``ARROW_DEFAULT_MEMORY_POOL`` wins.
+    A command is one process, whose allocators hand large freed blocks back to the system
+    (:mod:`ifrecon.cli.allocator`).
     """
-    os.environ.setdefault("ARROW_DEFAULT_MEMORY_POOL", "system")
+    hand_back_large_blocks()
     sys.exit(main())
