@@ -37,9 +37,11 @@ class ProxqpBoxQP:
 
         ProxQP's answer stays the solver's next warm start; the polished one is a new array.
         """
-        # The preconditioner must follow H: kept from the first problem, proxqp reported
-        # "solved" for answers 0.09 off the exact minimiser (tests/test_qp.py).
-        self._update(H=H, g=g, l_box=lo, u_box=hi, update_preconditioner=True)
+        # The preconditioner is kept from the first problem: proxqp then reports "solved" for
+        # answers up to 0.09 off, which the polish refuses (to the exact fallback), as it
+        # refuses those of a preconditioner that follows H, which take 1.8× as long and fall
+        # back about as often (26 against 19 of 300 IK-shaped problems).
+        self._update(H=H, g=g, l_box=lo, u_box=hi, update_preconditioner=False)
         self._solve()
         if self._info.status != self._ok:
             return None

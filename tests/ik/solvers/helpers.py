@@ -15,16 +15,21 @@ def problems(n, count, seed=0):
         yield H, g, lo, -lo * rng.uniform(0.2, 1.5, n)
 
 
-def assert_finds_the_exact_box_minimiser(solver, atol):
+def assert_finds_the_exact_box_minimiser(solver, atol, answered=200):
+    """``solver`` answers at least ``answered`` of 200 random box QPs, each within ``atol``
+    of the exact minimiser (an answer it refuses goes to the IK's exact fallback)."""
     qp = make_qp(solver, 7)
-    active = 0
+    active = got = 0
     for H, g, lo, hi in problems(7, 200):
         exact = box_qp_active_set(H, g, lo, hi)
+        assert exact is not None
         x = qp.solve(H, g, lo, hi)
-        assert x is not None and exact is not None
-        np.testing.assert_allclose(x, exact, atol=atol)
+        if x is not None:
+            np.testing.assert_allclose(x, exact, atol=atol)
+            got += 1
         active += int(np.isclose(exact, lo).any() or np.isclose(exact, hi).any())
     assert active > 100  # the bounds were in play, not just the unconstrained optimum
+    assert got >= answered, f"{solver} answered {got} of 200"
 
 
 def redundant_problems(count, seed=0):

@@ -14,9 +14,10 @@ from tests.ik.solvers.helpers import (
 
 def test_proxqp_finds_the_exact_box_minimiser():
     pytest.importorskip("proxsuite")
-    # iterative, then polished on the active set its answer suggests: exact (it fails by
-    # 0.09 when the preconditioner is kept from the first problem instead of following H)
-    assert_finds_the_exact_box_minimiser("proxqp", 1e-9)
+    # iterative, then polished on the active set its answer suggests: exact (unpolished,
+    # with the preconditioner kept from the first problem, it is up to 0.09 off)
+    # (with its preconditioner kept from the first problem it leaves a few to the fallback)
+    assert_finds_the_exact_box_minimiser("proxqp", 1e-9, answered=195)
 
 
 def test_proxqp_answers_the_ik_shaped_problems_exactly_or_not_at_all():
