@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
 
-from ifrecon.cli.common import progress
+from ifrecon.cli.common import batch_bar
 from ifrecon.exceptions import BadInput, OutputFailed
 
 EXIT_INTERNAL, EXIT_BAD_INPUT = 1, 2
@@ -61,8 +61,12 @@ class Batch:
     failures: list[FileFailure] = field(default_factory=list)
 
     def __iter__(self) -> Iterator[Path]:
-        """The files, with a progress bar on a terminal."""
-        return progress(self.files, self.label)
+        """The files, with a progress bar on a terminal (files done, and failed)."""
+        with batch_bar(len(self.files), self.label, "file") as tick:
+            for path in self.files:
+                before = len(self.failures)
+                yield path
+                tick(len(self.failures) > before)
 
     @contextlib.contextmanager
     def each(self, path: Path) -> Iterator[None]:

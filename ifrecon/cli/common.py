@@ -184,6 +184,31 @@ def progress_bar(total: int, label: str, unit: str) -> Iterator[Callable[[int], 
         yield bar.update
 
 
+@contextlib.contextmanager
+def batch_bar(total: int, label: str, unit: str) -> Iterator[Callable[[bool], None]]:
+    """A batch's progress bar: done of total, the failed beside them, rate and time left.
+
+    Yields ``tick(failed)``, called once a task ends (``failed``: it did not succeed). Shown
+    on a terminal's stderr, not with ``--quiet``.
+    """
+    if _quiet or total < 2 or not sys.stderr.isatty():
+        yield lambda failed: None
+        return
+    from tqdm import tqdm
+
+    failures = 0
+    with tqdm(total=total, desc=label, unit=unit, file=sys.stderr) as bar:
+        bar.set_postfix_str("0 failed", refresh=False)
+
+        def tick(failed: bool) -> None:
+            nonlocal failures
+            if failed:
+                failures += 1
+                bar.set_postfix_str(f"{failures} failed", refresh=False)
+            bar.update(1)
+        yield tick
+
+
 def input_files(paths: Iterable[str]) -> list[Path]:
     """Expand file and directory arguments into demonstration files."""
     return [f for p in paths for f in demo_files(p)]
@@ -233,13 +258,3 @@ def _listed_files(folder: str) -> list[Path]:
         return demo_files(folder)
     except BadInput:
         return []
-
-
-def progress(items: list[T], label: str) -> Iterator[T]:
-    """Iterate with a progress bar on stderr when there are several items and a terminal."""
-    if _quiet or len(items) < 2 or not sys.stderr.isatty():
-        yield from items
-        return
-    from tqdm import tqdm
-
-    yield from tqdm(items, desc=label, unit="demo", file=sys.stderr)

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from ifrecon.cli.batch import Batch
-from ifrecon.cli.common import progress_bar
+from ifrecon.cli.common import batch_bar
 from ifrecon.core.batch import map as batch_map
 from ifrecon.exceptions import BadInput, IfreconError
 
@@ -55,10 +55,11 @@ def run_in_workers(batch: Batch, files: Sequence[Path], fn: Callable[..., Any],
     a module-level function (it is pickled to the workers). The largest files are handed out
     first (:func:`~ifrecon.core.batch.map`'s ``costs``), so that the batch ends together.
     """
-    with progress_bar(len(files), batch.label, "file") as step:
+    with batch_bar(len(files), batch.label, "file") as tick:
         outcomes = batch_map(fn, tasks, shared=shared if executor == "processes" else None,
-                             jobs=jobs, executor=executor, address=address, progress=step,
-                             costs=[_size(f) for f in files])
+                             jobs=jobs, executor=executor, address=address,
+                             costs=[_size(f) for f in files],
+                             finished=lambda k, outcome: tick(not outcome.ok))
     for path, outcome in zip(files, outcomes, strict=True):
         with batch.each(path):
             if outcome.kind == "bad":

@@ -26,6 +26,12 @@ Executors:
   worker, not per task. ``fn`` is sent by reference: every worker node must have the same
   ifrecon installed (README, "Datasets on a Ray cluster").
 
+* a :class:`Runner` — an executor of the caller's own that decides where and when each task
+  runs: :func:`map` still guards each task, orders them by cost and keeps the outcomes in task
+  order. The service's jobs run this way in its warm worker pool, with its time limit and its
+  cancelling (:mod:`ifrecon.service.jobs`). A runner that stops early (a cancelled job) leaves
+  the tasks it did not run with the outcome kind ``"stopped"``.
+
 Results come back through the executor, so ``fn`` should return what is small (a summary) and
 write what is large (a lifted demonstration) itself, atomically, to a path every worker sees.
 """
@@ -34,7 +40,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, Literal, Protocol
 
 from ifrecon.core.parallel import run_jobs, usable_cores
 from ifrecon.exceptions import BadInput, BadParameter, IfreconError, MissingDependency
@@ -56,7 +62,8 @@ class Outcome:
         kind: ``"ok"``; ``"bad"`` for bad input (a :class:`~ifrecon.exceptions.BadInput`);
             ``"error"`` for another :class:`~ifrecon.exceptions.IfreconError` (a missing
             dependency, a failed output); ``"internal"`` for anything else (a bug, or a
-            worker that died more often than the retries allow).
+            worker that died more often than the retries allow); ``"stopped"`` for a task
+            a :class:`Runner` did not run (its batch was stopped).
         message: What went wrong ("" when ok).
     """
 
@@ -70,7 +77,28 @@ class Outcome:
         return self.kind == "ok"
 
 
+class Runner(Protocol):
+    """An executor of the caller's own for :func:`map` (the service's warm worker pool).
+
+    Attributes:
+        size: How many tasks it runs at once (where :func:`map` would start that many
+            processes).
+    """
+
+    size: int
+
+    def run(self, call: Callable[..., Outcome], tasks: Sequence[tuple[Any, ...]],
+            finished: Callable[[int, Outcome], None]) -> None:
+        """``call(*task)`` for every task, ``finished(k, outcome)`` as task ``k`` ends.
+
+        ``call`` never raises (it is :func:`map`'s guard: a failure is its outcome); what
+        goes wrong around it (a worker killed, a time limit) the runner gives as an outcome
+        of kind ``"error"``. It may return before every task has run (stopped).
+        """
+
+
 def _guarded(fn: Callable[..., Any], shared: Any, *args: Any) -> Outcome:
+    """``fn(shared, *args)`` as an outcome: its value, or what it raised, by kind."""
     try:
         return Outcome(fn(shared, *args))
     except BadInput as err:
@@ -95,9 +123,10 @@ def _pool_task(fn: Callable[..., Any], *args: Any) -> Outcome:
 
 
 def map(fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]], *,
-        shared: Any = None, jobs: int | None = None, executor: str = "processes",
+        shared: Any = None, jobs: int | None = None, executor: str | Runner = "processes",
         address: str | None = None, progress: Callable[[int], None] | None = None,
-        costs: Sequence[float] | None = None) -> list[Outcome]:
+        costs: Sequence[float] | None = None,
+        finished: Callable[[int, Outcome], None] | None = None) -> list[Outcome]:
     """``fn(shared, *task)`` for every task, in parallel (module docstring).
 
     Args:
@@ -105,8 +134,9 @@ def map(fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]], *,
         tasks: Argument tuples, one a task.
         shared: What every task needs and each worker gets once (robot, scene), or None.
         jobs: Worker processes (processes), or the local Ray instance's CPUs; default every
-            usable core. Ignored on a running Ray cluster (``address``): the cluster's CPUs.
-        executor: ``"processes"`` or ``"ray"``.
+            usable core. Ignored on a running Ray cluster (``address``): the cluster's CPUs;
+            and by a :class:`Runner`, which has its own size.
+        executor: ``"processes"``, ``"ray"`` or a :class:`Runner`.
         address: A running Ray cluster's address (``"auto"``, ``"HOST:6379"``,
             ``"ray://HOST:10001"``); None starts a local instance for the call.
         progress: Called with 1 as each task finishes (in any order).
@@ -114,6 +144,8 @@ def map(fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]], *,
             then handed out the costliest first, so that no long task starts last and holds
             up the batch alone (longest-processing-time-first scheduling); the outcomes keep
             the order of ``tasks``.
+        finished: Called with a task's index in ``tasks`` and its outcome as it finishes
+            (in any order; a progress bar counting failures, a job recording each file).
 
     Returns:
         One outcome a task, in the order of ``tasks``.
@@ -122,36 +154,44 @@ def map(fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]], *,
         BadParameter: an unknown executor, ``jobs`` below 1, ``address`` without Ray.
         MissingDependency: ``executor="ray"`` without Ray installed.
     """
-    if executor not in EXECUTORS:
+    runner = None if isinstance(executor, str) else executor
+    if runner is None and executor not in EXECUTORS:
         raise BadParameter("executor", executor, " or ".join(EXECUTORS))
     if jobs is not None and jobs < 1:
         raise BadParameter("jobs", jobs, "at least 1")
     if address is not None and executor != "ray":
         raise BadParameter("address", address, "no address: it is a Ray cluster's (executor "
                            "'ray')")
-    workers = jobs or usable_cores()
-    if executor != "ray" and (workers <= 1 or len(tasks) <= 1):
-        out = []
-        for task in tasks:
-            out.append(_guarded(fn, shared, *task))
-            if progress is not None:
-                progress(1)
-        return out
+    out: list[Outcome | None] = [None] * len(tasks)
     order = list(range(len(tasks)))
+
+    def record(j: int, outcome: Outcome) -> None:
+        """Task ``order[j]`` is done: kept in its place, and said."""
+        out[order[j]] = outcome
+        if finished is not None:
+            finished(order[j], outcome)
+        if progress is not None:
+            progress(1)
+
+    workers = jobs or usable_cores()
+    if runner is None and executor != "ray" and (workers <= 1 or len(tasks) <= 1):
+        for k, task in enumerate(tasks):
+            record(k, _guarded(fn, shared, *task))
+        return [o for o in out if o is not None]
     if costs is not None:
         if len(costs) != len(tasks):
             raise BadParameter("costs", len(costs), f"one a task ({len(tasks)})")
         order.sort(key=lambda k: -costs[k])
     ordered = [tasks[k] for k in order]
-    if executor == "ray":
-        done = _ray_map(fn, ordered, shared, workers, address, progress)
+    if runner is not None:
+        runner.run(_guarded, [(fn, shared, *t) for t in ordered], record)
+    elif executor == "ray":
+        _ray_map(fn, ordered, shared, workers, address, record)
     else:
-        done = run_jobs(_pool_task, [(fn, *t) for t in ordered], workers, progress,
-                        initializer=_set_shared, initargs=(shared,))
-    out_of: list[Outcome | None] = [None] * len(tasks)
-    for k, o in zip(order, done, strict=True):
-        out_of[k] = o
-    return [o for o in out_of if o is not None]
+        run_jobs(_pool_task, [(fn, *t) for t in ordered], workers,
+                 initializer=_set_shared, initargs=(shared,), each=record)
+    return [Outcome(None, "stopped", "not run: the batch was stopped") if o is None else o
+            for o in out]
 
 
 def _ray_task(fn: Callable[..., Any], box: list[Any], *args: Any) -> Outcome:
@@ -174,7 +214,8 @@ def _ray_task(fn: Callable[..., Any], box: list[Any], *args: Any) -> Outcome:
 
 def _ray_map(fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]], shared: Any,
              workers: int, address: str | None,
-             progress: Callable[[int], None] | None) -> list[Outcome]:
+             record: Callable[[int, Outcome], None]) -> None:
+    """The tasks as Ray tasks; ``record(k, outcome)`` as task ``k`` ends."""
     try:
         import ray
     except ImportError as err:
@@ -196,23 +237,19 @@ def _ray_map(fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]], shared: A
         box = [None if shared is None else ray.put(shared)]
         refs = [remote.remote(fn, box, *task) for task in tasks]
         at = {ref: k for k, ref in enumerate(refs)}
-        out: list[Outcome | None] = [None] * len(refs)
         pending = list(refs)
         while pending:
             done, pending = ray.wait(pending, num_returns=1)
             for ref in done:
                 try:
-                    out[at[ref]] = ray.get(ref)
+                    outcome = ray.get(ref)
                 except ray.exceptions.RayError as err:  # died more often than retried
                     first = str(err).strip().splitlines()[0] if str(err).strip() else ""
-                    out[at[ref]] = Outcome(None, "internal",
-                                           f"{type(err).__name__}: {first}")
-                if progress is not None:
-                    progress(1)
-        return [o for o in out if o is not None]
+                    outcome = Outcome(None, "internal", f"{type(err).__name__}: {first}")
+                record(at[ref], outcome)
     finally:
         if started:
             ray.shutdown()
 
 
-__all__ = ["EXECUTORS", "RAY_RETRIES", "Executor", "Outcome", "map"]
+__all__ = ["EXECUTORS", "RAY_RETRIES", "Executor", "Outcome", "Runner", "map"]

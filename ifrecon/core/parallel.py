@@ -39,7 +39,8 @@ def _call(task: tuple[int, Callable[..., Any], tuple[Any, ...]]) -> tuple[int, A
 def run_jobs(fn: Callable[..., R], jobs: Sequence[tuple[Any, ...]], workers: int,
              progress: Callable[[int], None] | None = None,
              initializer: Callable[..., None] | None = None,
-             initargs: tuple[Any, ...] = ()) -> list[R]:
+             initargs: tuple[Any, ...] = (),
+             each: Callable[[int, R], None] | None = None) -> list[R]:
     """``[fn(*job) for job in jobs]``, in ``workers`` processes (serially for 1).
 
     Args:
@@ -51,14 +52,17 @@ def run_jobs(fn: Callable[..., R], jobs: Sequence[tuple[Any, ...]], workers: int
             jobs run in this process).
         initargs: ``initializer``'s arguments; with the fork start method they are
             inherited, not pickled.
+        each: Called with a job's index and result as it finishes (in any order).
 
     Returns:
         The results in the order of ``jobs``. A job's exception is raised here.
     """
     if workers <= 1 or len(jobs) <= 1:
         out = []
-        for job in jobs:
+        for k, job in enumerate(jobs):
             out.append(fn(*job))
+            if each is not None:
+                each(k, out[-1])
             if progress is not None:
                 progress(1)
         return out
@@ -71,6 +75,8 @@ def run_jobs(fn: Callable[..., R], jobs: Sequence[tuple[Any, ...]], workers: int
         tasks = [(k, fn, tuple(job)) for k, job in enumerate(jobs)]
         for k, result in pool.imap_unordered(_call, tasks):
             results[k] = result
+            if each is not None:
+                each(k, result)
             if progress is not None:
                 progress(1)
         pool.close()

@@ -10,6 +10,7 @@ from ifrecon.cli import common
 from ifrecon.cli.common import (
     add_output_arg,
     add_reconstruction_args,
+    batch_bar,
     claim,
     count,
     existing,
@@ -18,7 +19,6 @@ from ifrecon.cli.common import (
     note,
     params_from,
     positive,
-    progress,
     progress_bar,
     require_distinct_names,
     seconds,
@@ -213,8 +213,10 @@ def test_note_prints_to_stderr_unless_quiet(capsys, quiet_restored):
     assert capsys.readouterr() == ("", "")
 
 
-def test_progress_off_a_terminal_yields_the_items_unchanged(capsys):
-    assert list(progress([3, 1, 2], "x")) == [3, 1, 2]
+def test_batch_bar_off_a_terminal_is_a_silent_no_op(capsys):
+    with batch_bar(10, "x", "file") as tick:
+        tick(True)
+    assert capsys.readouterr() == ("", "")
 
 
 def test_progress_bar_off_a_terminal_is_a_silent_no_op(capsys):

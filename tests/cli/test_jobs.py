@@ -131,3 +131,37 @@ def test_export_in_workers_writes_what_a_serial_run_writes(folder, tmp_path, cap
     for rel in files[0]:
         a, b = (outs[0] / rel, outs[1] / rel) if outs[0].is_dir() else (outs[0], outs[1])
         assert a.read_bytes() == b.read_bytes(), rel
+
+
+class _Terminal:
+    """A stderr that says it is a terminal, keeping what is written to it."""
+
+    def __init__(self):
+        import io
+
+        self.text = io.StringIO()
+
+    def write(self, s):
+        return self.text.write(s)
+
+    def flush(self):
+        pass
+
+    def isatty(self):
+        return True
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_the_progress_bar_shows_the_failed_files_beside_those_done(folder, tmp_path,
+                                                                  monkeypatch, capsys, jobs):
+    mixed = tmp_path / "mixed"
+    mixed.mkdir()
+    for f in sorted(folder.glob("*.csv"))[:2]:
+        (mixed / f.name).write_bytes(f.read_bytes())
+    (mixed / "2_bad.csv").write_text("time,x\n0,1\n")
+    terminal = _Terminal()
+    monkeypatch.setattr("sys.stderr", terminal)
+    assert main(["check", str(mixed), "--robot", "xarm7", "--no-search", "--jobs",
+                 str(jobs)]) == 2
+    (bar,) = [line for line in terminal.text.getvalue().split("\r") if "3/3" in line]
+    assert "1 failed" in bar, terminal.text.getvalue()

@@ -121,3 +121,35 @@ def test_the_costliest_tasks_are_handed_out_first_and_the_outcomes_keep_their_or
     assert first_two == {3, 1}  # costs 6 and 5 went first
     with pytest.raises(BadParameter, match="costs"):
         batch_map(_started, [(1,), (2,)], jobs=2, costs=[1.0])
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_finished_is_told_each_tasks_index_and_outcome(jobs):
+    seen = {}
+    out = batch_map(_judged, [(k,) for k in range(5)], jobs=jobs,
+                    finished=lambda k, o: seen.__setitem__(k, o))
+    assert seen == dict(enumerate(out))
+    assert [o.kind for o in out] == ["ok", "bad", "error", "internal", "ok"]
+
+
+class _HalfRunner:
+    """A runner of one's own that runs every other task here, in reverse, then stops."""
+
+    size = 1
+
+    def __init__(self):
+        self.given = []
+
+    def run(self, call, tasks, finished):
+        self.given = list(tasks)
+        for j in reversed(range(0, len(tasks), 2)):
+            finished(j, call(*tasks[j]))
+
+
+def test_a_runner_of_ones_own_runs_the_guarded_tasks_costliest_first():
+    runner = _HalfRunner()
+    out = batch_map(_scaled, [(k,) for k in range(4)], shared={"factor": 2},
+                    executor=runner, costs=[1, 4, 3, 2])
+    assert [t[2] for t in runner.given] == [1, 2, 3, 0]  # (fn, shared, k), costliest first
+    assert [o.value[0] if o.ok else o.kind for o in out] == ["stopped", 2, "stopped", 6]
+    assert "stopped" in out[0].message
