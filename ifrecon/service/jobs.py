@@ -14,18 +14,23 @@ user's own files are never written.
 from __future__ import annotations
 
 import asyncio
+import concurrent.futures
 import contextlib
+import functools
 import json
 import sqlite3
+import threading
 import time
 import uuid
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-from ifrecon.exceptions import BadInput, IfreconError
+from ifrecon.core.batch import Outcome
+from ifrecon.core.batch import map as batch_map
+from ifrecon.exceptions import BadInput
 from ifrecon.service import work
-from ifrecon.service.pool import WorkerPool
+from ifrecon.service.pool import TimedOut, WorkerDied, WorkerPool
 
 STATUSES = ("queued", "running", "done", "failed", "cancelled", "interrupted")
 FINISHED = ("done", "failed", "cancelled", "interrupted")
@@ -151,39 +156,108 @@ class JobStore:
         self.db.close()
 
 
+class PoolRunner:
+    """:func:`ifrecon.batch.map`'s :class:`~ifrecon.core.batch.Runner` over the service's pool.
+
+    ``map`` runs in a thread beside the event loop; each task goes to the loop as a call of
+    the warm pool (:meth:`WorkerPool.run`, with the time limit), at most ``size`` at once so
+    that requests still find a free worker between a job's files. The outcomes reach
+    ``finished`` in the loop's thread (where the job's database lives). :meth:`stop` (the job
+    cancelled, the server stopping) cancels the calls in progress, whose workers are killed
+    and replaced, and runs no more.
+
+    Args:
+        pool: The service's worker pool.
+        loop: The event loop it runs in.
+        time_limit: The longest one task may take [s] (None: no limit).
+    """
+
+    def __init__(self, pool: WorkerPool, loop: asyncio.AbstractEventLoop,
+                 time_limit: float | None) -> None:
+        self.pool, self.loop, self.time_limit = pool, loop, time_limit
+        self.size = pool.size
+        self._stopped = threading.Event()
+        self._running: set[concurrent.futures.Future[Outcome]] = set()
+        self._lock = threading.Lock()
+
+    async def _call(self, call: Callable[..., Outcome], task: tuple[Any, ...]) -> Outcome:
+        try:
+            outcome: Outcome = await self.pool.run(call, *task, timeout=self.time_limit)
+        except (TimedOut, WorkerDied) as err:
+            return Outcome(None, "error", str(err))
+        return outcome
+
+    def run(self, call: Callable[..., Outcome], tasks: Sequence[tuple[Any, ...]],
+            finished: Callable[[int, Outcome], None]) -> None:
+        """Every task in the pool, ``size`` at once, until done or stopped."""
+        free = threading.Semaphore(self.size)
+
+        def ended(j: int, future: concurrent.futures.Future[Outcome]) -> None:
+            free.release()
+            with self._lock:
+                self._running.discard(future)
+            if not future.cancelled() and future.exception() is None:
+                finished(j, future.result())
+
+        for j, task in enumerate(tasks):
+            while not free.acquire(timeout=0.1):
+                if self._stopped.is_set():
+                    break
+            with self._lock:
+                if self._stopped.is_set():
+                    break
+                future = asyncio.run_coroutine_threadsafe(self._call(call, task), self.loop)
+                self._running.add(future)
+            future.add_done_callback(functools.partial(ended, j))
+        while True:
+            with self._lock:
+                left = list(self._running)
+            if not left:
+                return
+            concurrent.futures.wait(left)
+
+    def stop(self) -> None:
+        """Run no more tasks, and cancel those running (their workers are replaced)."""
+        with self._lock:
+            self._stopped.set()
+            running = list(self._running)
+        for future in running:  # outside the lock: a cancelled future's callback takes it
+            future.cancel()
+
+
 async def run_job(store: JobStore, pool: WorkerPool, job: str, files: list[str],
                   options: dict[str, Any], time_limit: float | None) -> None:
-    """Run ``job``'s files in ``pool``, as many at once as it has workers, and record them.
+    """Run ``job``'s files through :func:`ifrecon.batch.map` in ``pool``, and record them.
 
-    Cancelling the task (``DELETE /v1/jobs/{id}``) stops the files in progress (their workers
-    are replaced) and leaves the rest unrun.
+    The largest files go first. Cancelling the task (``DELETE /v1/jobs/{id}``) stops the
+    files in progress (their workers are replaced) and leaves the rest unrun.
     """
     kind = store.get(job)["kind"]
     out = store.folder / "jobs" / job
     if kind == "reconstruct":
         out.mkdir(parents=True, exist_ok=False)
     store.status(job, "running")
-    gate = asyncio.Semaphore(pool.size)  # leave room in the pool's queue for requests
+    targets = [str(out / Path(name).name) if kind == "reconstruct" else None
+               for name in files]
+    tasks = [(kind, str(store.folder / name), options, target)
+             for name, target in zip(files, targets, strict=True)]
 
-    async def one(name: str) -> None:
-        async with gate:
-            target = str(out / Path(name).name) if kind == "reconstruct" else None
-            try:
-                result = await pool.run(work.job_file, kind, str(store.folder / name),
-                                        options, target, timeout=time_limit)
-            except IfreconError as err:
-                store.finished(job, name, None, None, str(err))
-                return
-            except Exception as err:  # a bug in one file's run: said, and the rest go on
-                store.finished(job, name, None, None,
-                               f"internal error: {type(err).__name__}: {err}")
-                return
-            store.finished(job, name, result, None if target is None else
-                           str(Path(target).relative_to(store.folder)), None)
+    def finished(k: int, outcome: Outcome) -> None:
+        name, target = files[k], targets[k]
+        if not outcome.ok:
+            message = (f"internal error: {outcome.message}" if outcome.kind == "internal"
+                       else outcome.message)
+            store.finished(job, name, None, None, message)
+            return
+        store.finished(job, name, outcome.value, None if target is None else
+                       str(Path(target).relative_to(store.folder)), None)
 
+    runner = PoolRunner(pool, asyncio.get_running_loop(), time_limit)
     try:
-        await asyncio.gather(*(one(f) for f in files))
+        await asyncio.to_thread(batch_map, work.job_file, tasks, executor=runner,
+                                finished=finished, costs=[_size(t[1]) for t in tasks])
     except asyncio.CancelledError:  # the canceller says why: stop()
+        runner.stop()
         raise
     except Exception as err:  # a bug, said in the job's state rather than lost
         store.status(job, "failed", f"internal error: {type(err).__name__}: {err}")
@@ -194,3 +268,11 @@ async def run_job(store: JobStore, pool: WorkerPool, job: str, files: list[str],
     else:
         store.status(job, "done", None if progress["failed"] == 0 else
                      f"{progress['failed']} of {progress['total']} files failed: see the results")
+
+
+def _size(path: str) -> float:
+    """A file's size [bytes], its cost to :func:`ifrecon.batch.map` (0 when unreadable)."""
+    try:
+        return float(Path(path).stat().st_size)
+    except OSError:
+        return 0.0

@@ -313,11 +313,13 @@ def reconstruct(payload: dict[str, Any]) -> dict[str, Any] | bytes:
             "feasibility": None if rec.feasibility is None else rec.feasibility.to_dict()}
 
 
-def job_file(kind: str, path: str, options: dict[str, Any], target: str | None
+def job_file(shared: None, kind: str, path: str, options: dict[str, Any], target: str | None
              ) -> dict[str, Any]:
     """One file of a job: what ``ifrecon check --json`` / ``reconstruct --json`` print of it.
 
     Args:
+        shared: :func:`ifrecon.batch.map`'s shared object: none, as the worker keeps the
+            robots it has built (:func:`robot`).
         kind: ``"check"`` or ``"reconstruct"``.
         path: The file, under the server's data folder.
         options: The job's options (those of :func:`check` / :func:`reconstruct`).
