@@ -37,6 +37,12 @@ def add_parser(sub: Any) -> None:
                    help="folder jobs (POST /v1/jobs) read from and write their outputs "
                    "under (DIR/jobs/ID/), with their state (DIR/jobs.sqlite3); without it "
                    "there are no jobs")
+    p.add_argument("--max-extract-mb", type=positive, default=1024, metavar="MB",
+                   help="most an uploaded dataset archive may hold once extracted [MB] "
+                   "(default 1024); more is 413, naming the member")
+    p.add_argument("--max-members", type=positive, default=10_000, metavar="N",
+                   help="most files and folders an uploaded archive may hold (default "
+                   "10000); more is 413")
     p.set_defaults(run=run)
 
 
@@ -87,6 +93,7 @@ def run(args: argparse.Namespace) -> int:
         raise BadInput(f"--data-dir {args.data_dir}: no such folder")
     app = create_app(token=token, workers=args.workers or usable_cores(),
                      max_body=args.max_body_mb * 1024 * 1024, time_limit=args.time_limit,
-                     data_dir=args.data_dir)
+                     data_dir=args.data_dir, max_extract=args.max_extract_mb * 1024 * 1024,
+                     max_members=args.max_members)
     uvicorn.run(app, host=args.host, port=args.port, log_level="warning")
     return 0

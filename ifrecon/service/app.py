@@ -37,6 +37,7 @@ import asyncio
 import hmac
 import json
 import math
+import uuid
 from contextlib import asynccontextmanager
 from pathlib import Path
 from typing import Any
@@ -45,6 +46,7 @@ from ifrecon.core.params import ReconstructionParams
 from ifrecon.core.untrusted import PARSE_ERRORS
 from ifrecon.exceptions import BadInput, MissingDependency
 from ifrecon.service import schema, work
+from ifrecon.service.archive import ARCHIVES
 from ifrecon.service.pool import TimedOut, WorkerDied, WorkerPool
 from ifrecon.version import __version__
 
@@ -52,16 +54,19 @@ UPLOADS = {"text/csv": ".csv", "application/octet-stream": ".npz"}
 """Content types of an uploaded demonstration file, and the file type each is read as."""
 
 _CHECK_QUERY = ("robot", "frame", "solver", "search", "self_collision", "table", "interface",
-                "name")
+                "name", "scene")
 _PARAMS = tuple(ReconstructionParams.__dataclass_fields__)
-_RECONSTRUCT_QUERY = ("robot", "frame", "solver", "interface", "name", "format", *_PARAMS)
+_RECONSTRUCT_QUERY = ("robot", "frame", "solver", "interface", "name", "format", "scene",
+                      *_PARAMS)
 _JOB_KEYS = ("kind", "path", "robot", "frame", "solver", "search", "self_collision", "table",
-             "interface", "params")
+             "interface", "params", "scene")
+_JOB_QUERY = tuple(k for k in _JOB_KEYS if k not in ("path", "params")) + _PARAMS
 
 
 def create_app(*, token: str | None = None, workers: int = 1,
                max_body: int = 64 * 1024 * 1024, time_limit: float | None = 300.0,
-               data_dir: str | Path | None = None) -> Any:
+               data_dir: str | Path | None = None, max_extract: int = 1024 * 1024 * 1024,
+               max_members: int = 10_000) -> Any:
     """The FastAPI application (module docstring).
 
     Args:
@@ -69,8 +74,10 @@ def create_app(*, token: str | None = None, workers: int = 1,
         workers: Worker processes for the checks.
         max_body: The largest request body [bytes].
         time_limit: The longest a request's work may take [s] (None: no limit).
-        data_dir: The folder jobs read from (and write under ``jobs/``), with the jobs'
-            database; None: no jobs.
+        data_dir: The folder jobs read from (and write under ``jobs/``, and an uploaded
+            archive is extracted under ``uploads/``), with the jobs' database; None: no jobs.
+        max_extract: The most an uploaded archive may hold once extracted [bytes].
+        max_members: The most members (files and folders) an uploaded archive may hold.
     """
     try:
         from fastapi import Depends, FastAPI, HTTPException, Request
@@ -154,8 +161,9 @@ def create_app(*, token: str | None = None, workers: int = 1,
     async def run(fn: Any, *args: Any) -> Any:
         try:
             return await state["pool"].run(fn, *args, timeout=time_limit)
-        except BadInput as err:
-            raise HTTPException(422, str(err)) from None
+        except BadInput as err:  # an archive over a limit is 413 (service/archive.py)
+            raise HTTPException(413 if getattr(err, "too_large", False) else 422, str(err)
+                                ) from None
         except TimedOut as err:
             raise HTTPException(504, str(err)) from None
         except WorkerDied as err:
@@ -283,9 +291,18 @@ def create_app(*, token: str | None = None, workers: int = 1,
         from ifrecon.io import demo_files
 
         store = jobs()
-        payload = await request_payload(request, ())
-        if "upload" in payload or "format" in payload:
-            raise HTTPException(422, "request: a job takes a JSON body with 'kind' and 'path'")
+        root = store.folder
+        kind_of = request.headers.get("content-type", "").split(";")[0].strip().lower()
+        archive = ARCHIVES.get(kind_of)
+        if archive is not None:  # the options in the query, as with a file's upload
+            payload = query_options(request, _JOB_QUERY)
+        else:
+            payload = await request_payload(request, ())
+            if "upload" in payload or "format" in payload:
+                raise HTTPException(422, "request: a job takes a JSON body with 'kind' and "
+                                    "'path', or an archive (Content-Type application/zip, "
+                                    "application/x-tar or application/gzip) with the options "
+                                    "in the query")
         unknown = sorted(set(payload) - set(_JOB_KEYS))
         if unknown:
             raise HTTPException(422, f"request: unknown key {unknown[0][:80]!r}; expected "
@@ -295,13 +312,34 @@ def create_app(*, token: str | None = None, workers: int = 1,
             raise HTTPException(422, f"request: 'kind' is {str(kind)[:80]!r}; expected "
                                 "'check' or 'reconstruct'")
         options = {k: v for k, v in payload.items() if k not in ("kind", "path")}
-        root = store.folder
+        if archive is not None and isinstance(options.get("scene"), str) \
+                and options["scene"].lstrip().startswith("{"):
+            try:  # a query's inline scene is JSON text; a file's name stays a name
+                options["scene"] = json.loads(options["scene"])
+            except PARSE_ERRORS:
+                raise HTTPException(422, "request: query parameter 'scene' is not JSON; "
+                                    "expected a scene file's name in the archive or a scene "
+                                    "object") from None
         try:
             validate_options(kind, options)
-            folder = inside_data(root, payload.get("path"))
-            found = demo_files(folder)
         except BadInput as err:
             raise HTTPException(422, str(err)) from None
+        if archive is not None:
+            upload = uuid.uuid4().hex
+            raw = await body(request)
+            await run(work.unpack, raw, archive, str(root / "uploads" / upload), max_extract,
+                      max_members)
+            top = list((root / "uploads" / upload).iterdir())
+            # an archive of one folder (zip -r study.zip study): the job is of that folder
+            inner = top[0].name if len(top) == 1 and top[0].is_dir() else ""
+            payload["path"] = f"uploads/{upload}/{inner}".rstrip("/")
+        try:
+            folder = inside_data(root, payload.get("path"))
+            found = demo_files(folder)
+            if isinstance(options.get("scene"), str):
+                work.served_scene(options["scene"], "scene", str(folder))
+        except BadInput as err:  # named under the data folder, whose place is the server's
+            raise HTTPException(422, str(err).replace(f"{root}/", "")) from None
         outside = [f for f in found if not f.resolve().is_relative_to(root)]
         if outside:  # a link out of the data folder: the server reads nothing beyond it
             raise HTTPException(403, f"request: {outside[0].relative_to(root)} links outside "
@@ -406,6 +444,11 @@ def validate_options(kind: str, options: dict[str, Any]) -> None:
     table = options.get("table")
     if table is not None and (isinstance(table, bool) or not isinstance(table, int | float)):
         raise BadInput(f"request: 'table' is {str(table)[:80]!r}; expected a height [m] or null")
+    scene = options.get("scene")
+    if scene is not None and not isinstance(scene, str):  # a file's name is checked with
+        work.served_scene(scene)                          # the job's folder
+    if scene is not None and name is None:
+        raise BadInput("request: 'scene' needs 'robot' (the arm kept clear of it)")
 
 
 def query_options(request: Any, allowed: tuple[str, ...]) -> dict[str, Any]:

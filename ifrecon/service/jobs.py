@@ -239,7 +239,8 @@ async def run_job(store: JobStore, pool: WorkerPool, job: str, files: list[str],
     store.status(job, "running")
     targets = [str(out / Path(name).name) if kind == "reconstruct" else None
                for name in files]
-    tasks = [(kind, str(store.folder / name), options, target)
+    root = str(store.folder / store.get(job)["path"])
+    tasks = [(kind, str(store.folder / name), options, target, root)
              for name, target in zip(files, targets, strict=True)]
 
     def finished(k: int, outcome: Outcome) -> None:

@@ -64,6 +64,17 @@ PARAMS: dict[str, Any] = {
                    "delta": {"type": "number", "minimum": 0,
                              "description": "environment threshold [m]"}}}
 
+SCENE: dict[str, Any] = {
+    "type": "object", "description": "obstacles in the robot's base frame (the scene format of "
+    "ifrecon.robot.scene, JSON form; no meshes in a request): sizes, radii, xyz [m], rpy [rad]",
+    "properties": {"obstacles": {"type": "array", "items": {
+        "type": "object", "required": ["type"],
+        "properties": {"name": {"type": "string"},
+                       "type": {"type": "string", "enum": ["box", "sphere", "cylinder"]},
+                       "size": _NUMBERS, "radius": {"type": "number"},
+                       "length": {"type": "number"}, "xyz": _NUMBERS, "rpy": _NUMBERS}}}}}
+"""An inline scene of a check, a lift or a job."""
+
 _FILES: dict[str, Any] = {
     "text/csv": {"schema": {"type": "string", "description": "a CSV demonstration file"}},
     "application/octet-stream": {"schema": {"type": "string", "format": "binary",
@@ -79,12 +90,13 @@ def _query(names: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
 
 _UPLOAD_OPTIONS: dict[str, dict[str, Any]] = {
     "interface": {"type": "string", "description": "a file's interface"},
-    "name": {"type": "string", "description": "the file's name in messages"}}
+    "name": {"type": "string", "description": "the file's name in messages"},
+    "scene": {"type": "string", "description": "an inline scene as JSON text"}}
 
 CHECK: dict[str, Any] = {
     "requestBody": {"required": True, "content": {"application/json": {"schema": {
         "type": "object", "required": ["demonstration", "robot"],
-        "properties": {"demonstration": POSES} | _CHECK_OPTIONS}}} | _FILES},
+        "properties": {"demonstration": POSES, "scene": SCENE} | _CHECK_OPTIONS}}} | _FILES},
     "parameters": _query(_CHECK_OPTIONS | _UPLOAD_OPTIONS),
 }
 """``POST /v1/check``: a JSON body, or a file with the options in the query."""
@@ -94,7 +106,7 @@ RECONSTRUCT: dict[str, Any] = {
         "type": "object", "required": ["demonstration"],
         "properties": {"demonstration": DEMONSTRATION, "params": PARAMS,
                        "robot": _CHECK_OPTIONS["robot"], "frame": _CHECK_OPTIONS["frame"],
-                       "solver": _CHECK_OPTIONS["solver"]}}}} | _FILES},
+                       "solver": _CHECK_OPTIONS["solver"], "scene": SCENE}}}} | _FILES},
     "parameters": [
         {"name": "format", "in": "query", "required": False,
          "schema": {"type": "string", "enum": ["json", "csv"]},
@@ -105,13 +117,27 @@ RECONSTRUCT: dict[str, Any] = {
 }
 """``POST /v1/reconstruct``: a JSON body, or a file with the options in the query."""
 
+_ARCHIVE: dict[str, Any] = {"schema": {
+    "type": "string", "format": "binary", "description": "a dataset archive of CSV/NPZ files "
+    "(and a scene file), extracted under --data-dir; the options in the query"}}
+
 JOB: dict[str, Any] = {
     "requestBody": {"required": True, "content": {"application/json": {"schema": {
         "type": "object", "required": ["kind", "path"],
         "properties": {"kind": {"type": "string", "enum": ["check", "reconstruct"]},
                        "path": {"type": "string",
                                 "description": "a folder under the server's --data-dir"},
-                       "interface": {"type": "string"}, "params": PARAMS}
-        | _CHECK_OPTIONS}}}},
+                       "interface": {"type": "string"}, "params": PARAMS,
+                       "scene": {"oneOf": [SCENE, {"type": "string", "description":
+                                                   "a scene file in the job's folder"}]}}
+        | _CHECK_OPTIONS}}, "application/zip": _ARCHIVE, "application/x-tar": _ARCHIVE,
+        "application/gzip": _ARCHIVE}},
+    "parameters": [{"name": "kind", "in": "query", "required": False, "schema": {
+        "type": "string", "enum": ["check", "reconstruct"]},
+        "description": "with an archive: what the job does"},
+        *_query(_CHECK_OPTIONS | {"interface": _UPLOAD_OPTIONS["interface"],
+                                  "scene": {"type": "string", "description": "a scene "
+                                            "file in the archive, or an inline scene as "
+                                            "JSON text"}})],
 }
 """``POST /v1/jobs``."""

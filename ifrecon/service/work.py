@@ -93,6 +93,71 @@ def served_interface(value: Any, where: str) -> Interface | None:
                    "\"modes\": [[…], …]}} (a server reads no interface file)")
 
 
+def served_scene(value: Any, where: str = "scene", root: str | None = None) -> Any:
+    """A request's scene: an inline one (the scene format's JSON form), or a job's scene file.
+
+    Args:
+        value: ``{"obstacles": [{"type": "box", "size": [...], "xyz": [...]}, ...]}`` (the
+            format of :mod:`ifrecon.robot.scene`; sizes and positions [m], angles [rad]), or
+            with ``root`` a scene file's path relative to it; None for none.
+        where: The field or query parameter, in messages.
+        root: The folder a job reads (under the server's data folder), or None.
+
+    Returns:
+        The :class:`~ifrecon.robot.scene.Scene`, or None.
+
+    Raises:
+        BadInput: not a scene; an inline mesh (a server reads no file a request names); a
+            file outside ``root`` or a mesh file of it outside ``root``.
+    """
+    from ifrecon.robot.scene import load_scene, parse_scene
+
+    if value is None:
+        return None
+    if isinstance(value, dict):
+        items = value.get("obstacles", value.get("obstacle"))
+        for k, o in enumerate(items if isinstance(items, list) else []):
+            if isinstance(o, dict) and o.get("type") == "mesh":
+                raise BadInput(f"request: {where!r} obstacle {k}: a mesh; a server reads no "
+                               "file a request names: give boxes, spheres and cylinders (or "
+                               "a scene file in a job's folder)")
+        return parse_scene(value, f"request: {where!r}")
+    if isinstance(value, str) and value and root is not None:
+        base = Path(root).resolve()
+        try:
+            path = (base / value).resolve()
+            inside = path.is_relative_to(base) and path.is_file()
+        except (OSError, ValueError, RuntimeError):
+            inside = False
+        if not inside:
+            raise BadInput(f"request: {where!r} {value[:200]!r} names no file inside the "
+                           "job's folder; give a scene file there, or an inline scene")
+        scene = load_scene(path)
+        for o in scene.obstacles:
+            if o.kind == "mesh" and not Path(o.file).resolve().is_relative_to(base):
+                raise BadInput(f"{value[:200]}: obstacle {o.name!r}: mesh file {o.file!r} "
+                               "lies outside the job's folder")
+        return scene
+    raise BadInput(f"request: {where!r} is {str(value)[:80]!r}; expected a scene object "
+                   "{\"obstacles\": [{\"type\": \"box\", \"size\": [...], \"xyz\": [...]}]}"
+                   + (" or a scene file in the job's folder" if root is not None else ""))
+
+
+def unpack(data: bytes, kind: str, folder: str, size: int, members: int) -> list[str]:
+    """``POST /v1/jobs`` with an archive: it extracted into ``folder`` (:mod:`.archive`).
+
+    Args:
+        data: The archive's bytes.
+        kind: ``"zip"`` or ``"tar"``.
+        folder: The new folder, under the server's data folder.
+        size: The most bytes the members may hold once extracted.
+        members: The most members.
+    """
+    from ifrecon.service.archive import Limits, extract
+
+    return extract(data, kind, Path(folder), Limits(size, members))
+
+
 def demonstration(data: Any, source: str = "request") -> Demonstration:
     """A demonstration from a request's ``demonstration`` object, or BadInput naming the field.
 
@@ -257,18 +322,38 @@ def check(payload: dict[str, Any]) -> dict[str, Any]:
     return _check(payload, _given(payload, lift=False))
 
 
-def _check(payload: dict[str, Any], demo: Demonstration | PoseTrajectory) -> dict[str, Any]:
+def _check(payload: dict[str, Any], demo: Demonstration | PoseTrajectory,
+           root: str | None = None) -> dict[str, Any]:
     from ifrecon.feasibility.check import check_feasibility
 
     name = _robot_name(payload, required=True)
     table = _option(payload, "table", float, 0.0)
-    report = check_feasibility(demo, robot(str(name)), frame=_option(payload, "frame", str, None),
+    frame = _option(payload, "frame", str, None)
+    arm = robot(str(name))
+    scene = served_scene(_scene_value(payload), "scene", root)
+    if scene is not None:
+        from ifrecon.robot.scene import ClearanceModel
+
+        scene = ClearanceModel(arm, scene, frame)
+    report = check_feasibility(demo, arm, frame=frame, scene=scene,
                                solver=_option(payload, "solver", str, "active-set"),
                                search_paths=_option(payload, "search", bool, True),
                                self_collision=_option(payload, "self_collision", bool, True),
                                table=table)
     out: dict[str, Any] = report.to_dict()
     return out
+
+
+def _scene_value(payload: dict[str, Any]) -> Any:
+    """The request's ``scene``: a JSON body's object, or an upload's query text (JSON)."""
+    value = payload.get("scene")
+    if isinstance(value, str) and "upload" in payload:
+        try:
+            value = json.loads(value)
+        except PARSE_ERRORS:
+            raise BadInput("request: query parameter 'scene' is not JSON; expected a scene "
+                           "object {\"obstacles\": [...]}") from None
+    return value
 
 
 def params(value: Any) -> ReconstructionParams:
@@ -305,16 +390,19 @@ def reconstruct(payload: dict[str, Any]) -> dict[str, Any] | bytes:
     demo = _given(payload, lift=True)
     if not isinstance(demo, Demonstration):  # a reader returns one when lift=True
         raise BadInput(f"{demo.source}: no gripper and mode; a lift needs them")
+    scene = served_scene(_scene_value(payload))
+    if scene is not None and name is None:
+        raise BadInput("request: 'scene' needs 'robot' (the lift keeps the arm clear of it)")
     rec = lift(demo, params=chosen, robot=None if name is None else robot(name), frame=frame,
-               solver=_option(payload, "solver", str, "active-set"))
+               scene=scene, solver=_option(payload, "solver", str, "active-set"))
     if payload.get("format") == "csv":
         return csv_bytes(rec.demo)
     return {"demonstration": demonstration_json(rec.demo), "reconstruction": rec.to_dict(),
             "feasibility": None if rec.feasibility is None else rec.feasibility.to_dict()}
 
 
-def job_file(shared: None, kind: str, path: str, options: dict[str, Any], target: str | None
-             ) -> dict[str, Any]:
+def job_file(shared: None, kind: str, path: str, options: dict[str, Any], target: str | None,
+             root: str) -> dict[str, Any]:
     """One file of a job: what ``ifrecon check --json`` / ``reconstruct --json`` print of it.
 
     Args:
@@ -324,22 +412,35 @@ def job_file(shared: None, kind: str, path: str, options: dict[str, Any], target
         path: The file, under the server's data folder.
         options: The job's options (those of :func:`check` / :func:`reconstruct`).
         target: For reconstruct, where the lifted file goes (it must not exist yet).
+        root: The job's folder: a scene file it names, and the scene a demonstration's
+            ``# scene:`` names (for reconstruct, as the command line uses it), must lie in it.
     """
+    from dataclasses import replace
+
     from ifrecon.io import load, load_trajectory, save
+    from ifrecon.robot.scene import rebased_scene, recorded_scene
 
     payload = dict(options)
     if kind == "check":
         demo = load_trajectory(path, served_interface(options.get("interface"), "interface"))
-        return _check(payload, demo)
+        return _check(payload, demo, root)
     from ifrecon.lift.reconstruction import reconstruct as lift
 
     demo = load(path, served_interface(options.get("interface"), "interface"))
     name = _robot_name(payload, required=False)
+    scene = served_scene(payload.get("scene"), "scene", root)
+    if name is not None and scene is None and isinstance(demo, Demonstration) and demo.scene:
+        recorded = recorded_scene(demo)  # as ifrecon reconstruct --robot uses it
+        if recorded is not None:
+            inside = os.path.relpath(recorded.resolve(), Path(root).resolve())
+            scene = served_scene(inside, f"{Path(path).name}: metadata scene", root)
     rec = lift(demo, params=params(payload.get("params")),
-               robot=None if name is None else robot(name),
+               robot=None if name is None else robot(name), scene=scene,
                frame=_option(payload, "frame", str, None),
                solver=_option(payload, "solver", str, "active-set"))
-    save(rec.demo, str(target))
+    out = rec.demo
+    value = rebased_scene(out.scene, out.source, str(target))
+    save(out if value == out.scene else replace(out, scene=value), str(target))
     summary: dict[str, Any] = {"input": path} | rec.to_dict() | {"output": target}
     return summary
 
