@@ -18,10 +18,18 @@
 * either POST takes a file instead: ``Content-Type: text/csv`` (a CSV file) or
   ``application/octet-stream`` (an NPZ file), with the options as query parameters
   (``?robot=xarm7&epsilon=50&interface=sip-puff&name=demo.csv``);
-* ``POST /v1/jobs`` ``{"kind": "check"|"reconstruct", "path": "FOLDER", ...options}``,
+* a check, a lift and a job take ``"scene": {"obstacles": [...]}`` (the scene format of
+  :mod:`ifrecon.robot.scene`, no meshes; an upload's ``?scene=`` as JSON text; a job's may
+  name a scene file in its folder);
+* ``POST /v1/jobs`` ``{"kind": "check"|"reconstruct", "path": "FOLDER", ...options}``, or a
+  zip/tar archive of the files (``Content-Type: application/zip``, ``application/x-tar``,
+  ``application/gzip``) with the options in the query, extracted under ``data_dir/uploads/``
+  (:mod:`ifrecon.service.archive`);
   ``GET /v1/jobs`` (every job), ``GET /v1/jobs/{id}``, ``GET /v1/jobs/{id}/results``,
   ``DELETE /v1/jobs/{id}`` — every demonstration file of a folder under ``data_dir``
-  (:mod:`ifrecon.service.jobs`).
+  (:mod:`ifrecon.service.jobs`), run through :func:`ifrecon.batch.map` in the pool;
+* ``GET /v1/results/{id}/view`` — a job's result (ids as its results list them) as the page
+  ``ifrecon view --html`` makes.
 
 The work runs in a pool of worker processes (``workers``), never in the event loop; each
 worker keeps the robot models it has built. A call over ``time_limit`` [s] is 504 and its
@@ -81,7 +89,7 @@ def create_app(*, token: str | None = None, workers: int = 1,
     """
     try:
         from fastapi import Depends, FastAPI, HTTPException, Request
-        from fastapi.responses import JSONResponse, Response
+        from fastapi.responses import FileResponse, HTMLResponse, JSONResponse, Response
     except ImportError as err:
         raise MissingDependency("ifrecon serve", "service") from err
     from ifrecon.core.interface import BUILTIN
@@ -394,6 +402,47 @@ def create_app(*, token: str | None = None, workers: int = 1,
             return {"job": jobs().get(job), "results": jobs().results(job)}
         except JobNotFound as err:
             raise HTTPException(404, str(err)) from None
+
+    @app.get("/v1/results/{result}/view", dependencies=[Depends(authorised)],
+             response_class=HTMLResponse)
+    async def view(result: str, robot: str | None = None) -> Any:
+        """A job's result on the arm: the self-contained page of ``ifrecon view --html``.
+
+        A lift's output is shown with its raw demonstration as the ghost; a check's input
+        alone. ``robot`` is needed when the job named none (a paper lift). The page is made
+        once, in a worker, and kept beside the job's outputs.
+        """
+        store = jobs()
+        try:
+            job, entry = store.result(result)
+        except JobNotFound as err:
+            raise HTTPException(404, str(err)) from None
+        if entry["status"] != "done":
+            raise HTTPException(409, f"result {result} is {entry['status']}"
+                                + (f" ({entry['error'][:200]})" if entry["error"] else "")
+                                + ": only a done result has a view")
+        if job["kind"] not in ("check", "reconstruct"):
+            raise HTTPException(409, f"result {result} is of a {job['kind']} job; a view is of "
+                                "a check or a reconstruct job's file")
+        options = dict(job["options"])
+        if robot is not None:
+            options["robot"] = robot
+        if options.get("robot") is None:
+            raise HTTPException(422, "the job named no robot: give one, ?robot=xarm7")
+        page = store.folder / "jobs" / job["id"] / "views" / f"{result}-{options['robot']}.html"
+        if not page.is_file():
+            page.parent.mkdir(parents=True, exist_ok=True)
+            shown = store.folder / (entry["output"] or entry["file"])
+            raw = store.folder / entry["file"] if entry["output"] else None
+            try:
+                await run(work.view_page, str(shown), None if raw is None else str(raw),
+                          options, str(store.folder / job["path"]), str(page),
+                          f"ifrecon: {entry['file']}")
+            except HTTPException as err:
+                if not page.is_file():  # else another request made it meanwhile: served
+                    raise HTTPException(err.status_code, str(err.detail).replace(
+                        f"{store.folder}/", "")) from None
+        return FileResponse(page, media_type="text/html")
 
     @app.delete("/v1/jobs/{job}", dependencies=[Depends(authorised)])
     async def cancel(job: str) -> Any:

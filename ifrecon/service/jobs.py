@@ -56,6 +56,15 @@ class JobNotFound(BadInput):
         super().__init__(f"no job {job[:80]!r}")
 
 
+class ResultNotFound(JobNotFound):
+    """No result of that id."""
+
+    def __init__(self, result: str) -> None:
+        BadInput.__init__(self, f"no result {result[:80]!r}; a result's id is JOB-K, as "
+                          "GET /v1/jobs/{id}/results lists them")
+        self.job = result
+
+
 class JobStore:
     """The jobs' state in ``folder/jobs.sqlite3``; jobs left running are marked interrupted.
 
@@ -123,9 +132,17 @@ class JobStore:
         """Each file's status and result (the report; for reconstruct its output file)."""
         self.get(job)
         rows = self.db.execute("SELECT * FROM results WHERE job = ? ORDER BY file", (job,))
-        return [{"file": r["file"], "status": r["status"],
+        return [{"id": f"{job}-{k}", "file": r["file"], "status": r["status"],
                  "result": None if r["result"] is None else json.loads(r["result"]),
-                 "output": r["output"], "error": r["error"]} for r in rows]
+                 "output": r["output"], "error": r["error"]} for k, r in enumerate(rows)]
+
+    def result(self, result: str) -> tuple[dict[str, Any], dict[str, Any]]:
+        """The job and the entry of a result's id (``JOB-K``, as :meth:`results` gives)."""
+        job, _, k = result.rpartition("-")
+        entries = self.results(job) if job and k.isdigit() else []
+        if not k.isdigit() or int(k) >= len(entries):
+            raise ResultNotFound(result)
+        return self.get(job), entries[int(k)]
 
     def status(self, job: str, status: str, message: str | None = None) -> None:
         """Set ``job``'s status."""

@@ -445,6 +445,37 @@ def job_file(shared: None, kind: str, path: str, options: dict[str, Any], target
     return summary
 
 
+def view_page(shown: str, raw: str | None, options: dict[str, Any], root: str, target: str,
+              title: str) -> None:
+    """``GET /v1/results/{id}/view``: the page ``ifrecon view --html`` writes, at ``target``.
+
+    Args:
+        shown: The demonstration file shown on the arm (a check's input, a lift's output).
+        raw: For a lift, its raw demonstration, shown as the ghost with its path; else None.
+        options: The job's options (robot, frame, scene, interface).
+        root: The job's folder (its scene file, and the ``# scene:`` a file records, lie in it).
+        target: Where the page goes (written atomically; it must not exist yet).
+        title: The page's title.
+    """
+    from ifrecon.io import load_trajectory
+    from ifrecon.robot.scene import recorded_scene
+    from ifrecon.viz.show import show
+
+    name = _robot_name(options, required=True)
+    iface = served_interface(options.get("interface"), "interface")
+    demo = load_trajectory(shown, iface)
+    compare = None if raw is None else load_trajectory(raw, iface)
+    scene = served_scene(options.get("scene"), "scene", root)
+    if scene is None:
+        recorded = recorded_scene(compare if compare is not None else demo)
+        if recorded is not None:
+            scene = served_scene(os.path.relpath(recorded.resolve(), Path(root).resolve()),
+                                 "metadata scene", root)
+    view = show(demo, robot(str(name)), compare=compare, scene=scene,
+                frame=_option(options, "frame", str, None))
+    view.save_html(target, title=title)
+
+
 def robot_facts(name: str) -> dict[str, Any]:
     """``GET /v1/robots/{name}``: joints, limits [rad, rad/s, rad/s²], home, frames."""
     r = robot(name)
