@@ -163,5 +163,6 @@ def test_the_progress_bar_shows_the_failed_files_beside_those_done(folder, tmp_p
     monkeypatch.setattr("sys.stderr", terminal)
     assert main(["check", str(mixed), "--robot", "xarm7", "--no-search", "--jobs",
                  str(jobs)]) == 2
-    (bar,) = [line for line in terminal.text.getvalue().split("\r") if "3/3" in line]
-    assert "1 failed" in bar, terminal.text.getvalue()
+    # the finished bar (drawn once or twice, as tqdm's refresh timing falls)
+    bars = [line for line in terminal.text.getvalue().split("\r") if "3/3" in line]
+    assert bars and "1 failed" in bars[-1], terminal.text.getvalue()
