@@ -92,7 +92,7 @@ def time_warp(seg: Segment, steps: int) -> tuple[F64, F64, F64, F64 | None]:
     i0, f = warp_grid(seg.steps, steps)
     i1 = np.minimum(i0 + 1, seg.steps)
     return (_lerp(seg.p, i0, i1, f), quat.slerp(seg.q[i0], seg.q[i1], f),
-            _lerp(seg.g, i0, i1, f), None if seg.c is None else _lerp(seg.c, i0, i1, f))
+            _lerp(seg.g, i0, i1, f), None if seg.c is None else _lerp_clearance(seg.c, i0, i1, f))
 
 
 def _lerp(x: F64, i0: NDArray[np.int64], i1: NDArray[np.int64], f: F64) -> F64:
@@ -100,6 +100,19 @@ def _lerp(x: F64, i0: NDArray[np.int64], i1: NDArray[np.int64], f: F64) -> F64:
     w = f.reshape(-1, *(1,) * (x.ndim - 1))
     # np.take gathers rows several times faster than x[i0] for 2-D x (same values).
     out: F64 = x.take(i0, axis=0) * (1.0 - w) + x.take(i1, axis=0) * w
+    return out
+
+
+def _lerp_clearance(c: F64, i0: NDArray[np.int64], i1: NDArray[np.int64], f: F64) -> F64:
+    """:func:`_lerp` of clearances [m] (N,), where +inf means no obstacle in the scene.
+
+    Between two finite clearances, linear; where an end is infinite (inf·0 would be NaN, and
+    inf is no distance to interpolate), the smaller of the two ends: the nearer obstacle's.
+    """
+    a, b = c.take(i0), c.take(i1)
+    out: F64 = np.minimum(a, b)
+    finite = np.isfinite(a) & np.isfinite(b)
+    out[finite] = a[finite] * (1.0 - f[finite]) + b[finite] * f[finite]
     return out
 
 

@@ -325,6 +325,8 @@ def format_scene(scene: Scene, title: str = "") -> str:
         return "[" + ", ".join(num(x) for x in v) + "]"
 
     out = [f"# {line}\n" for line in title.splitlines()] + (["\n"] if title else [])
+    if not scene.obstacles:  # said outright: a file with no obstacle table is refused
+        out.append("obstacle = []\n")
     for o in scene.obstacles:
         out.append("[[obstacle]]\n")
         out.append(f"name = {json.dumps(o.name)}\n")

@@ -242,3 +242,10 @@ def test_a_merge_that_puts_the_arm_on_the_table_is_taken_back_with_that_reason(x
     assert any(r.decision == "rejected" and "collision: table touches link6" in r.reason
                for r in rec.log)
     assert check_feasibility(rec.demo, xarm).feasible
+
+
+def test_an_empty_scene_leaves_the_clearance_infinite_through_the_lift(xarm, pick_place):
+    # inf·0 in a time warp's interpolation once made NaN clearances, which the lifted
+    # demonstration refused
+    rec = reconstruct(pick_place, robot=xarm, scene=Scene(()))
+    assert rec.demo.clearance is not None and np.isposinf(rec.demo.clearance).all()

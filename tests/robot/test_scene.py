@@ -14,6 +14,7 @@ from ifrecon.robot.scene import (
     ClearanceModel,
     Obstacle,
     Scene,
+    format_scene,
     load_scene,
     parse_scene,
 )
@@ -161,3 +162,9 @@ def test_an_empty_scene_has_infinite_clearance(xarm):
 def test_the_clearance_model_needs_a_scene_object(xarm):
     with pytest.raises(BadInput, match="expected a Scene"):
         ClearanceModel(xarm, "scene.toml")
+
+
+def test_an_empty_scene_is_written_as_one_that_loads(tmp_path):
+    path = tmp_path / "scene.toml"
+    path.write_text(format_scene(Scene(())))
+    assert load_scene(path).obstacles == ()
