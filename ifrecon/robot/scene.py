@@ -33,7 +33,8 @@ JSON, ``obstacles``). Sizes and radii are finite and positive [m]. A mesh file m
 be readable by coal; that is checked when the scene is loaded.
 
 Clearance is the smallest distance [m] from the obstacles to the robot's **tool** (a capsule
-from the flange to the tool frame, radius ``tool_radius`` of the robot configuration) and to
+filling the span from the flange to the tool frame, its rounded ends inside it, radius
+``tool_radius`` of the robot configuration) and to
 its **moving links** (collision geometry of every link beyond the first joint, as convex
 hulls); links that do not move relative to the base are left out, since they stand on the
 table. Distances come from coal (Pinocchio's collision library); negative means penetration.
@@ -484,7 +485,9 @@ class ClearanceModel:
                 x = np.cross(z, [1.0, 0.0, 0.0] if abs(z[0]) < 0.9 else [0.0, 1.0, 0.0])
                 x /= np.linalg.norm(x)
                 R = np.column_stack((x, np.cross(z, x), z))
-                cap = self._coal.Capsule(self._radius, length)
+                # its rounded ends inside flange..tool frame, as the self-collision model's
+                # (ifrecon.robot.self_collision): not past the tool centre point
+                cap = self._coal.Capsule(self._radius, max(length - 2 * self._radius, 0.0))
                 parts.append(("tool", cap, self._coal.Transform3s(R, 0.5 * (a + b))))
         for oname, og, oT in self._obst:
             for name, g, T in parts:

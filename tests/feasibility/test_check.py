@@ -241,7 +241,7 @@ def _block_through_the_tool(xarm, depth):
     from ifrecon.robot.scene import Obstacle, Scene
 
     p, _ = xarm.fk(xarm.home)  # at home the xArm7's tool points straight down
-    top = p[2] - xarm.config.tool_radius + depth
+    top = p[2] + depth  # the tool capsule ends at the TCP
     return Scene((Obstacle("block", "box", (0.2, 0.2, 0.1), (p[0], p[1], top - 0.05)),))
 
 

@@ -77,7 +77,7 @@ def test_without_a_robot_the_result_is_the_paper_faithful_one(pick_place):
 
 def test_a_merge_through_a_box_is_split_and_the_output_keeps_its_clearance(xarm):
     p, q = xarm.fk(xarm.home)
-    box = Obstacle("box", "box", (0.10, 0.10, 0.14), tuple(p + np.array([0.0, 0.16, 0.02])))
+    box = Obstacle("box", "box", (0.10, 0.10, 0.14), tuple(p + np.array([0.0, 0.16, 0.04])))
     scene = Scene((box,))
     d = staircase([{"vz": 0.2}, {"vy": 0.2}], "sip-puff", start_position=p,
                   start_orientation=q, speed=0.05)
@@ -171,7 +171,7 @@ def test_property_every_robot_aware_output_passes_check(name):
 
 def test_a_raw_demo_that_starts_inside_an_obstacle_is_a_collision_at_row_0(xarm):
     p, q = xarm.fk(xarm.home)  # the tool points straight down at home
-    top = p[2] - xarm.config.tool_radius + 0.02
+    top = p[2] + 0.02  # the tool capsule ends at the TCP
     block = Obstacle("block", "box", (0.2, 0.2, 0.1), (p[0], p[1], top - 0.05))
     d = staircase([{"vx": 0.05}], "sip-puff", start_position=p, start_orientation=q,
                   speed=0.05)

@@ -103,7 +103,7 @@ def test_a_raw_failure_after_the_pair_does_not_stop_its_merge(xarm, small):
 def test_executing_a_path_closer_than_delta_to_the_scene_fails_on_environment(xarm, small):
     s1 = small[0]
     p = s1.p[0]  # a box whose top is 3 cm below the tool capsule at the segment's start
-    top = p[2] - xarm.config.tool_radius - 0.03
+    top = p[2] - 0.03  # the tool capsule ends at the TCP
     box = Obstacle("block", "box", (0.3, 0.3, 0.1), (p[0], p[1], top - 0.05))
     merger = KinematicMerger(xarm, clearance=ClearanceModel(xarm, Scene((box,))), delta=0.05)
     seg, failure = merger.execute(s1, s1.joints[0])

@@ -110,9 +110,9 @@ def test_an_obstacle_is_placed_at_its_centre_turned_by_its_rpy():
 
 # ---------------------------------------------------------------- clearance
 def _box_under_the_tool(xarm, gap):
-    """A 10 cm thick box whose top is ``gap`` below the tool capsule's lowest point."""
+    """A 10 cm thick box whose top is ``gap`` below the tool capsule's lowest point (the TCP)."""
     p, _ = xarm.fk(xarm.home)  # at home the xArm7's tool points straight down
-    top = p[2] - xarm.config.tool_radius - gap
+    top = p[2] - gap  # the capsule ends at the tool centre point
     return Obstacle("block", "box", (0.2, 0.2, 0.1), (p[0], p[1], top - 0.05))
 
 
