@@ -51,6 +51,9 @@ class Batch:
         label: Progress-bar label.
         fail_fast: Re-raise the first failure instead of collecting it.
         debug: Re-raise internal errors (``--debug`` wants their traceback).
+        unit: What one of ``files`` is, for the summary ("file", "episode").
+        many: Whether the batch has several inputs; None: more than one of ``files``. (The
+            episodes of several recordings are added to ``files`` as each is read.)
         failures: What failed so far.
     """
 
@@ -58,11 +61,18 @@ class Batch:
     label: str
     fail_fast: bool = False
     debug: bool = False
+    unit: str = "file"
+    many: bool | None = None
     failures: list[FileFailure] = field(default_factory=list)
+
+    @property
+    def alone(self) -> bool:
+        """One input: its failure is the command's (raised, not collected)."""
+        return not self.many if self.many is not None else len(self.files) == 1
 
     def __iter__(self) -> Iterator[Path]:
         """The files, with a progress bar on a terminal (files done, and failed)."""
-        with batch_bar(len(self.files), self.label, "file") as tick:
+        with batch_bar(len(self.files), self.label, self.unit) as tick:
             for path in self.files:
                 before = len(self.failures)
                 yield path
@@ -76,11 +86,11 @@ class Batch:
         except (OutputFailed, BrokenPipeError):
             raise  # the output's place or the reader of our output is gone: not this file's
         except BadInput as err:
-            if self.fail_fast or len(self.files) == 1:
+            if self.fail_fast or self.alone:
                 raise
             self.failures.append(FileFailure(str(path), str(err)))
         except Exception as err:
-            if self.fail_fast or self.debug or len(self.files) == 1:
+            if self.fail_fast or self.debug or self.alone:
                 raise
             self.failures.append(FileFailure(str(path), f"{type(err).__name__}: {err}",
                                              internal=True))
@@ -101,7 +111,7 @@ class Batch:
         """
         if self.files and len(self.failures) == len(self.files):
             self.report()
-            raise BadInput(f"{self.label}: none of the {len(self.files)} files could be "
+            raise BadInput(f"{self.label}: none of the {len(self.files)} {self.unit}s could be "
                            "processed; nothing was written")
 
     @property
@@ -122,7 +132,7 @@ class Batch:
         parts = [f"{bad} bad"] if bad else []
         parts += [f"{internal} internal error(s) (rerun with --debug)"] if internal else []
         print(f"ifrecon: {self.label}: {len(self.files) - len(self.failures)} of "
-              f"{len(self.files)} files done; {', '.join(parts)}", file=sys.stderr)
+              f"{len(self.files)} {self.unit}s done; {', '.join(parts)}", file=sys.stderr)
 
     def status(self, ok: int = 0) -> int:
         """Exit status: 2 if any file was bad, else 1 after internal errors, else ``ok``."""

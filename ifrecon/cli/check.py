@@ -22,7 +22,7 @@ from ifrecon.cli.common import (
     require_distinct_names,
 )
 from ifrecon.cli.convert import INPUTS_HELP, add_recording_args
-from ifrecon.cli.workers import built, run_in_workers
+from ifrecon.cli.workers import built, run_episodes, run_in_workers
 from ifrecon.core.table import format_table
 from ifrecon.exceptions import BadInput
 from ifrecon.io import file_format, load_trajectory, save
@@ -133,7 +133,8 @@ def run(args: argparse.Namespace) -> int:
         if not many:
             file_format(out)
         claim(out, args, [*args.inputs, args.interface, args.scene], folder=many)
-    batch = Batch(files, "check", args.fail_fast, args.debug)
+    batch = Batch([] if episodic else files, "check", args.fail_fast, args.debug,
+                  unit="episode" if episodic else "file", many=many or None)
     reports: list[Checked] = []
 
     options = Options.of(args, out is not None)
@@ -141,15 +142,22 @@ def run(args: argparse.Namespace) -> int:
     def check_one(path: Path) -> tuple[Checked, Any]:
         return check_file(path, robot, scene, options)
 
-    def check_bag(path: Path) -> list[Checked]:
+    def check_recording(path: Path) -> None:
         """Each episode of a bag (--topics) or a LeRobot dataset (--features), checked."""
         from ifrecon.cli.convert import read_episodes
 
-        out = []
-        for demo in read_episodes(str(path), args.topics, robot, args.frame,
-                                  args.interface, args.features):
-            out.append(Checked.of(check_demo(demo, robot, scene, options), args.json))
-        return out
+        if not many:
+            episodes = read_episodes(str(path), args.topics, robot, args.frame,
+                                     args.interface, args.features)
+        else:
+            batch.files.append(path)
+            episodes = []
+            with batch.each(path):
+                episodes = read_episodes(str(path), args.topics, robot, args.frame,
+                                         args.interface, args.features)
+                batch.files.remove(path)
+        run_episodes(batch, episodes, _check_episode, [(d, options) for d in episodes], args,
+                     lambda _, checked: reports.append(checked), shared=(robot, scene))
 
     def check_all(folder: Path | None) -> None:
         if not episodic and in_workers(args, files):
@@ -160,11 +168,12 @@ def run(args: argparse.Namespace) -> int:
                            shared=(robot, scene), executor=args.executor,
                            address=args.ray_address)
             return
+        if episodic:
+            for path in files:
+                check_recording(path)
+            return
         for path in batch:
             with batch.each(path):
-                if episodic:
-                    reports.extend(check_bag(path))
-                    continue
                 checked, written = check_one(path)
                 if out is not None:
                     save_joints(written, folder / path.name if folder is not None else out,
@@ -248,6 +257,13 @@ def _check_in_worker(shared: tuple[Any, Any] | None, path: str, o: Options,
     if target is not None:
         save_joints(written, Path(target), o.force)
     return checked
+
+
+def _check_episode(shared: tuple[Any, Any] | None, demo: Any, o: Options) -> Checked:
+    """One episode of a recording checked, in a worker (``shared``: as :func:`_check_in_worker`)."""
+    robot, scene = shared if shared is not None else built(
+        ("check", o.robot, o.scene, o.frame), lambda: _models(o))
+    return Checked.of(check_demo(demo, robot, scene, o), o.json)
 
 
 def _models(o: Options) -> tuple[Any, Any]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import sys
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence, Sized
 from pathlib import Path
 from typing import TypeVar
 
@@ -110,7 +110,8 @@ def add_solver_arg(parser: argparse.ArgumentParser, prefix: str = "") -> None:
 def add_jobs_arg(parser: argparse.ArgumentParser) -> None:
     """``--jobs N``, ``--executor``, ``--ray-address``: where a folder's files run."""
     parser.add_argument("--jobs", "-j", type=positive, default=None, metavar="N",
-                        help="worker processes for a folder of files (default: every usable "
+                        help="worker processes for a folder of files or a recording's episodes "
+                        "(default: every usable "
                         f"core, {usable_cores()} here; 1: one after the other). Results and "
                         "outputs are the same as one after the other")
     parser.add_argument("--executor", choices=("processes", "ray"), default="processes",
@@ -149,6 +150,26 @@ def jobs_for(args: argparse.Namespace, files: list[Path]) -> int:
     if total < SMALL_BATCH_BYTES:
         return 1
     return min(usable_cores(), len(files))
+
+
+SMALL_BATCH_SAMPLES = 20_000
+"""Below this many samples in all, a recording's episodes run in this process (≈ 3 min at
+100 Hz: the size :data:`SMALL_BATCH_BYTES` is of a CSV file)."""
+
+
+def episode_jobs(args: argparse.Namespace, episodes: Sequence[Sized]) -> int:
+    """How many worker processes a recording's episodes run in (as :func:`jobs_for`)."""
+    if args.ray_address is not None and args.executor != "ray":
+        raise BadInput("--ray-address needs --executor ray")
+    if args.executor == "ray":
+        return int(args.jobs or usable_cores())
+    if len(episodes) < 2:
+        return 1
+    if args.jobs is not None:
+        return min(int(args.jobs), len(episodes))
+    if sum(len(e) for e in episodes) < SMALL_BATCH_SAMPLES:
+        return 1
+    return min(usable_cores(), len(episodes))
 
 
 def add_json_arg(parser: argparse.ArgumentParser, what: str = "the results") -> None:

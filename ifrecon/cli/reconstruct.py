@@ -30,9 +30,8 @@ from ifrecon.cli.convert import (
     add_recording_args,
     episode_output,
     read_episodes,
-    write_episodes,
 )
-from ifrecon.cli.workers import built, run_in_workers
+from ifrecon.cli.workers import built, run_episodes, run_in_workers
 from ifrecon.core.demonstration import Demonstration
 from ifrecon.exceptions import BadInput
 from ifrecon.io import file_format, load, save
@@ -239,10 +238,11 @@ def _models(o: LiftOptions) -> tuple[Any, Any]:
 def _run_recording(args: argparse.Namespace, params: Any, robot: Any, scene: Any) -> int:
     """Lift each episode of a bag (--topics) or a LeRobot dataset (--features) and write them.
 
-    The episodes are read and lifted before anything is written; one that cannot be lifted
-    (no mode or gripper recorded) stops the command with nothing written. A dataset's
-    episodes go to a LeRobot dataset with its features (:mod:`ifrecon.io.lerobot_lifted`),
-    unless OUT names one file.
+    The episodes run as tasks of :func:`~ifrecon.cli.workers.run_episodes` (``--jobs``).
+    Into a folder (``episode_000.csv``, …) each worker writes its episode, and one that
+    fails is reported while the rest are written (the batch rules). One file, or a LeRobot
+    dataset with the input's features (:mod:`ifrecon.io.lerobot_lifted`), needs every
+    episode: one that fails stops the command with nothing written.
     """
     out = Path(args.output)
     inputs = [args.input, args.topics, args.features, args.interface, args.scene]
@@ -252,39 +252,100 @@ def _run_recording(args: argparse.Namespace, params: Any, robot: Any, scene: Any
         check_liftable(args.input, load_feature_map(args.features), robot is not None)
     episodes = read_episodes(args.input, args.topics, robot, args.frame, args.interface,
                              args.features)
-    lifted, summaries, infeasible = [], [], 0
-    back: list[LiftedEpisode] = []  # the raw and lifted episodes, for a dataset out
-    for k, demo in enumerate(episodes):
-        if not isinstance(demo, Demonstration):
-            raise BadInput(f"{demo.source}: no control mode and gripper read (the map gives "
-                           "none): lifting needs them; check and view take poses alone")
-        rec = reconstruct(demo, params=params, robot=robot, scene=scene, frame=args.frame,
-                          solver=args.solver)
-        if rec.feasibility is not None and not (rec.feasibility.feasible
-                                                and rec.raw_feasibility.feasible):
-            infeasible += 1
+    if not isinstance(episodes[0], Demonstration):
+        raise BadInput(f"{episodes[0].source}: no control mode and gripper read (the map "
+                       "gives none): lifting needs them; check and view take poses alone")
+    if single and len(episodes) > 1:
+        raise BadInput(f"{args.input}: holds {len(episodes)} episodes; -o {out} names one "
+                       "file: give a folder instead")
+    whole = single or as_dataset  # every episode is needed before anything is written
+    options = LiftOptions(args.robot, args.scene, args.interface, args.frame, args.solver,
+                          params, args.json, args.force)
+    batch = Batch([], "reconstruct", args.fail_fast or whole, args.debug, unit="episode")
+    summaries: list[Any] = []
+    back: list[LiftedEpisode] = []  # the raw and lifted episodes, for one file or a dataset
+    infeasible = 0
+
+    def record(demo: Demonstration, target: str, r: EpisodeLift) -> None:
+        nonlocal infeasible
+        infeasible += r.infeasible
+        if r.lifted is not None:
+            back.append(LiftedEpisode(demo, r.lifted, r.source_rows, r.feasible))
+        summaries.append({"input": demo.source} | r.summary | {"output": target}
+                         if isinstance(r.summary, dict) else r.summary)
+
+    def lift_all(stage: Path | None) -> None:
+        targets = [str(out) if whole else str(out / f"episode_{k:03d}.csv")
+                   for k in range(len(episodes))]
+        tasks = [(d, options, None if stage is None else str(stage / Path(t).name))
+                 for d, t in zip(episodes, targets, strict=True)]
+        by_name = {str(d.source): (d, t) for d, t in zip(episodes, targets, strict=True)}
+        run_episodes(batch, episodes, _lift_episode, tasks, args,
+                     lambda name, r: record(*by_name[str(name)], r), shared=(robot, scene))
+
+    if whole:
+        lift_all(None)
         if as_dataset:
-            back.append(LiftedEpisode(demo, rec.demo, rec.source_rows, None if
-                                      rec.feasibility is None else rec.feasibility.feasible))
-        lifted.append(rec.demo)
-        target = str(out) if single or as_dataset else str(out / f"episode_{k:03d}.csv")
-        summaries.append({"input": demo.source} | rec.to_dict() | {"output": target}
-                         if args.json else str(rec))
-    if as_dataset:
-        write_lifted_lerobot(args.input, load_feature_map(args.features), back, out,
-                             lift="paper" if robot is None else "kinematic",
-                             overwrite=args.force, inputs=existing(inputs))
+            write_lifted_lerobot(args.input, load_feature_map(args.features), back, out,
+                                 lift="paper" if robot is None else "kinematic",
+                                 overwrite=args.force, inputs=existing(inputs))
+        else:
+            save(back[0].lifted, out, overwrite=args.force)
     else:
-        write_episodes(args.input, lifted, out, single, "csv", args.force,
-                       "lifted demonstrations of a recording")
+        with atomic_directory(out, "lifted demonstrations of a recording",
+                              overwrite=args.force) as stage:
+            lift_all(stage)
+            batch.require_some()
+    written = len(episodes) - len(batch.failures)
     if args.json:
-        print(json.dumps(summaries if len(summaries) > 1 else summaries[0], indent=2))
+        entries = summaries + [f.to_dict() for f in batch.failures]
+        print(json.dumps(entries if len(entries) > 1 else entries[0], indent=2))
     else:
         for text in summaries:
             print(text)
-        print(f"wrote {out} ({len(lifted)} episode{'s' if len(lifted) > 1 else ''})")
+        print(f"wrote {out} ({written} episode{'s' if written > 1 else ''})")
+    batch.report()
     if infeasible:
         print(f"ifrecon reconstruct: the arm cannot execute {infeasible} of the episodes as "
               "written (raw or lifted): see 'robot' above; exit status 3", file=sys.stderr)
-        return EXIT_INFEASIBLE
-    return 0
+    return batch.status(EXIT_INFEASIBLE if infeasible else 0)
+
+
+class EpisodeLift(NamedTuple):
+    """What a worker gives back of one episode it lifted.
+
+    Attributes:
+        summary: ``Reconstruction.to_dict()`` with ``--json``, else its text.
+        infeasible: With a robot: the arm cannot execute the raw or the lifted episode.
+        feasible: With a robot: whether it executes the lifted one; else None.
+        lifted: The lifted demonstration when the parent writes it (one file, a dataset);
+            None when the worker wrote it.
+        source_rows: With ``lifted``: the raw sample of every lifted sample (N_lifted,).
+    """
+
+    summary: dict[str, Any] | str
+    infeasible: bool
+    feasible: bool | None
+    lifted: Demonstration | None
+    source_rows: Any
+
+
+def _lift_episode(shared: tuple[Any, Any] | None, demo: Demonstration, o: LiftOptions,
+                  target: str | None) -> EpisodeLift:
+    """One episode of a recording lifted in a worker; written to ``target`` if given.
+
+    ``shared`` is the parent's robot and scene (a forked worker), or None (a Ray worker
+    builds its own, once: :func:`~ifrecon.cli.workers.built`).
+    """
+    robot, scene = shared if shared is not None else built(
+        ("reconstruct", o.robot, o.scene), lambda: _models(o))
+    rec = reconstruct(demo, params=o.params, robot=robot, scene=scene, frame=o.frame,
+                      solver=o.solver)
+    bad = rec.feasibility is not None and not (rec.feasibility.feasible
+                                               and rec.raw_feasibility.feasible)
+    feasible = None if rec.feasibility is None else rec.feasibility.feasible
+    summary = rec.to_dict() if o.json else str(rec)
+    if target is not None:
+        save(rec.demo, Path(target), overwrite=o.force)
+        return EpisodeLift(summary, bad, feasible, None, None)
+    return EpisodeLift(summary, bad, feasible, rec.demo, rec.source_rows)

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from ifrecon.cli.batch import Batch
-from ifrecon.cli.common import batch_bar
+from ifrecon.cli.common import batch_bar, episode_jobs
 from ifrecon.core.batch import map as batch_map
 from ifrecon.exceptions import BadInput, IfreconError
 
@@ -46,19 +46,21 @@ def _size(path: Path) -> float:
 def run_in_workers(batch: Batch, files: Sequence[Path], fn: Callable[..., Any],
                    tasks: Sequence[tuple[Any, ...]], jobs: int,
                    done: Callable[[Path, Any], None], *, shared: Any = None,
-                   executor: str = "processes", address: str | None = None) -> None:
+                   executor: str = "processes", address: str | None = None,
+                   costs: Sequence[float] | None = None) -> None:
     """``fn(shared, *task)`` for each file's task, in ``jobs`` processes or Ray tasks.
 
     ``shared`` (the parent's robot and scene) reaches each worker process once; Ray tasks get
     None instead and build their own, once per worker (:func:`built`). ``done(path, result)``
     runs in input order for those that succeed; failures are recorded by ``batch``. ``fn`` is
     a module-level function (it is pickled to the workers). The largest files are handed out
-    first (:func:`~ifrecon.core.batch.map`'s ``costs``), so that the batch ends together.
+    first (:func:`~ifrecon.core.batch.map`'s ``costs``; given ``costs`` instead, the costliest
+    task: an episode's samples), so that the batch ends together.
     """
-    with batch_bar(len(files), batch.label, "file") as tick:
+    with batch_bar(len(files), batch.label, batch.unit) as tick:
         outcomes = batch_map(fn, tasks, shared=shared if executor == "processes" else None,
                              jobs=jobs, executor=executor, address=address,
-                             costs=[_size(f) for f in files],
+                             costs=[_size(f) for f in files] if costs is None else costs,
                              finished=lambda k, outcome: tick(not outcome.ok))
     for path, outcome in zip(files, outcomes, strict=True):
         with batch.each(path):
@@ -69,4 +71,23 @@ def run_in_workers(batch: Batch, files: Sequence[Path], fn: Callable[..., Any],
             done(path, outcome.value)
 
 
-__all__ = ["WorkerError", "built", "run_in_workers"]
+def run_episodes(batch: Batch, episodes: Sequence[Any], fn: Callable[..., Any],
+                 tasks: Sequence[tuple[Any, ...]], args: Any,
+                 done: Callable[[Path, Any], None], *, shared: Any = None) -> None:
+    """``fn(shared, *task)`` for the episodes of one recording (a bag, a LeRobot dataset).
+
+    Each episode is one task, named by its source (``bag.mcap#episode3``) in ``batch``
+    (added to ``batch.files``) and handed to a worker on its own (``tasks``: one an episode,
+    carrying it): a worker holds one episode's work at a time. ``--jobs``, ``--executor``
+    and ``--ray-address`` of ``args`` choose the workers (:func:`~ifrecon.cli.common.
+    episode_jobs`); with one job the episodes run here, in order, through the same function.
+    """
+    names = [Path(str(d.source)) for d in episodes]
+    batch.files.extend(names)
+    run_in_workers(batch, names, fn, tasks, episode_jobs(args, episodes), done,
+                   shared=shared if args.executor == "processes" else None,
+                   executor=args.executor, address=args.ray_address,
+                   costs=[float(len(d)) for d in episodes])
+
+
+__all__ = ["WorkerError", "built", "run_episodes", "run_in_workers"]

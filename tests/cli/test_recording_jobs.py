@@ -1,0 +1,171 @@
+"""`--jobs` over the episodes of one recording: a real MCAP bag written by rosbags with several
+episodes, and a LeRobot dataset, checked and lifted in worker processes, give what one job
+gives, byte for byte; an episode that fails is reported and the rest are written."""
+
+import json
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rosbags", reason="the bags extra (rosbags) is not installed")
+pytest.importorskip("pyarrow", reason="the learn extra (pyarrow) is not installed")
+
+from ifrecon.cli import main
+from ifrecon.io.atomic import MARKER
+from tests.io.bags import BagWriter
+from tests.io.lerobot_datasets import MAP, write_dataset
+
+SECONDS = 3.0  # [s] of each simulated demonstration, so that the lifts stay quick
+TOPICS = ('pose = "/tool_pose"\ngripper = "/gripper"\nmode = "/control_mode"\n'
+          'episode = "/episode"\nrate = 100\ninterface = "sip-puff"\n')
+
+
+@pytest.fixture(scope="module")
+def demos(xarm):
+    from ifrecon.sim.simulate import simulate
+
+    out = []
+    for k, task in enumerate(("pour", "stir", "peg-in-hole", "cut-food")):
+        demo, _, _ = simulate(task, "sip-puff", xarm, np.random.default_rng(k))
+        out.append(_head(demo, round(SECONDS * 100)))
+    return out
+
+
+def _head(demo, n):
+    """The first ``n`` samples of ``demo``, without joints."""
+    fields = ("time", "position", "orientation", "gripper", "mode", "mask", "clearance")
+    return demo.with_(joints=None, **{f: getattr(demo, f)[:n] for f in fields
+                                      if getattr(demo, f) is not None})
+
+
+@pytest.fixture(scope="module")
+def bag(tmp_path_factory, demos):
+    """Four episodes, one after the other, with an episode topic between them."""
+    root = tmp_path_factory.mktemp("bag")
+    w = BagWriter("mcap")
+    start = 0.0
+    for k, d in enumerate(demos):
+        w.number(start, "/episode", "std_msgs/msg/String", f"e{k}")
+        for t, p, q, g, m in zip(d.time, d.position, d.orientation, d.gripper, d.mode,
+                                 strict=True):
+            w.pose_stamped(start + t, "/tool_pose", start + t, p, q)
+            w.number(start + t, "/gripper", "std_msgs/msg/Float64", float(g))
+            w.number(start + t, "/control_mode", "std_msgs/msg/Int32", int(m))
+        start += float(d.time[-1]) + 1.0
+    bag = w.write(root / "four")
+    (root / "map.toml").write_text(TOPICS)
+    return bag, root / "map.toml"
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory, demos):
+    root = tmp_path_factory.mktemp("lerobot")
+    write_dataset(root / "ds", demos)
+    (root / "features.toml").write_text(MAP + "interface = 'sip-puff'\n")
+    return root / "ds", root / "features.toml"
+
+
+def _files(folder):
+    """Every file ifrecon wrote under ``folder`` (not its ownership marker, which holds
+    the files' modification times), by path."""
+    return {p.relative_to(folder).as_posix(): p.read_bytes()
+            for p in sorted(folder.rglob("*")) if p.is_file() and p.name != MARKER}
+
+
+def _run(capsys, *argv):
+    code = main(list(argv))
+    return code, json.loads(capsys.readouterr().out)
+
+
+@pytest.mark.slow
+def test_a_bags_episodes_check_in_workers_as_in_one(bag, capsys):
+    path, topics = bag
+    serial = _run(capsys, "check", str(path), "--robot", "xarm7", "--topics", str(topics),
+                  "--json", "--jobs", "1")
+    parallel = _run(capsys, "check", str(path), "--robot", "xarm7", "--topics", str(topics),
+                    "--json", "--jobs", "2")
+    assert serial == parallel
+    assert [d["samples"] for d in serial[1]] == [300, 300, 300, 300]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("robot", [[], ["--robot", "xarm7"]], ids=["paper", "kinematic"])
+def test_a_bags_episodes_lift_in_workers_to_the_same_files(bag, tmp_path, capsys, robot):
+    path, topics = bag
+    runs = []
+    for jobs in ("1", "2"):
+        out = tmp_path / f"jobs{jobs}"
+        code, data = _run(capsys, "reconstruct", str(path), "-o", str(out), "--topics",
+                          str(topics), "--json", "--jobs", jobs, *robot)
+        runs.append((code, [{k: v for k, v in d.items() if k != "output"} for d in data],
+                     _files(out)))
+    assert runs[0] == runs[1]
+    assert [n for n in runs[0][2] if n.endswith(".csv")] == [f"episode_{k:03d}.csv"
+                                                             for k in range(4)]
+
+
+@pytest.mark.slow
+def test_a_datasets_episodes_lift_in_workers_to_the_same_dataset(dataset, tmp_path, capsys):
+    root, features = dataset
+    runs = []
+    for jobs in ("1", "2"):
+        out = tmp_path / f"jobs{jobs}"
+        code, data = _run(capsys, "reconstruct", str(root), "-o", str(out), "--features",
+                          str(features), "--json", "--jobs", jobs)
+        runs.append((code, [{k: v for k, v in d.items() if k != "output"} for d in data],
+                     _files(out)))
+    assert runs[0] == runs[1] and len(runs[0][1]) == 4
+    serial = _run(capsys, "check", str(root), "--robot", "xarm7", "--features",
+                  str(features), "--json", "--jobs", "1")
+    assert serial == _run(capsys, "check", str(root), "--robot", "xarm7", "--features",
+                          str(features), "--json", "--jobs", "2")
+
+
+@pytest.fixture
+def episode_two_fails(monkeypatch):
+    """The lift of the bag's episode 2 raises bad input (the forked workers inherit it)."""
+    import ifrecon.cli.reconstruct as command
+    from ifrecon.exceptions import BadInput
+
+    lift = command.reconstruct
+
+    def failing(demo, **options):
+        if demo.source.endswith("#episode2"):
+            raise BadInput(f"{demo.source}: a bad episode")
+        return lift(demo, **options)
+
+    monkeypatch.setattr(command, "reconstruct", failing)
+
+
+@pytest.mark.slow
+def test_a_failing_episode_is_reported_and_the_others_written(bag, tmp_path, capsys,
+                                                              episode_two_fails):
+    path, topics = bag
+    out = tmp_path / "lifted"
+    assert main(["reconstruct", str(path), "-o", str(out), "--topics", str(topics),
+                 "--json", "--jobs", "2"]) == 2
+    printed = capsys.readouterr()
+    data = json.loads(printed.out)
+    assert sorted(p.name for p in out.glob("*.csv")) == [
+        "episode_000.csv", "episode_001.csv", "episode_003.csv"]
+    assert data[-1] == {"input": f"{path}#episode2", "error": f"{path}#episode2: a bad "
+                        "episode", "kind": "bad-input"}
+    assert "3 of 4 episodes done; 1 bad" in printed.err
+
+
+@pytest.mark.slow
+def test_a_failing_episode_of_one_file_out_writes_nothing(dataset, tmp_path, capsys,
+                                                          monkeypatch):
+    import ifrecon.cli.reconstruct as command
+    from ifrecon.exceptions import BadInput
+
+    def failing(demo, **options):
+        raise BadInput(f"{demo.source}: a bad episode")
+
+    monkeypatch.setattr(command, "reconstruct", failing)
+    root, features = dataset
+    out = tmp_path / "lifted"
+    assert main(["reconstruct", str(root), "-o", str(out), "--features", str(features),
+                 "--jobs", "2"]) == 2
+    assert "#episode0: a bad episode" in capsys.readouterr().err
+    assert not out.exists()
