@@ -6,6 +6,7 @@ import argparse
 from typing import Any
 
 from ifrecon.cli.common import add_json_arg, add_output_arg, count, positive, progress_bar
+from ifrecon.core.parallel import usable_cores
 from ifrecon.core.table import format_table
 
 
@@ -33,6 +34,9 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--keep-failures", action="store_true",
                    help="also write the failed attempts (failed_K.csv)")
     add_json_arg(p, "the attempts")
+    p.add_argument("--jobs", "-j", type=positive, default=None, metavar="N",
+                   help="worker processes for the attempts (default: every usable core; 1: "
+                   "one after the other); the files are the same as one after the other")
     p.set_defaults(run=run)
 
 
@@ -51,8 +55,10 @@ def run(args: argparse.Namespace) -> int:
         raise BadParameter("n", args.n, "at least 1")
     final = claim(args.output, args, [args.interface, args.robot], folder=True)
     with progress_bar(4 * args.n, f"simulate {args.task}", "attempt") as step:
-        result = run_protocol(args.task, args.interface, args.robot, args.seed,
-                              successes=args.n, max_attempts=4 * args.n, progress=step)
+        result = (run_protocol(args.task, args.interface, args.robot, args.seed,
+                               successes=args.n, max_attempts=4 * args.n, progress=step)
+                  if (args.jobs or usable_cores()) == 1 else
+                  _protocol_in_workers(args, args.jobs or usable_cores(), step))
     rows = []
     files: dict[str, Any] = {}
     for k, a in enumerate(result.attempts):
@@ -91,3 +97,44 @@ def run(args: argparse.Namespace) -> int:
                              f"{ok} of {len(result.attempts)} attempts succeeded"))
     print(f"wrote {final}")
     return 0
+
+
+def _protocol_in_workers(args: argparse.Namespace, jobs: int, step: Any) -> Any:
+    """:func:`~ifrecon.sim.simulate.run_protocol` with its attempts in ``jobs`` processes.
+
+    Each attempt has its own seed (``protocol_seeds``), so it is the serial run's whatever
+    process runs it. The attempts go in rounds of ``jobs``, kept in order up to the one that
+    makes ``-n`` successes, as the serial run stops: at most ``jobs - 1`` attempts are
+    simulated for nothing.
+    """
+    from ifrecon.cli.workers import WorkerError
+    from ifrecon.core.batch import map as batch_map
+    from ifrecon.core.interface import load_interface
+    from ifrecon.exceptions import BadInput
+    from ifrecon.robot.model import load_robot
+    from ifrecon.sim.simulate import ProtocolResult, protocol_seeds, task
+
+    iface = load_interface(args.interface)
+    t = task(args.task, iface.name)
+    robot = load_robot(args.robot)
+    seeds = protocol_seeds(t, iface, args.seed, 4 * args.n)
+    result = ProtocolResult(t.name, iface.name, robot.name)
+    for start in range(0, len(seeds), jobs):
+        for o in batch_map(_attempt, [(s,) for s in seeds[start:start + jobs]],
+                           shared=(t, iface, robot), jobs=jobs, progress=step):
+            if not o.ok:
+                raise BadInput(o.message) if o.kind == "bad" else WorkerError(o.message)
+            result.attempts.append(o.value)
+            if len(result.successes) >= args.n:
+                return result
+    return result
+
+
+def _attempt(shared: tuple[Any, Any, Any], seed: Any) -> Any:
+    """One attempt from its seed, in a worker: its IK stage built once per process."""
+    from ifrecon.cli.workers import built
+    from ifrecon.sim.simulate import run_attempt, simulator_ik
+
+    t, iface, robot = shared
+    ik = built(("simulate", robot.name), lambda: simulator_ik(robot))
+    return run_attempt(t, iface, robot, seed, ik=ik)

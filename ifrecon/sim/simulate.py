@@ -455,17 +455,30 @@ def run_protocol(t: Task | str, interface: str | Interface, robot: str | Robot, 
     robot = load_robot(robot)
     ik = simulator_ik(robot)
     result = ProtocolResult(t.name, iface.name, robot.name)
-    seq = np.random.SeedSequence([seed, sum(map(ord, t.name)), sum(map(ord, iface.name))])
-    for child in seq.spawn(max_attempts):
-        rng = np.random.default_rng(child)
-        demo, _, timed_out = simulate(t, iface, robot, rng, model=model, ik=ik)
-        ok, subgoals = check_success(t, robot, demo)
-        missed = [q for q, v in subgoals.items() if not v]
-        why = "" if ok else ("timed out at a waypoint" if timed_out else
-                             f"missed {missed[0]!r}" if missed else "missed a route waypoint")
-        result.attempts.append(Attempt(demo, ok, subgoals, why, timed_out))
+    for child in protocol_seeds(t, iface, seed, max_attempts):
+        result.attempts.append(run_attempt(t, iface, robot, child, model=model, ik=ik))
         if progress is not None:
             progress(1)
         if len(result.successes) >= successes:
             break
     return result
+
+
+def protocol_seeds(t: Task, iface: Interface, seed: int, attempts: int
+                   ) -> list[np.random.SeedSequence]:
+    """The seed of each attempt of :func:`run_protocol`, in order (independent streams)."""
+    seq = np.random.SeedSequence([seed, sum(map(ord, t.name)), sum(map(ord, iface.name))])
+    return seq.spawn(attempts)
+
+
+def run_attempt(t: Task, iface: Interface, robot: Robot, seed: np.random.SeedSequence, *,
+                model: OperatorModel | None = None, ik: DifferentialIK | None = None
+                ) -> Attempt:
+    """One attempt of :func:`run_protocol`, from its seed (:func:`protocol_seeds`)."""
+    demo, _, timed_out = simulate(t, iface, robot, np.random.default_rng(seed), model=model,
+                                  ik=ik)
+    ok, subgoals = check_success(t, robot, demo)
+    missed = [q for q, v in subgoals.items() if not v]
+    why = "" if ok else ("timed out at a waypoint" if timed_out else
+                         f"missed {missed[0]!r}" if missed else "missed a route waypoint")
+    return Attempt(demo, ok, subgoals, why, timed_out)

@@ -165,3 +165,18 @@ def test_the_progress_bar_shows_the_failed_files_beside_those_done(folder, tmp_p
                  str(jobs)]) == 2
     (bar,) = [line for line in terminal.text.getvalue().split("\r") if "3/3" in line]
     assert "1 failed" in bar, terminal.text.getvalue()
+
+
+@pytest.mark.slow
+def test_simulate_in_workers_writes_the_serial_runs_files(tmp_path, capsys):
+    def run(jobs):
+        out = tmp_path / f"jobs{jobs}"
+        assert main(["simulate", "--task", "peg-in-hole", "-n", "3", "--seed", "4",
+                     "--keep-failures", "--json", "-o", str(out), "--jobs", jobs]) == 0
+        report = json.loads(capsys.readouterr().out)
+        files = {p.name: p.read_bytes() for p in out.iterdir() if p.name != MARKER}
+        return {k: v for k, v in report.items() if k not in ("output", "scene")}, files
+
+    serial, parallel = run("1"), run("2")
+    assert serial == parallel
+    assert sum(a["success"] for a in serial[0]["attempts"]) == 3

@@ -29,6 +29,7 @@ def protocol(monkeypatch):
         return ProtocolResult(task, interface, robot, attempts)
 
     monkeypatch.setattr(sim, "run_protocol", fake)
+    monkeypatch.setattr("ifrecon.cli.simulate.usable_cores", lambda: 1)  # the serial path
     return calls
 
 
