@@ -212,16 +212,67 @@ class Client:
         """Start a job over a folder under the server's ``--data-dir``: the job's id.
 
         Args:
-            kind: ``"check"`` or ``"reconstruct"``.
-            path: The folder (or a file), relative to the server's ``--data-dir``.
+            kind: ``"check"``, ``"reconstruct"`` or ``"export"`` (as ``ifrecon export``:
+                with ``format``, and optionally ``lift`` and ``task``).
+            path: The folder (or a file), relative to the server's ``--data-dir``; with
+                ``topics`` a ROS bag, with ``features`` a LeRobot dataset folder.
             robot: The robot (a check needs one; a reconstruct with one is kinematics-aware).
             **options: ``frame``, ``solver``, ``search``, ``self_collision``, ``table``,
-                ``interface``, ``params`` (a dict of the lift's parameters).
+                ``interface``, ``params`` (a dict of the lift's parameters), ``scene`` (an
+                inline scene or a scene file's name in the folder); ``topics`` or
+                ``features`` (a topic or feature map as a dict, what its TOML file holds);
+                for export ``format``, ``lift``, ``task``.
         """
         body = {"kind": kind, "path": path, "robot": robot} | options
         job: str = self._call("POST", "/v1/jobs", json={k: v for k, v in body.items()
                                                         if v is not None}).json()["id"]
         return job
+
+    def submit_archive(self, kind: str, archive: str | Path, *, robot: str | None = None,
+                       **options: Any) -> str:
+        """Start a job over a zip or tar archive of demonstration files: the job's id.
+
+        The archive is uploaded and extracted by the server under its ``--data-dir`` (within
+        its limits of size and members); the job is of its files, or of its one folder.
+
+        Args:
+            kind: ``"check"``, ``"reconstruct"`` or ``"export"``.
+            archive: A ``.zip``, ``.tar``, ``.tar.gz`` or ``.tgz`` file.
+            robot: As :meth:`submit_job`.
+            **options: As :meth:`submit_job` but ``params`` (give its fields, ``epsilon``,
+                ``delta``, themselves) and the maps; ``scene`` is a scene file's name in the
+                archive or an inline scene (a dict).
+
+        Raises:
+            BadParameter: not a zip or tar file by its name.
+        """
+        import json
+
+        path = Path(archive)
+        name = path.name.lower()
+        media = ("application/zip" if name.endswith(".zip") else "application/gzip"
+                 if name.endswith((".tar.gz", ".tgz")) else "application/x-tar"
+                 if name.endswith(".tar") else None)
+        if media is None:
+            raise BadParameter("archive", str(archive), "a .zip, .tar, .tar.gz or .tgz file")
+        query = {"kind": kind, "robot": robot} | options
+        if isinstance(query.get("scene"), dict):
+            query["scene"] = json.dumps(query["scene"])
+        params = {k: _query(v) for k, v in query.items() if v is not None}
+        job: str = self._call("POST", "/v1/jobs", params=params, content=path.read_bytes(),
+                              headers={"Content-Type": media}).json()["id"]
+        return job
+
+    def view(self, result_id: str, robot: str | None = None) -> str:
+        """A job's result on the arm: the HTML page ``ifrecon view --html`` makes of it.
+
+        Args:
+            result_id: The result's id, as :meth:`results` gives it (``JOB-K``).
+            robot: The arm, when the job named none (a paper lift).
+        """
+        params = {} if robot is None else {"robot": robot}
+        page: str = self._call("GET", f"/v1/results/{result_id}/view", params=params).text
+        return page
 
     def job(self, job_id: str) -> dict[str, Any]:
         """A job's status and progress (``done``, ``failed``, ``total`` files)."""

@@ -45,6 +45,7 @@ import asyncio
 import hmac
 import json
 import math
+import os
 import uuid
 from contextlib import asynccontextmanager
 from pathlib import Path
@@ -67,8 +68,11 @@ _PARAMS = tuple(ReconstructionParams.__dataclass_fields__)
 _RECONSTRUCT_QUERY = ("robot", "frame", "solver", "interface", "name", "format", "scene",
                       *_PARAMS)
 _JOB_KEYS = ("kind", "path", "robot", "frame", "solver", "search", "self_collision", "table",
-             "interface", "params", "scene")
-_JOB_QUERY = tuple(k for k in _JOB_KEYS if k not in ("path", "params")) + _PARAMS
+             "interface", "params", "scene", "format", "lift", "task", "topics", "features")
+_JOB_QUERY = tuple(k for k in _JOB_KEYS if k not in ("path", "params", "topics", "features")
+                   ) + _PARAMS
+JOB_KINDS = ("check", "reconstruct", "export")
+"""What a job does to each of its files: as ``ifrecon check``, ``reconstruct``, ``export``."""
 
 
 def create_app(*, token: str | None = None, workers: int = 1,
@@ -306,7 +310,7 @@ def create_app(*, token: str | None = None, workers: int = 1,
             payload = query_options(request, _JOB_QUERY)
         else:
             payload = await request_payload(request, ())
-            if "upload" in payload or "format" in payload:
+            if "upload" in payload:  # a 'format' is checked with the options: export's
                 raise HTTPException(422, "request: a job takes a JSON body with 'kind' and "
                                     "'path', or an archive (Content-Type application/zip, "
                                     "application/x-tar or application/gzip) with the options "
@@ -316,9 +320,9 @@ def create_app(*, token: str | None = None, workers: int = 1,
             raise HTTPException(422, f"request: unknown key {unknown[0][:80]!r}; expected "
                                 f"{', '.join(_JOB_KEYS)}")
         kind = payload.get("kind")
-        if kind not in ("check", "reconstruct"):
+        if kind not in JOB_KINDS:
             raise HTTPException(422, f"request: 'kind' is {str(kind)[:80]!r}; expected "
-                                "'check' or 'reconstruct'")
+                                "'check', 'reconstruct' or 'export'")
         options = {k: v for k, v in payload.items() if k not in ("kind", "path")}
         if archive is not None and isinstance(options.get("scene"), str) \
                 and options["scene"].lstrip().startswith("{"):
@@ -341,22 +345,38 @@ def create_app(*, token: str | None = None, workers: int = 1,
             # an archive of one folder (zip -r study.zip study): the job is of that folder
             inner = top[0].name if len(top) == 1 and top[0].is_dir() else ""
             payload["path"] = f"uploads/{upload}/{inner}".rstrip("/")
+        recorded = None  # a bag's or a LeRobot dataset's episodes
         try:
             folder = inside_data(root, payload.get("path"))
-            found = demo_files(folder)
+            if "topics" in options or "features" in options:
+                found = [folder]
+            else:
+                found = demo_files(folder)
             if isinstance(options.get("scene"), str):
-                work.served_scene(options["scene"], "scene", str(folder))
+                work.served_scene(options["scene"], "scene", str(
+                    folder if folder.is_dir() else folder.parent))
         except BadInput as err:  # named under the data folder, whose place is the server's
             raise HTTPException(422, str(err).replace(f"{root}/", "")) from None
         outside = [f for f in found if not f.resolve().is_relative_to(root)]
         if outside:  # a link out of the data folder: the server reads nothing beyond it
             raise HTTPException(403, f"request: {outside[0].relative_to(root)} links outside "
                                 "the server's --data-dir")
+        if found == [folder] and folder.is_dir() and any(
+                not f.resolve().is_relative_to(root) for f in folder.rglob("*")):
+            raise HTTPException(403, f"request: {payload['path'][:200]!r} holds a link "
+                                "outside the server's --data-dir")
         files = [str(f.relative_to(root)) for f in found]
+        if "topics" in options or "features" in options:
+            try:
+                recorded = await run(work.recording, str(folder), options)
+            except HTTPException as err:
+                raise HTTPException(err.status_code, str(err.detail).replace(f"{root}/", "")
+                                    ) from None
+            files = [os.path.relpath(str(d.source), root) for d in recorded]
         name = str(folder.relative_to(root)) if folder != root else "."
         job = store.create(kind, name, options, files)
         task = asyncio.create_task(run_job(store, state["pool"], job, files, options,
-                                           time_limit))
+                                           time_limit, recorded))
         state["tasks"][job] = task
         task.add_done_callback(lambda _: state["tasks"].pop(job, None))
         return store.get(job)
@@ -434,6 +454,11 @@ def create_app(*, token: str | None = None, workers: int = 1,
             page.parent.mkdir(parents=True, exist_ok=True)
             shown = store.folder / (entry["output"] or entry["file"])
             raw = store.folder / entry["file"] if entry["output"] else None
+            if not (store.folder / entry["file"]).is_file():  # an episode of a recording
+                if entry["output"] is None:
+                    raise HTTPException(409, f"result {result} is an episode of a recording "
+                                        "checked in place: it has no file to view")
+                raw = None
             try:
                 await run(work.view_page, str(shown), None if raw is None else str(raw),
                           options, str(store.folder / job["path"]), str(page),
@@ -479,6 +504,21 @@ def validate_options(kind: str, options: dict[str, Any]) -> None:
 
     if kind == "check" and name is None:
         raise BadInput("request: 'robot' is None; a check needs a robot name, e.g. 'xarm7'")
+    for key in ("format", "lift", "task"):
+        if kind != "export" and options.get(key) is not None:
+            raise BadInput(f"request: {key!r} is an export job's option ('kind': 'export')")
+    if kind == "export":
+        from ifrecon.io.exports import EXPORTERS
+
+        if options.get("format") not in EXPORTERS:
+            raise BadInput(f"request: 'format' is {str(options.get('format'))[:80]!r}; an "
+                           f"export job needs one of {', '.join(EXPORTERS)}")
+        work.export_lift(options)
+        if options.get("task") is not None and not isinstance(options["task"], str):
+            raise BadInput("request: 'task' is not a string; expected a task label")
+    if "topics" in options and "features" in options:
+        raise BadInput("request: 'topics' (a bag's topic map) or 'features' (a LeRobot "
+                       "dataset's feature map), not both")
     if name is not None and name not in shipped_robots():
         raise BadInput(f"request: robot {str(name)[:80]!r} is not served; expected one of "
                        f"{', '.join(shipped_robots())}")

@@ -7,8 +7,10 @@ that stops while a job runs finds it ``running`` when it starts again and marks 
 ``interrupted``: no job is lost silently (the files it finished keep their results).
 
 A reconstruct job writes its lifted files under ``DATA/jobs/<id>/`` (each atomically, by
-:func:`ifrecon.io.save`, never over a file there), a folder only the server creates: the
-user's own files are never written.
+:func:`ifrecon.io.save`, never over a file there), and an export job its dataset there, as
+``ifrecon export`` writes it: a folder only the server creates, so the user's own files are
+never written. A job of a bag or a LeRobot dataset (a topic or feature map inline) has one
+entry an episode.
 """
 
 from __future__ import annotations
@@ -168,6 +170,11 @@ class JobStore:
             self.db.execute(f"UPDATE jobs SET {state} = {state} + 1, updated = ? WHERE id = ?",
                             (time.time(), job))
 
+    def exported(self, job: str, output: str) -> None:
+        """An export job's dataset, written at ``output``: every done file's output."""
+        self.db.execute("UPDATE results SET output = ? WHERE job = ? AND status = 'done'",
+                        (output, job))
+
     def close(self) -> None:
         """Close the database."""
         self.db.close()
@@ -242,23 +249,52 @@ class PoolRunner:
             future.cancel()
 
 
+EXPORT_NAMES = {"robomimic": "dataset.hdf5"}
+"""An export job's output under its folder, by format (the others: a folder, ``dataset``)."""
+
+
 async def run_job(store: JobStore, pool: WorkerPool, job: str, files: list[str],
-                  options: dict[str, Any], time_limit: float | None) -> None:
+                  options: dict[str, Any], time_limit: float | None,
+                  episodes: Sequence[Any] | None = None) -> None:
     """Run ``job``'s files through :func:`ifrecon.batch.map` in ``pool``, and record them.
 
     The largest files go first. Cancelling the task (``DELETE /v1/jobs/{id}``) stops the
     files in progress (their workers are replaced) and leaves the rest unrun.
+
+    Args:
+        store: The jobs' database.
+        pool: The service's worker pool.
+        job: The job's id.
+        files: Its inputs' names under the data folder (a recording's episodes:
+            ``bag.mcap#episode3``, as their ``source`` is named).
+        options: The job's options.
+        time_limit: The longest one file may take [s] (None: no limit).
+        episodes: A recording's episodes, one a file (each is sent to the worker that
+            does it); None for files read by their workers.
+
+    An export job writes its dataset (``DATA/jobs/<id>/dataset``, or ``dataset.hdf5``) of
+    the files that did not fail, in their order, once they are done: its place is every
+    done file's ``output`` and the job's message.
     """
     kind = store.get(job)["kind"]
     out = store.folder / "jobs" / job
-    if kind == "reconstruct":
-        out.mkdir(parents=True, exist_ok=False)
+    out.mkdir(parents=True, exist_ok=kind == "check")
     store.status(job, "running")
-    targets = [str(out / Path(name).name) if kind == "reconstruct" else None
-               for name in files]
+    names = [f"episode_{k:03d}.csv" if episodes is not None else Path(name).name
+             for k, name in enumerate(files)]
+    targets = [str(out / n) if kind == "reconstruct" else None for n in names]
     root = str(store.folder / store.get(job)["path"])
-    tasks = [(kind, str(store.folder / name), options, target, root)
-             for name, target in zip(files, targets, strict=True)]
+    if episodes is None:
+        fn: Callable[..., Any] = work.job_file
+        tasks = [(kind, str(store.folder / name), options, target, root)
+                 for name, target in zip(files, targets, strict=True)]
+        costs = [_size(t[1]) for t in tasks]
+    else:
+        fn = work.job_demo
+        tasks = [(kind, demo, options, target, root)
+                 for demo, target in zip(episodes, targets, strict=True)]
+        costs = [float(len(demo)) for demo in episodes]
+    exported: dict[int, Any] = {}
 
     def finished(k: int, outcome: Outcome) -> None:
         name, target = files[k], targets[k]
@@ -267,25 +303,43 @@ async def run_job(store: JobStore, pool: WorkerPool, job: str, files: list[str],
                        else outcome.message)
             store.finished(job, name, None, None, message)
             return
-        store.finished(job, name, outcome.value, None if target is None else
+        value = outcome.value
+        if kind == "export":
+            value = dict(value)
+            exported[k] = value.pop("episode")
+        store.finished(job, name, value, None if target is None else
                        str(Path(target).relative_to(store.folder)), None)
 
     runner = PoolRunner(pool, asyncio.get_running_loop(), time_limit)
     try:
-        await asyncio.to_thread(batch_map, work.job_file, tasks, executor=runner,
-                                finished=finished, costs=[_size(t[1]) for t in tasks])
+        await asyncio.to_thread(batch_map, fn, tasks, executor=runner, finished=finished,
+                                costs=costs)
+        if kind == "export" and exported:
+            dataset = out / EXPORT_NAMES.get(str(options["format"]), "dataset")
+            written = await pool.run(work.export_dataset, [exported[k] for k in sorted(
+                exported)], options, str(dataset), timeout=time_limit)
+            store.exported(job, str(dataset.relative_to(store.folder)))
+            store.status(job, "running", f"wrote {dataset.relative_to(store.folder)}: "
+                         f"{written['episodes']} episodes, {written['frames']} frames")
     except asyncio.CancelledError:  # the canceller says why: stop()
         runner.stop()
         raise
+    except (TimedOut, WorkerDied, BadInput) as err:  # the dataset's write
+        store.status(job, "failed", f"the dataset could not be written: {err}")
+        return
     except Exception as err:  # a bug, said in the job's state rather than lost
         store.status(job, "failed", f"internal error: {type(err).__name__}: {err}")
         return
-    progress = store.get(job)["progress"]
+    state = store.get(job)
+    progress = state["progress"]
     if progress["done"] == 0:
         store.status(job, "failed", "no file could be processed: see the results")
     else:
-        store.status(job, "done", None if progress["failed"] == 0 else
-                     f"{progress['failed']} of {progress['total']} files failed: see the results")
+        said = [state["message"]] if state["message"] else []
+        if progress["failed"]:
+            said.append(f"{progress['failed']} of {progress['total']} files failed: see the "
+                        "results")
+        store.status(job, "done", "; ".join(said) or None)
 
 
 def _size(path: str) -> float:

@@ -10,6 +10,9 @@ from __future__ import annotations
 from typing import Any
 
 _NUMBERS: dict[str, Any] = {"type": "array", "items": {"type": "number"}}
+EXPORT_FORMATS = ("lerobot", "robomimic", "joint-trajectory", "joint-csv")
+"""An export job's formats (:data:`ifrecon.io.exports.EXPORTERS`, not imported here: the
+schema loads without the exporters' dependencies; a test keeps the two the same)."""
 
 
 def _rows(width: int) -> dict[str, Any]:
@@ -124,16 +127,28 @@ _ARCHIVE: dict[str, Any] = {"schema": {
 JOB: dict[str, Any] = {
     "requestBody": {"required": True, "content": {"application/json": {"schema": {
         "type": "object", "required": ["kind", "path"],
-        "properties": {"kind": {"type": "string", "enum": ["check", "reconstruct"]},
+        "properties": {"kind": {"type": "string", "enum": ["check", "reconstruct", "export"]},
                        "path": {"type": "string",
-                                "description": "a folder under the server's --data-dir"},
+                                "description": "a folder under the server's --data-dir (with "
+                                "topics: a bag; with features: a LeRobot dataset)"},
                        "interface": {"type": "string"}, "params": PARAMS,
+                       "format": {"type": "string", "enum": list(EXPORT_FORMATS),
+                                  "description": "export: the dataset's format"},
+                       "lift": {"type": "string", "enum": ["raw", "paper", "kinematic"],
+                                "description": "export: the lift (default kinematic with "
+                                "a robot, else paper)"},
+                       "task": {"type": "string", "description": "export: the task label"},
+                       "topics": {"type": "object", "description": "the path is a ROS bag "
+                                  "read through this topic map (its TOML as JSON)"},
+                       "features": {"type": "object", "description": "the path is a LeRobot "
+                                    "dataset read through this feature map (its TOML as "
+                                    "JSON)"},
                        "scene": {"oneOf": [SCENE, {"type": "string", "description":
                                                    "a scene file in the job's folder"}]}}
         | _CHECK_OPTIONS}}, "application/zip": _ARCHIVE, "application/x-tar": _ARCHIVE,
         "application/gzip": _ARCHIVE}},
     "parameters": [{"name": "kind", "in": "query", "required": False, "schema": {
-        "type": "string", "enum": ["check", "reconstruct"]},
+        "type": "string", "enum": ["check", "reconstruct", "export"]},
         "description": "with an archive: what the job does"},
         *_query(_CHECK_OPTIONS | {"interface": _UPLOAD_OPTIONS["interface"],
                                   "scene": {"type": "string", "description": "a scene "

@@ -408,32 +408,52 @@ def job_file(shared: None, kind: str, path: str, options: dict[str, Any], target
     Args:
         shared: :func:`ifrecon.batch.map`'s shared object: none, as the worker keeps the
             robots it has built (:func:`robot`).
-        kind: ``"check"`` or ``"reconstruct"``.
+        kind: ``"check"``, ``"reconstruct"`` or ``"export"``.
         path: The file, under the server's data folder.
-        options: The job's options (those of :func:`check` / :func:`reconstruct`).
+        options: The job's options (those of :func:`check` / :func:`reconstruct`; for
+            export ``lift`` and ``task``).
         target: For reconstruct, where the lifted file goes (it must not exist yet).
         root: The job's folder: a scene file it names, and the scene a demonstration's
             ``# scene:`` names (for reconstruct, as the command line uses it), must lie in it.
+
+    Returns:
+        The file's summary; for export also ``"episode"``, the
+        :class:`~ifrecon.core.dataset.Episode` the job's dataset is built of (not JSON: the
+        job takes it out before recording the summary).
     """
+    from ifrecon.io import load, load_trajectory
+
+    iface = served_interface(options.get("interface"), "interface")
+    if kind == "check":
+        return job_demo(None, kind, load_trajectory(path, iface), options, target, root)
+    return job_demo(None, kind, load(path, iface), options, target, root)
+
+
+def job_demo(shared: None, kind: str, demo: Demonstration | PoseTrajectory,
+             options: dict[str, Any], target: str | None, root: str) -> dict[str, Any]:
+    """One demonstration of a job (a file's, or an episode of a recording): as :func:`job_file`."""
     from dataclasses import replace
 
-    from ifrecon.io import load, load_trajectory, save
+    from ifrecon.io import save
     from ifrecon.robot.scene import rebased_scene, recorded_scene
 
     payload = dict(options)
     if kind == "check":
-        demo = load_trajectory(path, served_interface(options.get("interface"), "interface"))
         return _check(payload, demo, root)
+    if not isinstance(demo, Demonstration):
+        raise BadInput(f"{demo.source}: no control mode and gripper read; a lift needs them")
+    name = _robot_name(payload, required=False)
+    if kind == "export":
+        return _export_episode(demo, payload, name)
     from ifrecon.lift.reconstruction import reconstruct as lift
 
-    demo = load(path, served_interface(options.get("interface"), "interface"))
-    name = _robot_name(payload, required=False)
     scene = served_scene(payload.get("scene"), "scene", root)
-    if name is not None and scene is None and isinstance(demo, Demonstration) and demo.scene:
+    if name is not None and scene is None and demo.scene:
         recorded = recorded_scene(demo)  # as ifrecon reconstruct --robot uses it
         if recorded is not None:
             inside = os.path.relpath(recorded.resolve(), Path(root).resolve())
-            scene = served_scene(inside, f"{Path(path).name}: metadata scene", root)
+            scene = served_scene(inside, f"{Path(str(demo.source)).name}: metadata scene",
+                                 root)
     rec = lift(demo, params=params(payload.get("params")),
                robot=None if name is None else robot(name), scene=scene,
                frame=_option(payload, "frame", str, None),
@@ -441,8 +461,100 @@ def job_file(shared: None, kind: str, path: str, options: dict[str, Any], target
     out = rec.demo
     value = rebased_scene(out.scene, out.source, str(target))
     save(out if value == out.scene else replace(out, scene=value), str(target))
-    summary: dict[str, Any] = {"input": path} | rec.to_dict() | {"output": target}
+    summary: dict[str, Any] = {"input": demo.source} | rec.to_dict() | {"output": target}
     return summary
+
+
+def export_lift(options: dict[str, Any]) -> str:
+    """An export job's lift: its ``lift`` option, else kinematic with a robot, else paper."""
+    lift = options.get("lift") or ("kinematic" if options.get("robot") else "paper")
+    if lift not in ("raw", "paper", "kinematic"):
+        raise BadInput(f"request: 'lift' is {str(lift)[:80]!r}; expected raw, paper or "
+                       "kinematic")
+    if lift == "kinematic" and not options.get("robot"):
+        raise BadInput("request: 'lift' kinematic needs 'robot'")
+    return str(lift)
+
+
+def _export_episode(demo: Demonstration, payload: dict[str, Any], name: str | None
+                    ) -> dict[str, Any]:
+    """One demonstration of an export job: lifted as ``ifrecon export`` lifts it."""
+    from ifrecon.learn.dataset import prepare_dataset
+
+    task = _option(payload, "task", str, "")
+    (episode,) = prepare_dataset([demo], robot=None if name is None else robot(name),
+                                 lift=export_lift(payload),  # type: ignore[arg-type]
+                                 task=task, params=params(payload.get("params"))).episodes
+    return {"input": demo.source, "samples": len(episode.demo), "feasible": episode.feasible,
+            "reason": episode.reason, "episode": episode}
+
+
+def export_dataset(episodes: list[Any], options: dict[str, Any], target: str
+                   ) -> dict[str, Any]:
+    """An export job's dataset of its episodes, written at ``target`` as ``ifrecon export``.
+
+    Args:
+        episodes: The episodes of the files that did not fail, in the job's file order.
+        options: The job's options (``format``, ``lift``, ``robot``).
+        target: The dataset's place (a new folder or file under the job's folder).
+
+    Returns:
+        What ``ifrecon export --json`` prints (``output``, ``format``, ``lift``, ``episodes``,
+        ``frames``, ``feasible``).
+    """
+    from ifrecon.core.dataset import build
+    from ifrecon.io.exports import EXPORTERS
+
+    lift = export_lift(options)
+    ds = build(episodes, lift)
+    name = options.get("robot")
+    names = [] if name is None else list(robot(str(name)).joint_names)
+    out = EXPORTERS[options["format"]].write(ds, target, overwrite=False, inputs=[],
+                                             robot_type=name or "", joint_names=names)
+    feasible = sum(1 for e in ds.episodes if e.feasible)
+    return {"output": str(out), "format": options["format"], "lift": lift,
+            "episodes": len(ds.episodes), "frames": len(ds.states),
+            "feasible": feasible if name else None}
+
+
+def recording(path: str, options: dict[str, Any]) -> list[Demonstration | PoseTrajectory]:
+    """The episodes of a recording under the server's data folder, read by its inline map.
+
+    A bag through ``topics`` (a topic map, the TOML file's tables as JSON), a LeRobot
+    dataset through ``features`` (a feature map). With ``robot``, a map's joints are that
+    arm's (and a pose is its forward kinematics when the map gives joints and no pose), as
+    ``--robot`` does on the command line.
+
+    Raises:
+        BadInput: the map or the recording, named (the map as the request's field).
+    """
+    iface = served_interface(options.get("interface"), "interface")
+    name = _robot_name(options, required=False)
+    arm = None if name is None else robot(name)
+    frame = _option(options, "frame", str, None)
+    forward = None if arm is None else (lambda q: arm.poses(q, frame))
+    if options.get("features") is not None:
+        from ifrecon.io.feature_map import feature_map
+        from ifrecon.io.lerobot_dataset import read_lerobot
+
+        features = _map(options, "features")
+        return list(read_lerobot(path, feature_map(features, "request: 'features'"),
+                                 interface=iface, forward=forward, robot=name))
+    from ifrecon.io.bag_format import read_bag
+    from ifrecon.io.topic_map import topic_map
+
+    topics = _map(options, "topics")
+    return list(read_bag(path, topic_map(topics, "request: 'topics'"), interface=iface,
+                         joint_names=None if arm is None else list(arm.joint_names),
+                         forward=forward, robot=name))
+
+
+def _map(options: dict[str, Any], key: str) -> dict[str, Any]:
+    value = options.get(key)
+    if not isinstance(value, dict):
+        raise BadInput(f"request: {key!r} is {str(value)[:80]!r}; expected the map's object "
+                       "(the TOML file's tables as JSON)")
+    return value
 
 
 def view_page(shown: str, raw: str | None, options: dict[str, Any], root: str, target: str,

@@ -4,7 +4,6 @@ gives, byte for byte; an episode that fails is reported and the rest are written
 
 import json
 
-import numpy as np
 import pytest
 
 pytest.importorskip("rosbags", reason="the bags extra (rosbags) is not installed")
@@ -12,49 +11,21 @@ pytest.importorskip("pyarrow", reason="the learn extra (pyarrow) is not installe
 
 from ifrecon.cli import main
 from ifrecon.io.atomic import MARKER
-from tests.io.bags import BagWriter
+from tests.cli.recordings import short_demos, topics_toml, write_bag
 from tests.io.lerobot_datasets import MAP, write_dataset
-
-SECONDS = 3.0  # [s] of each simulated demonstration, so that the lifts stay quick
-TOPICS = ('pose = "/tool_pose"\ngripper = "/gripper"\nmode = "/control_mode"\n'
-          'episode = "/episode"\nrate = 100\ninterface = "sip-puff"\n')
 
 
 @pytest.fixture(scope="module")
 def demos(xarm):
-    from ifrecon.sim.simulate import simulate
-
-    out = []
-    for k, task in enumerate(("pour", "stir", "peg-in-hole", "cut-food")):
-        demo, _, _ = simulate(task, "sip-puff", xarm, np.random.default_rng(k))
-        out.append(_head(demo, round(SECONDS * 100)))
-    return out
-
-
-def _head(demo, n):
-    """The first ``n`` samples of ``demo``, without joints."""
-    fields = ("time", "position", "orientation", "gripper", "mode", "mask", "clearance")
-    return demo.with_(joints=None, **{f: getattr(demo, f)[:n] for f in fields
-                                      if getattr(demo, f) is not None})
+    return short_demos(xarm)
 
 
 @pytest.fixture(scope="module")
 def bag(tmp_path_factory, demos):
     """Four episodes, one after the other, with an episode topic between them."""
     root = tmp_path_factory.mktemp("bag")
-    w = BagWriter("mcap")
-    start = 0.0
-    for k, d in enumerate(demos):
-        w.number(start, "/episode", "std_msgs/msg/String", f"e{k}")
-        for t, p, q, g, m in zip(d.time, d.position, d.orientation, d.gripper, d.mode,
-                                 strict=True):
-            w.pose_stamped(start + t, "/tool_pose", start + t, p, q)
-            w.number(start + t, "/gripper", "std_msgs/msg/Float64", float(g))
-            w.number(start + t, "/control_mode", "std_msgs/msg/Int32", int(m))
-        start += float(d.time[-1]) + 1.0
-    bag = w.write(root / "four")
-    (root / "map.toml").write_text(TOPICS)
-    return bag, root / "map.toml"
+    (root / "map.toml").write_text(topics_toml())
+    return write_bag(root / "four", demos), root / "map.toml"
 
 
 @pytest.fixture(scope="module")
