@@ -103,9 +103,9 @@ def _protocol_in_workers(args: argparse.Namespace, jobs: int, step: Any) -> Any:
     """:func:`~ifrecon.sim.simulate.run_protocol` with its attempts in ``jobs`` processes.
 
     Each attempt has its own seed (``protocol_seeds``), so it is the serial run's whatever
-    process runs it. The attempts go in rounds of ``jobs``, kept in order up to the one that
-    makes ``-n`` successes, as the serial run stops: at most ``jobs - 1`` attempts are
-    simulated for nothing.
+    process runs it. The attempts go in rounds (each of as many as successes are lacking, at
+    least ``jobs``), kept in order up to the one that makes ``-n`` successes, as the serial
+    run stops: at most ``jobs - 1`` attempts are simulated for nothing.
     """
     from ifrecon.cli.workers import WorkerError
     from ifrecon.core.batch import map as batch_map
@@ -119,14 +119,19 @@ def _protocol_in_workers(args: argparse.Namespace, jobs: int, step: Any) -> Any:
     robot = load_robot(args.robot)
     seeds = protocol_seeds(t, iface, args.seed, 4 * args.n)
     result = ProtocolResult(t.name, iface.name, robot.name)
-    for start in range(0, len(seeds), jobs):
-        for o in batch_map(_attempt, [(s,) for s in seeds[start:start + jobs]],
+    start = 0
+    while start < len(seeds):
+        # the serial run makes at least as many attempts as it lacks successes: a round of
+        # that many (or of ``jobs``, if more) is never simulated for nothing but its rounding
+        size = max(jobs, args.n - len(result.successes))
+        for o in batch_map(_attempt, [(s,) for s in seeds[start:start + size]],
                            shared=(t, iface, robot), jobs=jobs, progress=step):
             if not o.ok:
                 raise BadInput(o.message) if o.kind == "bad" else WorkerError(o.message)
             result.attempts.append(o.value)
             if len(result.successes) >= args.n:
                 return result
+        start += size
     return result
 
 
