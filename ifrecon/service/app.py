@@ -454,7 +454,7 @@ def create_app(*, token: str | None = None, workers: int = 1,
             page.parent.mkdir(parents=True, exist_ok=True)
             shown = store.folder / (entry["output"] or entry["file"])
             raw = store.folder / entry["file"] if entry["output"] else None
-            if not (store.folder / entry["file"]).is_file():  # an episode of a recording
+            if "topics" in options or "features" in options:  # an episode of a recording
                 if entry["output"] is None:
                     raise HTTPException(409, f"result {result} is an episode of a recording "
                                         "checked in place: it has no file to view")

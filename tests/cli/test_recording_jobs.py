@@ -60,6 +60,15 @@ def test_a_bags_episodes_check_in_workers_as_in_one(bag, capsys):
 
 
 @pytest.mark.slow
+def test_a_bags_episodes_check_as_ray_tasks_as_in_one_process(bag, capsys, ray_local):
+    path, topics = bag
+    serial = _run(capsys, "check", str(path), "--robot", "xarm7", "--topics", str(topics),
+                  "--json", "--jobs", "1")
+    assert serial == _run(capsys, "check", str(path), "--robot", "xarm7", "--topics",
+                          str(topics), "--json", "--jobs", "2", "--executor", "ray")
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("robot", [[], ["--robot", "xarm7"]], ids=["paper", "kinematic"])
 def test_a_bags_episodes_lift_in_workers_to_the_same_files(bag, tmp_path, capsys, robot):
     path, topics = bag
