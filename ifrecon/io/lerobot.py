@@ -41,7 +41,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from ifrecon.core.dataset import ACTION_NAMES, ROTATION, STATE_NAMES, Dataset
+from ifrecon.core.dataset import ACTION_NAMES, ROTATION, STATE_NAMES, Dataset, Episode
 from ifrecon.core.environment_state import OBJECT_POSE
 from ifrecon.exceptions import BadInput, MissingDependency
 from ifrecon.io.atomic import atomic_directory
@@ -87,6 +87,26 @@ QUANTILES = (0.01, 0.10, 0.50, 0.90, 0.99)
 TIMESTAMP_TOLERANCE_S = 1e-4
 """lerobot's default tolerance between a timestamp and frame_index / fps [s]."""
 COMMANDED_NAMES = ("x", "y", "z", "roll", "pitch", "yaw", "gripper")
+COMMANDED_MEANING = ("1.0 where the person's interface commanded the dimension at the sample "
+                     "(the lift's mask); 0.0 where the lift inferred it")
+COMMANDED_DTYPE = "float32"
+"""The dtype of ``observation.commanded``: 1.0 where commanded, 0.0 where inferred.
+
+Not ``bool``: lerobot takes every ``observation.*`` feature as a state that its normaliser
+(``NormalizerProcessorStep``, used by every policy's pre-processor) shifts by its mean, and
+torch refuses to subtract bool tensors — a bool mask made ACT's forward pass fail (lerobot
+0.4.4, ``tools/check_exports_with_lerobot.py``).
+"""
+
+
+def task_label(episode: Episode) -> str:
+    """The episode's task string: its label, else the task its demonstration records.
+
+    A simulated demonstration records its task (``# task:`` in a CSV); an export given no
+    ``--task`` labels it with that rather than with "" (lerobot's ``ds[i]["task"]``, the
+    prompt of a language-conditioned policy).
+    """
+    return episode.task or (episode.demo.task or "")
 
 
 def environment_objects(ds: Dataset) -> tuple[str, ...]:
@@ -178,7 +198,8 @@ def huggingface_metadata(features: dict[str, dict[str, Any]]) -> bytes:
 
 def _write_lerobot(ds: Dataset, tmp: Path, robot_type: str, pa: Any, pq: Any) -> None:
     fps = _fps(ds)
-    tasks = sorted({e.task for e in ds.episodes})
+    labels = [task_label(e) for e in ds.episodes]
+    tasks = sorted(set(labels))
     with_joints = bool(ds.episodes) and all(e.demo.joints is not None for e in ds.episodes)
     objects = environment_objects(ds)
     per: list[_Frames] = []
@@ -194,7 +215,7 @@ def _write_lerobot(ds: Dataset, tmp: Path, robot_type: str, pa: Any, pq: Any) ->
     episode_index = np.repeat(np.arange(len(per), dtype=np.int64), lengths)
     frame_index = np.concatenate([np.arange(m, dtype=np.int64) for m in lengths]) if n else \
         np.zeros(0, dtype=np.int64)
-    task_index = np.repeat(np.array([tasks.index(e.task) for e in ds.episodes],
+    task_index = np.repeat(np.array([tasks.index(t) for t in labels],
                                     dtype=np.int64), lengths)
     nv = per[0].joints.shape[1] if with_joints and per[0].joints is not None else 0
     timestamps = (frame_index / fps).astype(np.float32)
@@ -206,7 +227,8 @@ def _write_lerobot(ds: Dataset, tmp: Path, robot_type: str, pa: Any, pq: Any) ->
     if objects:
         columns["observation.environment_state"] = np.concatenate(
             [p.environment for p in per if p.environment is not None]).astype(np.float32)
-    columns |= {"observation.commanded": np.concatenate([p.mask for p in per]),
+    columns |= {"observation.commanded": np.concatenate([p.mask for p in per]).astype(
+                    COMMANDED_DTYPE),
                 "action": np.concatenate([p.actions for p in per]).astype(np.float32),
                 "timestamp": timestamps, "frame_index": frame_index,
                 "episode_index": episode_index,
@@ -236,7 +258,7 @@ def _write_lerobot(ds: Dataset, tmp: Path, robot_type: str, pa: Any, pq: Any) ->
     zeros = np.zeros(len(ds.episodes), dtype=np.int64)
     episodes: dict[str, Any] = {
         "episode_index": pa.array(np.arange(len(ds.episodes), dtype=np.int64)),
-        "tasks": pa.array([[e.task] for e in ds.episodes], pa.list_(pa.string())),
+        "tasks": pa.array([[t] for t in labels], pa.list_(pa.string())),
         "length": pa.array(lengths.astype(np.int64)),
         "data/chunk_index": pa.array(zeros), "data/file_index": pa.array(zeros),
         "dataset_from_index": pa.array(starts.astype(np.int64)),
@@ -292,9 +314,7 @@ def _write_lerobot(ds: Dataset, tmp: Path, robot_type: str, pa: Any, pq: Any) ->
                     "2π jumps), gripper command in [0, 1] (1 closed), phase in [0, 1]",
                     "action": f"delta, base frame: the pose change [m; rotation vector, rad] "
                     f"to the sample {ds.horizon} ahead, and the absolute gripper command there",
-                    "observation.commanded": "true where the person's interface commanded "
-                    "the dimension at the sample (the lift's mask); false where the lift "
-                    "inferred it",
+                    "observation.commanded": COMMANDED_MEANING,
                     "observation.joints": "joint angles [rad] that execute the sample on the "
                     "robot (the kinematics-aware lift's)" if with_joints else None,
                     "observation.environment_state": {
@@ -309,6 +329,6 @@ def _write_lerobot(ds: Dataset, tmp: Path, robot_type: str, pa: Any, pq: Any) ->
     (tmp / "meta" / "info.json").write_text(json.dumps(info, indent=4), encoding="utf-8")
 
 
-__all__ = ["CODEBASE_VERSION", "COMMANDED_NAMES", "environment_objects", "episode_sources",
-           "feature_stats",
-           "huggingface_metadata", "to_lerobot"]
+__all__ = ["CODEBASE_VERSION", "COMMANDED_DTYPE", "COMMANDED_MEANING", "COMMANDED_NAMES",
+           "environment_objects", "episode_sources", "feature_stats", "huggingface_metadata",
+           "task_label", "to_lerobot"]

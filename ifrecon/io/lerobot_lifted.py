@@ -4,7 +4,9 @@
 feature map (:mod:`ifrecon.io.lerobot_dataset`), lifts them, and writes them here as a
 dataset with the input's own features — the same names, dtypes, shapes and element names,
 the data files' Arrow types and ``huggingface`` metadata — and two more:
-``observation.commanded`` (bool × 7, the lift's mask: x, y, z, roll, pitch, yaw, gripper)
+``observation.commanded`` (float32 × 7, 1.0 or 0.0: the lift's mask, x, y, z, roll, pitch,
+yaw, gripper; not bool, which lerobot's normaliser refuses:
+:data:`~ifrecon.io.lerobot.COMMANDED_DTYPE`)
 (in the map's ``mask`` feature when it has one: a lifted dataset lifted again) and, when the
 lift knows them (``--robot``), the joint angles [rad] that execute it, in the map's
 ``joints`` feature or else in ``observation.joints`` (float32 × nv). Read back through the
@@ -66,6 +68,8 @@ from ifrecon.io.atomic import atomic_directory
 from ifrecon.io.feature_map import FeatureMap
 from ifrecon.io.lerobot import (
     CODEBASE_VERSION,
+    COMMANDED_DTYPE,
+    COMMANDED_MEANING,
     COMMANDED_NAMES,
     TIMESTAMP_TOLERANCE_S,
     feature_stats,
@@ -331,10 +335,11 @@ def write_lifted_lerobot(source: str | Path, features: FeatureMap,
         columns[name] = _rebuild(pa, typ, v.astype(item.to_pandas_dtype()).reshape(-1, 1))
     new_features: dict[str, dict[str, Any]] = {}
     if features.mask is None:  # else the map's mask feature has the lifted mask
-        new_features[mask_feature] = {"dtype": "bool", "shape": [7],
+        new_features[mask_feature] = {"dtype": COMMANDED_DTYPE, "shape": [7],
                                       "names": list(COMMANDED_NAMES)}
-        mask = np.concatenate([g.mask for g in grids])
-        columns[mask_feature] = _rebuild(pa, pa.list_(pa.bool_(), 7), mask)
+        mask = np.concatenate([g.mask for g in grids]).astype(COMMANDED_DTYPE)
+        columns[mask_feature] = _rebuild(pa, pa.list_(pa.from_numpy_dtype(mask.dtype), 7),
+                                         mask)
     if with_joints and features.joints is None:
         joints = np.concatenate([g.joints for g in grids if g.joints is not None])
         nv = joints.shape[1]
@@ -570,9 +575,7 @@ def _write_meta(pa: Any, pq: Any, tmp: Path, info: dict[str, Any], feats: dict[s
                       "that from its raw sample: itself where kept, in a merged segment the "
                       "longer part's sample at the same step of the time warp",
             "rotation": _rotation_convention(features),
-            "observation.commanded": "true where the person's interface commanded the "
-                                     "dimension at the sample (the lift's mask); false where "
-                                     "the lift inferred it"}}
+            "observation.commanded": COMMANDED_MEANING}}
     (tmp / "meta" / "info.json").write_text(json.dumps(written, indent=4), encoding="utf-8")
 
 

@@ -8,7 +8,8 @@ The layout of robomimic's datasets (its "Dataset structure" documentation, robom
   every exported demonstration is taken as a success (the simulator's protocol keeps
   successful attempts; recordings are demonstrations of a task); ``dones`` (N,) — 1 at the
   final step; ``states`` (N, 8) — the low-dimensional state (pose, gripper, phase), there
-  being no simulator state robomimic could reset to. Attributes ``num_samples``, ``task``,
+  being no simulator state robomimic could reset to. Attributes ``num_samples``, ``task`` (the
+  episode's label, else the task its demonstration records),
   ``source`` and ``feasible`` (1, 0, or -1 when not checked).
 * ``data`` attributes ``total`` and ``env_args`` (JSON): ``env_name`` (default ``"ifrecon"``),
   ``type`` 2 (robomimic's ``EnvType.GYM_TYPE``: a gym-style environment; robomimic cannot
@@ -33,7 +34,7 @@ import numpy as np
 from ifrecon.core.dataset import ROTATION, Dataset
 from ifrecon.exceptions import MissingDependency
 from ifrecon.io.atomic import atomic_write
-from ifrecon.io.lerobot import episode_sources
+from ifrecon.io.lerobot import episode_sources, task_label
 from ifrecon.io.ownership import claim_output
 from ifrecon.version import GENERATOR
 
@@ -79,7 +80,7 @@ def to_robomimic(ds: Dataset, out: str | Path, env_name: str = "ifrecon", *,
             g["dones"] = last.astype(np.int64)
             g["states"] = s
             g.attrs["num_samples"] = n
-            g.attrs["task"] = e.task
+            g.attrs["task"] = task_label(e)
             g.attrs["source"] = str(e.source or "")
             g.attrs["feasible"] = -1 if e.feasible is None else int(e.feasible)
             names.append(f"demo_{k}")
@@ -93,7 +94,7 @@ def to_robomimic(ds: Dataset, out: str | Path, env_name: str = "ifrecon", *,
                            "actions": "delta (base frame): position [m] and rotation "
                            f"vector [rad] to the sample {ds.horizon} ahead, absolute "
                            "gripper command"}})
-        data.attrs["tasks"] = json.dumps(sorted({e.task for e in ds.episodes}))
+        data.attrs["tasks"] = json.dumps(sorted({task_label(e) for e in ds.episodes}))
         mask = f.create_group("mask")
         valid = _valid(len(names))
         mask["all"] = np.array(names, dtype="S")

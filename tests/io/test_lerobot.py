@@ -1,7 +1,6 @@
 """ifrecon/io/lerobot.py: the LeRobot v3-layout export."""
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,6 +10,12 @@ from ifrecon.core.dataset import STATE_NAMES, Episode, build
 from ifrecon.io.lerobot import episode_sources
 from ifrecon.learn.dataset import prepare_dataset
 from tests.conftest import simple_demo
+from tests.io.lerobot_schema import (
+    REFERENCE,
+    assert_no_bool_observation,
+    assert_reference_schema,
+    schema,
+)
 
 
 def test_lerobot_export_round_trips(dataset, tmp_path):
@@ -110,56 +115,16 @@ def test_an_export_onto_an_episodes_own_file_is_refused(tmp_path):
     assert load(src).equals(simple_demo(20))
 
 
-REFERENCE = Path(__file__).parent / "data" / "lerobot-v3-reference"
-
-
-def _schema(path):
-    pq = pytest.importorskip("pyarrow.parquet")
-    return {f.name: str(f.type) for f in pq.read_schema(path)}
-
-
 def test_the_export_has_the_schema_lerobot_itself_writes(two, tmp_path):
     pq = pytest.importorskip("pyarrow.parquet")
     from ifrecon.io.lerobot import to_lerobot
 
     out = to_lerobot(two, tmp_path / "lr", robot_type="xarm7")
-    ref_info = json.loads((REFERENCE / "meta" / "info.json").read_text())
-    info = json.loads((out / "meta" / "info.json").read_text())
-    for key, value in ref_info.items():  # every key lerobot writes, of its type
-        assert key in info and type(info[key]) is type(value), key
-    for name in ("timestamp", "frame_index", "episode_index", "index", "task_index",
-                 "observation.state", "action"):
-        assert info["features"][name] == ref_info["features"][name], name
-    # the tasks: the same columns, types and pandas index metadata
-    ref_tasks = pq.read_schema(REFERENCE / "meta" / "tasks.parquet")
-    tasks = pq.read_schema(out / "meta" / "tasks.parquet")
-    assert _schema(out / "meta" / "tasks.parquet") == _schema(REFERENCE / "meta" /
-                                                              "tasks.parquet")
-    assert json.loads(tasks.metadata[b"pandas"])["index_columns"] == json.loads(
-        ref_tasks.metadata[b"pandas"])["index_columns"]
-    # the episodes: every column lerobot writes for the features both have, same types
-    ref_eps = _schema(REFERENCE / "meta" / "episodes" / "chunk-000" / "file-000.parquet")
-    eps = _schema(out / "meta" / "episodes" / "chunk-000" / "file-000.parquet")
-    shared = [c for c in ref_eps if not c.startswith("stats/observation.joints")]
-    assert {c: eps.get(c) for c in shared} == {c: ref_eps[c] for c in shared}
-    # the frames: the same column types, and the huggingface features lerobot's loader reads
-    ref_data = REFERENCE / "data" / "chunk-000" / "file-000.parquet"
+    info, stats = assert_reference_schema(out, ("timestamp", "frame_index", "episode_index",
+                                                "index", "task_index", "observation.state",
+                                                "action"))
+    assert_no_bool_observation(out)
     data = out / "data" / "chunk-000" / "file-000.parquet"
-    assert {c: t for c, t in _schema(data).items() if c in _schema(ref_data)} == {
-        c: t for c, t in _schema(ref_data).items() if c != "observation.joints"}
-    hf = json.loads(pq.read_schema(data).metadata[b"huggingface"])["info"]["features"]
-    ref_hf = json.loads(pq.read_schema(ref_data).metadata[b"huggingface"])["info"]["features"]
-    assert {k: hf[k] for k in ref_hf if k != "observation.joints"} == {
-        k: v for k, v in ref_hf.items() if k != "observation.joints"}
-    assert set(hf) == set(info["features"])
-    # stats for every feature, with every statistic lerobot writes
-    ref_stats = json.loads((REFERENCE / "meta" / "stats.json").read_text())
-    stats = json.loads((out / "meta" / "stats.json").read_text())
-    assert set(stats) == set(info["features"])
-    for name, s in stats.items():
-        assert set(s) == set(ref_stats["timestamp"]), name
-        width = info["features"][name]["shape"][0]
-        assert all(len(s[k]) == width for k in s if k != "count"), name
     table = pq.read_table(data).to_pydict()
     state = np.array(table["observation.state"])
     np.testing.assert_allclose(stats["observation.state"]["mean"], state.mean(axis=0),
@@ -171,7 +136,12 @@ def test_the_export_has_the_schema_lerobot_itself_writes(two, tmp_path):
     # which dimensions the person commanded: the lift's mask, per frame
     commanded = np.array(table["observation.commanded"])
     n0 = len(two.episodes[0].demo)
+    assert set(np.unique(commanded)) <= {0.0, 1.0}
+    # float32 × 7 as lerobot stores one (the reference's action)
+    assert schema(data)["observation.commanded"] == schema(
+        REFERENCE / "data" / "chunk-000" / "file-000.parquet")["action"]
     np.testing.assert_array_equal(commanded[:n0], two.episodes[0].demo.mask)
+    assert info["features"]["observation.commanded"]["dtype"] == "float32"
 
 
 def test_the_kinematic_lifts_joints_are_exported(tmp_path):
@@ -300,8 +270,8 @@ def test_a_simulated_export_has_the_objects_poses_as_its_environment_state(tmp_p
     assert "quaternion (x, y, z, w)" in about["layout"]
     data = out / "data" / "chunk-000" / "file-000.parquet"
     ref_data = REFERENCE / "data" / "chunk-000" / "file-000.parquet"
-    assert _schema(data)["observation.environment_state"] == \
-        _schema(ref_data)["observation.state"].replace("[8]", "[7]")
+    assert schema(data)["observation.environment_state"] == \
+        schema(ref_data)["observation.state"].replace("[8]", "[7]")
     hf = json.loads(pq.read_schema(data).metadata[b"huggingface"])["info"]["features"]
     assert hf["observation.environment_state"] == {
         "feature": {"dtype": "float32", "_type": "Value"}, "length": 7, "_type": "List"}
@@ -311,8 +281,8 @@ def test_a_simulated_export_has_the_objects_poses_as_its_environment_state(tmp_p
     table = pq.read_table(data).to_pydict()
     env = np.array(table["observation.environment_state"])
     np.testing.assert_allclose(stats["mean"], env.mean(axis=0), rtol=1e-6, atol=1e-7)
-    ref_eps = _schema(REFERENCE / "meta" / "episodes" / "chunk-000" / "file-000.parquet")
-    eps = _schema(out / "meta" / "episodes" / "chunk-000" / "file-000.parquet")
+    ref_eps = schema(REFERENCE / "meta" / "episodes" / "chunk-000" / "file-000.parquet")
+    eps = schema(out / "meta" / "episodes" / "chunk-000" / "file-000.parquet")
     for c, t in ref_eps.items():
         if c.startswith("stats/observation.state/"):
             assert eps[c.replace("observation.state", "observation.environment_state")] == t
@@ -325,3 +295,26 @@ def test_a_simulated_export_has_the_objects_poses_as_its_environment_state(tmp_p
     np.testing.assert_allclose(env[-1], expected[-1], atol=1e-5)
     assert np.linalg.norm(env[-1, :3] - env[0, :3]) > 0.15
     np.testing.assert_allclose(np.linalg.norm(env[:, 3:], axis=1), 1.0, atol=1e-6)
+
+
+def test_an_unlabelled_episode_takes_the_task_its_demonstration_records(tmp_path):
+    # `ifrecon export` of simulated demos without --task gave ds[0]["task"] == "" (lerobot
+    # 0.4.4, tools/check_exports_with_lerobot.py): the prompt of a language-conditioned policy
+    pq = pytest.importorskip("pyarrow.parquet")
+    h5py = pytest.importorskip("h5py")
+    from ifrecon.io.lerobot import to_lerobot
+    from ifrecon.io.robomimic import to_robomimic
+
+    ds = build([Episode(simple_demo(20, task="pour"), None, None, task=""),
+                Episode(simple_demo(20, task="pour"), None, None, task="my label"),
+                Episode(simple_demo(20), None, None, task="")], "raw")
+    out = to_lerobot(ds, tmp_path / "lr")
+    tasks = pq.read_table(out / "meta" / "tasks.parquet").to_pydict()
+    assert tasks["__index_level_0__"] == ["", "my label", "pour"]
+    eps = pq.read_table(out / "meta" / "episodes" / "chunk-000" / "file-000.parquet")
+    assert eps.column("tasks").to_pylist() == [["pour"], ["my label"], [""]]
+    frames = pq.read_table(out / "data" / "chunk-000" / "file-000.parquet").to_pydict()
+    assert frames["task_index"][0] == 2 and frames["task_index"][-1] == 0
+    with h5py.File(to_robomimic(ds, tmp_path / "rm.hdf5"), "r") as f:
+        assert [f[f"data/demo_{k}"].attrs["task"] for k in range(3)] == ["pour", "my label", ""]
+        assert json.loads(f["data"].attrs["tasks"]) == ["", "my label", "pour"]

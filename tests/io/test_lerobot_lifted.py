@@ -21,6 +21,7 @@ from ifrecon.io.lerobot_dataset import read_lerobot
 from ifrecon.io.lerobot_lifted import roll_pitch_yaw
 from ifrecon.sim.synthetic import PICK_AND_PLACE, staircase
 from tests.io.lerobot_datasets import MAP, REFERENCE, image_stats, read_frames, write_dataset
+from tests.io.lerobot_schema import assert_no_bool_observation, assert_reference_schema, schema
 
 DATA = Path("data") / "chunk-000" / "file-000.parquet"
 
@@ -29,10 +30,6 @@ def _map(tmp_path, interface, extra="", name="features.toml"):
     f = tmp_path / name
     f.write_text(MAP + f"interface = '{interface}'\n" + extra)
     return f
-
-
-def _schema(path):
-    return {f.name: str(f.type) for f in pq.read_schema(path)}
 
 
 @pytest.fixture(scope="module")
@@ -77,7 +74,7 @@ def test_an_identity_lift_gives_every_feature_back_unchanged(tmp_path):
     for name, values in given.items():
         assert values.dtype == got[name].dtype and values.shape == got[name].shape, name
         np.testing.assert_array_equal(got[name], values, err_msg=name)
-    assert {c: t for c, t in _schema(out / DATA).items() if c in given} == _schema(root / DATA)
+    assert {c: t for c, t in schema(out / DATA).items() if c in given} == schema(root / DATA)
     info, source = (json.loads((p / "meta" / "info.json").read_text()) for p in (out, root))
     assert {k: v for k, v in info["features"].items() if k != "observation.commanded"} == \
         source["features"]
@@ -133,36 +130,13 @@ def test_the_lifted_poses_are_those_reconstruct_gives_for_the_converted_csv(lift
 def test_the_lifted_dataset_has_the_schema_lerobot_itself_writes(lifted):
     _, out, _ = lifted
     ref_info = json.loads((REFERENCE / "meta" / "info.json").read_text())
-    info = json.loads((out / "meta" / "info.json").read_text())
-    for key, value in ref_info.items():
-        assert key in info and type(info[key]) is type(value), key
-    for name in ("timestamp", "frame_index", "episode_index", "index", "task_index",
-                 "observation.state"):
-        assert info["features"][name] == ref_info["features"][name], name
+    info, stats = assert_reference_schema(out, ("timestamp", "frame_index", "episode_index",
+                                                "index", "task_index", "observation.state"),
+                                          carried_stats=("observation.image",))
     assert info["features"]["action"]["dtype"] == ref_info["features"]["action"]["dtype"]
-    assert _schema(out / "meta" / "tasks.parquet") == _schema(REFERENCE / "meta" /
-                                                              "tasks.parquet")
-    ref_eps = _schema(REFERENCE / "meta" / "episodes" / "chunk-000" / "file-000.parquet")
-    eps = _schema(out / "meta" / "episodes" / "chunk-000" / "file-000.parquet")
-    shared = [c for c in ref_eps if not c.startswith("stats/observation.joints")]
-    assert {c: eps.get(c) for c in shared} == {c: ref_eps[c] for c in shared}
-    ref_data = _schema(REFERENCE / DATA)
-    assert {c: t for c, t in _schema(out / DATA).items() if c in ref_data} == {
-        c: t for c, t in ref_data.items() if c != "observation.joints"}
-    hf = json.loads(pq.read_schema(out / DATA).metadata[b"huggingface"])["info"]["features"]
-    ref_hf = json.loads(pq.read_schema(REFERENCE / DATA).metadata[b"huggingface"])["info"][
-        "features"]
-    assert {k: hf[k] for k in ref_hf if k != "observation.joints"} == {
-        k: v for k, v in ref_hf.items() if k != "observation.joints"}
-    assert set(hf) == set(info["features"])
-    stats = json.loads((out / "meta" / "stats.json").read_text())
-    ref_stats = json.loads((REFERENCE / "meta" / "stats.json").read_text())
-    assert set(stats) == set(info["features"])
-    for name, s in stats.items():
-        if name != "observation.image":
-            assert set(s) == set(ref_stats["timestamp"]), name
-            width = info["features"][name]["shape"][0]
-            assert all(len(s[k]) == width for k in s if k != "count"), name
+    assert_no_bool_observation(out)
+    assert info["features"]["observation.commanded"]["dtype"] == "float32"
+    assert schema(out / DATA)["observation.commanded"] == schema(REFERENCE / DATA)["action"]
     # an image's stats are the input's: its frames are among the input's
     assert stats["observation.image"] == image_stats(-1)
     got = read_frames(out)
