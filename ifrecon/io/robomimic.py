@@ -7,9 +7,12 @@ The layout of robomimic's datasets (its "Dataset structure" documentation, robom
   sample repeated); ``actions`` (N, 7); ``rewards`` (N,) — 1 at the final step, 0 before:
   every exported demonstration is taken as a success (the simulator's protocol keeps
   successful attempts; recordings are demonstrations of a task); ``dones`` (N,) — 1 at the
-  final step; ``states`` (N, 8) — the low-dimensional state (pose, gripper, phase), there
-  being no simulator state robomimic could reset to. Attributes ``num_samples``, ``task`` (the
-  episode's label, else the task its demonstration records),
+  final step; ``states`` (N, 8) — the low-dimensional state (pose, gripper, phase), and for
+  a simulated task the simulator's state after it: each object's pose in the base frame,
+  (N, 8 + 7 × objects), the same as ``obs/environment_state`` (x, y, z [m], qx, qy, qz, qw a
+  unit quaternion, per object in the order of the demo's ``objects`` attribute; what the
+  LeRobot export writes as ``observation.environment_state``). Attributes ``num_samples``,
+  ``task`` (the episode's label, else the task its demonstration records),
   ``source`` and ``feasible`` (1, 0, or -1 when not checked).
 * ``data`` attributes ``total`` and ``env_args`` (JSON): ``env_name`` (default ``"ifrecon"``),
   ``type`` 2 (robomimic's ``EnvType.GYM_TYPE``: a gym-style environment; robomimic cannot
@@ -68,6 +71,11 @@ def to_robomimic(ds: Dataset, out: str | Path, env_name: str = "ifrecon", *,
                    "phase": s[:, 7:8], "commanded": np.asarray(e.demo.mask[:n], dtype=bool)}
             if e.demo.joints is not None:
                 obs["joints"] = np.asarray(e.demo.joints[:n], dtype=float)
+            states = s
+            if e.environment is not None:  # the simulator's state: its objects' poses
+                env = np.asarray(e.environment.values[:n], dtype=float)
+                obs["environment_state"] = env
+                states = np.concatenate([s, env], axis=1)
             after = np.minimum(np.arange(n) + 1, n - 1)
             for group, rows in (("obs", slice(None)), ("next_obs", after)):
                 h = g.create_group(group)
@@ -78,7 +86,9 @@ def to_robomimic(ds: Dataset, out: str | Path, env_name: str = "ifrecon", *,
             last[-1] = 1.0
             g["rewards"] = last
             g["dones"] = last.astype(np.int64)
-            g["states"] = s
+            g["states"] = states
+            if e.environment is not None:
+                g.attrs["objects"] = json.dumps(list(e.environment.objects))
             g.attrs["num_samples"] = n
             g.attrs["task"] = task_label(e)
             g.attrs["source"] = str(e.source or "")
@@ -90,7 +100,9 @@ def to_robomimic(ds: Dataset, out: str | Path, env_name: str = "ifrecon", *,
             "env_kwargs": {"lift": ds.lift, "fps": ds.fps, "horizon": ds.horizon,
                            "rotation": ROTATION,
                            "state": "eef_pos [m], eef_rotvec [rad] from the episode's first "
-                           "orientation (base frame), gripper [0, 1], phase [0, 1]",
+                           "orientation (base frame), gripper [0, 1], phase [0, 1]; then, "
+                           "for a simulated task, each object's pose (x, y, z [m], qx, qy, "
+                           "qz, qw) in the base frame, in the demo's 'objects' order",
                            "actions": "delta (base frame): position [m] and rotation "
                            f"vector [rad] to the sample {ds.horizon} ahead, absolute "
                            "gripper command"}})

@@ -108,3 +108,29 @@ def test_an_earlier_export_is_replaced_only_with_overwrite(checked, tmp_path):
     with pytest.raises(OutputRefused, match="overwrite=True"):
         to_robomimic(checked, out)
     assert to_robomimic(checked, out, overwrite=True) == out
+
+
+def test_a_simulated_export_has_the_simulators_state_after_the_arms(tmp_path):
+    # the objects' poses (the simulator's state) follow the 8 low-dimensional numbers in
+    # `states`, and stand alone as obs/environment_state, as the LeRobot export writes them
+    h5py = pytest.importorskip("h5py")
+    pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
+    from ifrecon.cli import main
+    from ifrecon.io import load
+    from ifrecon.learn.dataset import prepare_dataset
+
+    sims, out = tmp_path / "sims", tmp_path / "rm.hdf5"
+    assert main(["simulate", "--task", "pick-and-place", "-n", "1", "-o", str(sims),
+                 "--json"]) == 0
+    assert main(["export", str(sims), "--format", "robomimic", "-o", str(out)]) == 0
+    episode = prepare_dataset([load(next(sims.glob("*.csv")))], lift="paper").episodes[0]
+    assert episode.environment is not None
+    with h5py.File(out, "r") as f:
+        g = f["data/demo_0"]
+        n = g.attrs["num_samples"]
+        states, env = g["states"][()], g["obs/environment_state"][()]
+        assert states.shape == (n, 8 + 7) and json.loads(g.attrs["objects"]) == ["cup"]
+        np.testing.assert_array_equal(states[:, 8:], env)
+        np.testing.assert_allclose(env, episode.environment.values[:n], atol=1e-12)
+        np.testing.assert_array_equal(g["next_obs/environment_state"][()][:-1], env[1:])
+        assert "object's pose" in json.loads(f["data"].attrs["env_args"])["env_kwargs"]["state"]
