@@ -16,6 +16,7 @@ from tests.io.lerobot_schema import (
     assert_reference_schema,
     schema,
 )
+from tests.io.simulated import simulated_export
 
 
 def test_lerobot_export_round_trips(dataset, tmp_path):
@@ -253,14 +254,9 @@ def test_a_simulated_export_has_the_objects_poses_as_its_environment_state(tmp_p
     # simulate → export: observation.environment_state (what ACT and Diffusion Policy take
     # without images) holds the cup's pose, frame by frame, with stats like every feature
     pq = pytest.importorskip("pyarrow.parquet")
-    pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
-    from ifrecon.cli import main
+    sims, out = simulated_export(tmp_path, "lerobot", "lr")
     from ifrecon.sim.objects import environment_state
 
-    sims, out = tmp_path / "sims", tmp_path / "lr"
-    assert main(["simulate", "--task", "pick-and-place", "-n", "1", "-o", str(sims),
-                 "--json"]) == 0
-    assert main(["export", str(sims), "--format", "lerobot", "-o", str(out)]) == 0
     info = json.loads((out / "meta" / "info.json").read_text())
     names = [f"cup.{c}" for c in ("x", "y", "z", "qx", "qy", "qz", "qw")]
     assert info["features"]["observation.environment_state"] == {

@@ -7,6 +7,7 @@ import pytest
 
 from ifrecon.core.dataset import Episode, build
 from tests.conftest import simple_demo
+from tests.io.simulated import simulated_export
 
 
 def test_robomimic_export_round_trips(dataset, tmp_path):
@@ -114,15 +115,10 @@ def test_a_simulated_export_has_the_simulators_state_after_the_arms(tmp_path):
     # the objects' poses (the simulator's state) follow the 8 low-dimensional numbers in
     # `states`, and stand alone as obs/environment_state, as the LeRobot export writes them
     h5py = pytest.importorskip("h5py")
-    pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
-    from ifrecon.cli import main
+    sims, out = simulated_export(tmp_path, "robomimic", "rm.hdf5")
     from ifrecon.io import load
     from ifrecon.learn.dataset import prepare_dataset
 
-    sims, out = tmp_path / "sims", tmp_path / "rm.hdf5"
-    assert main(["simulate", "--task", "pick-and-place", "-n", "1", "-o", str(sims),
-                 "--json"]) == 0
-    assert main(["export", str(sims), "--format", "robomimic", "-o", str(out)]) == 0
     episode = prepare_dataset([load(next(sims.glob("*.csv")))], lift="paper").episodes[0]
     assert episode.environment is not None
     with h5py.File(out, "r") as f:
