@@ -137,19 +137,30 @@ def in_workers(args: argparse.Namespace, files: list[Path]) -> bool:
 
 def jobs_for(args: argparse.Namespace, files: list[Path]) -> int:
     """How many worker processes the files run in (``--jobs``, else every usable core)."""
+    def small() -> bool:
+        try:
+            return sum(f.stat().st_size for f in files) < SMALL_BATCH_BYTES
+        except OSError:
+            return False
+
+    return _workers(args, len(files), small)
+
+
+def _workers(args: argparse.Namespace, count: int, small: Callable[[], bool]) -> int:
+    """How many worker processes ``count`` tasks run in.
+
+    ``--jobs`` (at most ``count``); with Ray every usable core; else every usable core unless
+    the batch is ``small()``, which runs in this process.
+    """
     if args.executor == "ray":
         return int(args.jobs or usable_cores())
-    if len(files) < 2:
+    if count < 2:
         return 1
     if args.jobs is not None:
-        return min(int(args.jobs), len(files))
-    try:
-        total = sum(f.stat().st_size for f in files)
-    except OSError:
-        total = SMALL_BATCH_BYTES
-    if total < SMALL_BATCH_BYTES:
+        return min(int(args.jobs), count)
+    if small():
         return 1
-    return min(usable_cores(), len(files))
+    return min(usable_cores(), count)
 
 
 SMALL_BATCH_SAMPLES = 20_000
@@ -161,15 +172,8 @@ def episode_jobs(args: argparse.Namespace, episodes: Sequence[Sized]) -> int:
     """How many worker processes a recording's episodes run in (as :func:`jobs_for`)."""
     if args.ray_address is not None and args.executor != "ray":
         raise BadInput("--ray-address needs --executor ray")
-    if args.executor == "ray":
-        return int(args.jobs or usable_cores())
-    if len(episodes) < 2:
-        return 1
-    if args.jobs is not None:
-        return min(int(args.jobs), len(episodes))
-    if sum(len(e) for e in episodes) < SMALL_BATCH_SAMPLES:
-        return 1
-    return min(usable_cores(), len(episodes))
+    return _workers(args, len(episodes),
+                    lambda: sum(len(e) for e in episodes) < SMALL_BATCH_SAMPLES)
 
 
 def add_json_arg(parser: argparse.ArgumentParser, what: str = "the results") -> None:
