@@ -636,10 +636,11 @@ class _Turned:
 class _Travel:
     """Each pair's travel [m] at the rows of a path (``rate @ turned``), a block at a time.
 
-    An hour of rows for some 30 pairs would take 90 MB at once; a block takes 2 MB.
+    An hour of rows for some 30 pairs would take 90 MB at once; a block takes 1 MB (half the
+    8,192 rows it had: `reconstruct --robot` of that hour peaked 2.8 MB lower, 214 MB).
     """
 
-    BLOCK = 1 << 13
+    BLOCK = 1 << 12
 
     def __init__(self, turned: _Turned, rate: F64) -> None:
         self._turned, self._rate = turned, rate

@@ -250,11 +250,13 @@ def test_an_export_reads_back_through_a_feature_map_as_the_frames_it_wrote(tmp_p
         assert quat.angle_between(e.orientation, d.orientation).max() < 1e-6  # float32
 
 
-def test_a_simulated_export_has_the_objects_poses_as_its_environment_state(tmp_path):
+def test_a_simulated_export_has_the_objects_poses_as_its_environment_state(
+        tmp_path, simulated_folder):
     # simulate → export: observation.environment_state (what ACT and Diffusion Policy take
     # without images) holds the cup's pose, frame by frame, with stats like every feature
     pq = pytest.importorskip("pyarrow.parquet")
-    sims, out = simulated_export(tmp_path, "lerobot", "lr")
+    sims = simulated_folder
+    out = simulated_export(sims, tmp_path, "lerobot", "lr")
     from ifrecon.sim.objects import environment_state
 
     info = json.loads((out / "meta" / "info.json").read_text())

@@ -111,11 +111,12 @@ def test_an_earlier_export_is_replaced_only_with_overwrite(checked, tmp_path):
     assert to_robomimic(checked, out, overwrite=True) == out
 
 
-def test_a_simulated_export_has_the_simulators_state_after_the_arms(tmp_path):
+def test_a_simulated_export_has_the_simulators_state_after_the_arms(tmp_path, simulated_folder):
     # the objects' poses (the simulator's state) follow the 8 low-dimensional numbers in
     # `states`, and stand alone as obs/environment_state, as the LeRobot export writes them
     h5py = pytest.importorskip("h5py")
-    sims, out = simulated_export(tmp_path, "robomimic", "rm.hdf5")
+    sims = simulated_folder
+    out = simulated_export(sims, tmp_path, "robomimic", "rm.hdf5")
     from ifrecon.io import load
     from ifrecon.learn.dataset import prepare_dataset
 
