@@ -219,6 +219,23 @@ class RetimingFailed(IfreconError):
         super().__init__(f"{source or 'demonstration'}: cannot retime: {reason}")
 
 
+class WorkerLost(IfreconError):
+    """A worker process ended (killed from outside, out of memory) before answering its job.
+
+    Attributes:
+        job: The job's index in the batch.
+        exitcode: The process's exit status (negative: the signal that ended it).
+    """
+
+    def __init__(self, job: int, exitcode: int | None) -> None:
+        self.job = job
+        self.exitcode = exitcode
+        how = f"signal {-exitcode}" if exitcode is not None and exitcode < 0 else \
+            f"exit status {exitcode}"
+        super().__init__(f"a worker process ended ({how}) while it ran job {job} of the "
+                         "batch; the other workers were stopped")
+
+
 class ServiceError(IfreconError):
     """An ifrecon server answered with an error, or could not be reached (the client's).
 

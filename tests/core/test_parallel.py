@@ -1,12 +1,14 @@
 """ifrecon.core.parallel.run_jobs: order, exceptions and progress, in processes and serially."""
 
 import os
+import signal
 import time
+from pathlib import Path
 
 import pytest
 
-from ifrecon.core.parallel import run_jobs
-from ifrecon.exceptions import BadParameter
+from ifrecon.core.parallel import RemoteTraceback, run_jobs
+from ifrecon.exceptions import BadParameter, WorkerLost
 
 
 def _square_after(k, delay):
@@ -80,3 +82,44 @@ def test_progress_stops_at_the_failing_job_serially():
     with pytest.raises(ValueError):
         run_jobs(_fail_on, [(k, 1) for k in range(4)], workers=1, progress=calls.append)
     assert calls == [1]
+
+
+def _killed_on(k, bad):
+    if k == bad:
+        os.kill(os.getpid(), signal.SIGKILL)  # as the out-of-memory killer does
+    time.sleep(0.05)
+    return k
+
+
+def _stuck_or_failing(k, folder):
+    if k == 0:  # a worker SIGTERM cannot end (as one deadlocked before its handlers reset)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        (folder / "started").write_text(str(os.getpid()))
+        time.sleep(30)
+        (folder / "finished").write_text("the stuck worker was waited for")
+        return k
+    while not (folder / "started").exists():
+        time.sleep(0.01)
+    raise ValueError(f"job {k} failed")
+
+
+def test_a_worker_killed_mid_job_is_an_error_naming_the_job_not_a_hang():
+    with pytest.raises(WorkerLost) as err:
+        run_jobs(_killed_on, [(k, 3) for k in range(6)], workers=2)
+    assert err.value.job == 3 and err.value.exitcode == -signal.SIGKILL
+    assert "signal 9" in str(err.value) and "job 3" in str(err.value)
+
+
+def test_a_worker_that_ignores_sigterm_is_killed_when_another_job_fails(tmp_path):
+    with pytest.raises(ValueError, match="job 1 failed"):
+        run_jobs(_stuck_or_failing, [(0, tmp_path), (1, tmp_path)], workers=2)
+    pid = int((tmp_path / "started").read_text())
+    assert not Path(f"/proc/{pid}").exists()  # gone, and reaped
+    assert not (tmp_path / "finished").exists()
+
+
+def test_a_workers_exception_carries_the_workers_traceback_as_its_cause():
+    with pytest.raises(ValueError) as err:
+        run_jobs(_fail_on, [(k, 1) for k in range(3)], workers=2)
+    assert isinstance(err.value.__cause__, RemoteTraceback)
+    assert "_fail_on" in str(err.value.__cause__) and "job 1 failed" in str(err.value.__cause__)
