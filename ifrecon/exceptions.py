@@ -230,10 +230,14 @@ class WorkerLost(IfreconError):
     def __init__(self, job: int, exitcode: int | None) -> None:
         self.job = job
         self.exitcode = exitcode
-        how = f"signal {-exitcode}" if exitcode is not None and exitcode < 0 else \
-            f"exit status {exitcode}"
-        super().__init__(f"a worker process ended ({how}) while it ran job {job} of the "
-                         "batch; the other workers were stopped")
+        super().__init__(f"a worker process ended ({self.how}) while it ran job {job} of "
+                         "the batch")
+
+    @property
+    def how(self) -> str:
+        """How the process ended: ``"signal 9"``, ``"exit status 1"``."""
+        code = self.exitcode
+        return f"signal {-code}" if code is not None and code < 0 else f"exit status {code}"
 
 
 class ServiceError(IfreconError):

@@ -24,6 +24,7 @@ from ifrecon.exceptions import (
     ServiceError,
     ServiceTimedOut,
     UnknownInterface,
+    WorkerLost,
     plain,
 )
 
@@ -45,6 +46,7 @@ EXAMPLES = {
     ServiceError: ServiceError(None, "cannot reach http://127.0.0.1:1 (connection refused)"),
     RequestRefused: RequestRefused(422, "request: 'robot' is None"),
     ServiceTimedOut: ServiceTimedOut(504, "the request took over 300 s"),
+    WorkerLost: WorkerLost(3, -9),
 }
 
 
@@ -78,7 +80,7 @@ def test_every_error_is_an_ifrecon_error(cls):
 def test_input_errors_are_bad_input_and_a_missing_dependency_or_failed_retiming_is_not():
     bad = {c for c in EXAMPLES if issubclass(c, BadInput)}
     assert set(EXAMPLES) - bad == {IfreconError, MissingDependency, RetimingFailed,
-                                   ServiceError, ServiceTimedOut}
+                                   ServiceError, ServiceTimedOut, WorkerLost}
 
 
 def test_a_refused_request_is_bad_input_with_the_servers_message_and_status():

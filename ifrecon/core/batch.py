@@ -43,7 +43,7 @@ from dataclasses import dataclass
 from typing import Any, Literal, Protocol
 
 from ifrecon.core.parallel import run_jobs, usable_cores
-from ifrecon.exceptions import BadInput, BadParameter, IfreconError, MissingDependency
+from ifrecon.exceptions import BadInput, BadParameter, IfreconError, MissingDependency, WorkerLost
 
 Executor = Literal["processes", "ray"]
 EXECUTORS: tuple[str, ...] = ("processes", "ray")
@@ -122,6 +122,12 @@ def _pool_task(fn: Callable[..., Any], *args: Any) -> Outcome:
     return _guarded(fn, _SHARED.get(""), *args)
 
 
+def _lost(_k: int, err: WorkerLost) -> Outcome:
+    """A task whose worker process died: failed (the batch goes on in a new worker)."""
+    return Outcome(None, "internal", f"its worker process ended ({err.how}) before it "
+                   "finished (killed from outside, or out of memory?)")
+
+
 def map(fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]], *,
         shared: Any = None, jobs: int | None = None, executor: str | Runner = "processes",
         address: str | None = None, progress: Callable[[int], None] | None = None,
@@ -189,7 +195,7 @@ def map(fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]], *,
         _ray_map(fn, ordered, shared, workers, address, record)
     else:
         run_jobs(_pool_task, [(fn, *t) for t in ordered], workers,
-                 initializer=_set_shared, initargs=(shared,), each=record)
+                 initializer=_set_shared, initargs=(shared,), each=record, lost=_lost)
     return [Outcome(None, "stopped", "not run: the batch was stopped") if o is None else o
             for o in out]
 

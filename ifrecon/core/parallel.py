@@ -86,7 +86,8 @@ def run_jobs(fn: Callable[..., R], jobs: Sequence[tuple[Any, ...]], workers: int
              progress: Callable[[int], None] | None = None,
              initializer: Callable[..., None] | None = None,
              initargs: tuple[Any, ...] = (),
-             each: Callable[[int, R], None] | None = None) -> list[R]:
+             each: Callable[[int, R], None] | None = None,
+             lost: Callable[[int, WorkerLost], R] | None = None) -> list[R]:
     """``[fn(*job) for job in jobs]``, in ``workers`` processes (serially for 1).
 
     Args:
@@ -99,13 +100,17 @@ def run_jobs(fn: Callable[..., R], jobs: Sequence[tuple[Any, ...]], workers: int
         initargs: ``initializer``'s arguments; with the fork start method they are
             inherited, not pickled.
         each: Called with a job's index and result as it finishes (in any order).
+        lost: When given, a job whose worker process ended before answering (killed from
+            outside, out of memory) has ``lost(k, error)`` as its result, and a new worker
+            takes the next jobs; without it, :class:`~ifrecon.exceptions.WorkerLost` is
+            raised.
 
     Returns:
         The results in the order of ``jobs``. A job's exception is raised here (its
         worker's traceback as its cause), after every worker has been stopped.
 
     Raises:
-        WorkerLost: A worker process ended before answering its job.
+        WorkerLost: A worker process ended before answering its job (and no ``lost``).
     """
     if workers <= 1 or len(jobs) <= 1:
         out = []
@@ -134,15 +139,19 @@ def run_jobs(fn: Callable[..., R], jobs: Sequence[tuple[Any, ...]], workers: int
         conn.send((nxt[0], tuple(nxt[1])))
         running[conn] = (proc, nxt[0])
 
+    def start() -> None:
+        """A new worker, fed its first job."""
+        mine, theirs = ctx.Pipe()
+        proc = ctx.Process(target=_serve, args=(theirs, fn, initializer, initargs),
+                           daemon=True)
+        proc.start()
+        theirs.close()
+        procs.append(proc)
+        feed(mine, proc)
+
     try:
         for _ in range(min(workers, len(jobs))):
-            mine, theirs = ctx.Pipe()
-            proc = ctx.Process(target=_serve, args=(theirs, fn, initializer, initargs),
-                               daemon=True)
-            proc.start()
-            theirs.close()
-            procs.append(proc)
-            feed(mine, proc)
+            start()
         while running:
             sentinels = {proc.sentinel: conn for conn, (proc, _) in running.items()}
             for ready in wait(list(running) + list(sentinels)):
@@ -156,18 +165,27 @@ def run_jobs(fn: Callable[..., R], jobs: Sequence[tuple[Any, ...]], workers: int
                     answer = None
                 if answer is None:
                     proc.join(GRACE)
-                    raise WorkerLost(k, proc.exitcode)
-                _, ok, value, trace = answer
-                if not ok:
-                    if trace:
-                        raise value from RemoteTraceback(trace)
-                    raise value
+                    err = WorkerLost(k, proc.exitcode)
+                    if lost is None:
+                        raise err
+                    value = lost(k, err)
+                    conn.close()
+                else:
+                    _, ok, value, trace = answer
+                    if not ok:
+                        if trace:
+                            raise value from RemoteTraceback(trace)
+                        raise value
                 results[k] = value
                 if each is not None:
                     each(k, value)
                 if progress is not None:
                     progress(1)
-                feed(conn, proc)
+                if answer is None:
+                    if len(results) + len(running) < len(jobs):
+                        start()  # in the lost one's place, for the jobs left
+                else:
+                    feed(conn, proc)
     finally:
         _stop(procs)
     return [results[k] for k in range(len(jobs))]

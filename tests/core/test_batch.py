@@ -95,6 +95,15 @@ def test_ray_gives_what_processes_give(ray_local):
     assert all(len(v) == 1 for v in by_pid.values())  # fetched once per Ray worker
 
 
+def test_a_process_worker_that_dies_fails_its_task_and_the_batch_goes_on(tmp_path):
+    marker = str(tmp_path / "died")
+    out = batch_map(_dies_once, [(marker, k) for k in range(5)], jobs=2)
+    assert os.path.exists(marker)  # the worker did die, once
+    assert [o.kind for o in out] == ["ok", "internal", "ok", "ok", "ok"]
+    assert [o.value for o in out] == [0, None, 20, 30, 40]
+    assert "worker process ended (exit status 1)" in out[1].message
+
+
 def test_ray_retries_a_worker_that_dies_mid_task(ray_local, tmp_path):
     assert RAY_RETRIES >= 1
     marker = str(tmp_path / "died")

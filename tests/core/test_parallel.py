@@ -123,3 +123,9 @@ def test_a_workers_exception_carries_the_workers_traceback_as_its_cause():
         run_jobs(_fail_on, [(k, 1) for k in range(3)], workers=2)
     assert isinstance(err.value.__cause__, RemoteTraceback)
     assert "_fail_on" in str(err.value.__cause__) and "job 1 failed" in str(err.value.__cause__)
+
+
+def test_with_lost_a_killed_workers_job_gets_its_answer_and_the_rest_run_in_a_new_worker():
+    out = run_jobs(_killed_on, [(k, 3) for k in range(8)], workers=2,
+                   lost=lambda k, err: ("lost", k, err.exitcode))
+    assert out == [0, 1, 2, ("lost", 3, -signal.SIGKILL), 4, 5, 6, 7]
