@@ -23,7 +23,11 @@ class ProxqpBoxQP:
             raise MissingDependency("the proxqp IK solver", "solvers") from err
         self._qp = proxqp.dense.QP(n, 0, 0, True)
         st = self._qp.settings
-        st.eps_abs, st.eps_rel, st.verbose = 1e-7, 0.0, False
+        # The polish (below) makes the answer exact, so ProxQP need only find the bounds that
+        # are active: at its default 1e-5 (not 1e-7) it takes 0.46 iterations a step against
+        # 0.88 on bench_ik's 2,114 IK problems, 16-17 µs a solve against 20-21, and hands
+        # the exact fallback the same 6 (at 1e-4: 15 µs, but 14 fallbacks).
+        st.eps_abs, st.eps_rel, st.verbose = 1e-5, 0.0, False
         st.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         self._qp.init(np.eye(n), np.zeros(n), None, None, None, None, None,
                       -np.ones(n), np.ones(n))

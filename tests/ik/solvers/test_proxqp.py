@@ -15,9 +15,10 @@ from tests.ik.solvers.helpers import (
 def test_proxqp_finds_the_exact_box_minimiser():
     pytest.importorskip("proxsuite")
     # iterative, then polished on the active set its answer suggests: exact (unpolished,
-    # with the preconditioner kept from the first problem, it is up to 0.09 off)
-    # (with its preconditioner kept from the first problem it leaves a few to the fallback)
-    assert_finds_the_exact_box_minimiser("proxqp", 1e-9, answered=195)
+    # with the preconditioner kept from the first problem, it is up to 0.09 off). At its
+    # tolerance 1e-5 it leaves 12 of these 200 unrelated problems (no warm start helps) to
+    # the exact fallback, 5 at 1e-7; of bench_ik's 2,114 IK steps, 6 either way
+    assert_finds_the_exact_box_minimiser("proxqp", 1e-9, answered=185)
 
 
 def test_proxqp_answers_the_ik_shaped_problems_exactly_or_not_at_all():
