@@ -81,7 +81,7 @@ class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
 
     def _get_help_string(self, action: argparse.Action) -> str | None:
         nothing = action.default is None or action.default is False \
-            or action.default == argparse.SUPPRESS
+            or action.default == "" or action.default == argparse.SUPPRESS
         if nothing or not action.option_strings:
             return action.help
         return super()._get_help_string(action)

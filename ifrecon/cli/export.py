@@ -41,7 +41,8 @@ def add_parser(sub: Any) -> None:
                    help="default: kinematic with --robot, else paper")
     p.add_argument("--robot", metavar="xarm7|jaco2|NAME|FILE.toml",
                    help="the arm for the kinematics-aware lift and per-episode verdicts")
-    p.add_argument("--task", default="", help="task label stored with the episodes")
+    p.add_argument("--task", default="", help="task label stored with the episodes "
+                   "(default: the task each demonstration records, if any)")
     add_reconstruction_args(p)
     add_json_arg(p, "the summary")
     add_jobs_arg(p)

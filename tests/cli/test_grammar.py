@@ -70,6 +70,13 @@ def test_defaults_are_shown_in_help():
     assert "(default: xarm7)" in _options("simulate")["--robot xarm7|jaco2|NAME|FILE.toml"]
 
 
+@pytest.mark.parametrize("command", NAMES)
+def test_no_option_shows_an_empty_default(command):
+    empty = {k: v for k, v in _options(command).items()
+             if re.search(r"\(default: (None|False|)\)", v)}
+    assert empty == {}
+
+
 def test_quiet_after_the_command_silences_notes(tmp_path, capsys):
     folder = tmp_path / "in"
     from ifrecon import save
