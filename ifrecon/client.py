@@ -230,18 +230,21 @@ class Client:
 
     def submit_archive(self, kind: str, archive: str | Path, *, robot: str | None = None,
                        **options: Any) -> str:
-        """Start a job over a zip or tar archive of demonstration files: the job's id.
+        """Start a job over a zip or tar archive of demonstration files or recordings: its id.
 
         The archive is uploaded and extracted by the server under its ``--data-dir`` (within
         its limits of size and members); the job is of its files, or of its one folder.
+        With ``topics`` (``features``) it is of the ROS bags (LeRobot datasets) the archive
+        holds, or is: each recording's episodes, one entry each.
 
         Args:
             kind: ``"check"``, ``"reconstruct"`` or ``"export"``.
             archive: A ``.zip``, ``.tar``, ``.tar.gz`` or ``.tgz`` file.
             robot: As :meth:`submit_job`.
             **options: As :meth:`submit_job` but ``params`` (give its fields, ``epsilon``,
-                ``delta``, themselves) and the maps; ``scene`` is a scene file's name in the
-                archive or an inline scene (a dict).
+                ``delta``, themselves); ``scene`` is a scene file's name in the archive or an
+                inline scene (a dict), ``topics`` and ``features`` a map's TOML file in the
+                archive or the map (a dict).
 
         Raises:
             BadParameter: not a zip or tar file by its name.
@@ -256,8 +259,9 @@ class Client:
         if media is None:
             raise BadParameter("archive", str(archive), "a .zip, .tar, .tar.gz or .tgz file")
         query = {"kind": kind, "robot": robot} | options
-        if isinstance(query.get("scene"), dict):
-            query["scene"] = json.dumps(query["scene"])
+        for key in ("scene", "topics", "features"):
+            if isinstance(query.get(key), dict):
+                query[key] = json.dumps(query[key])
         params = {k: _query(v) for k, v in query.items() if v is not None}
         job: str = self._call("POST", "/v1/jobs", params=params, content=path.read_bytes(),
                               headers={"Content-Type": media}).json()["id"]

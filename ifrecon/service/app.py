@@ -46,6 +46,7 @@ import hmac
 import json
 import math
 import os
+import shutil
 import uuid
 from contextlib import asynccontextmanager
 from pathlib import Path
@@ -69,8 +70,7 @@ _RECONSTRUCT_QUERY = ("robot", "frame", "solver", "interface", "name", "format",
                       *_PARAMS)
 _JOB_KEYS = ("kind", "path", "robot", "frame", "solver", "search", "self_collision", "table",
              "interface", "params", "scene", "format", "lift", "task", "topics", "features")
-_JOB_QUERY = tuple(k for k in _JOB_KEYS if k not in ("path", "params", "topics", "features")
-                   ) + _PARAMS
+_JOB_QUERY = tuple(k for k in _JOB_KEYS if k not in ("path", "params")) + _PARAMS
 JOB_KINDS = ("check", "reconstruct", "export")
 """What a job does to each of its files: as ``ifrecon check``, ``reconstruct``, ``export``."""
 
@@ -300,8 +300,6 @@ def create_app(*, token: str | None = None, workers: int = 1,
               openapi_extra=schema.JOB)
     async def submit(request: Request) -> Any:
         """Run every demonstration file of a folder under --data-dir: the job's state."""
-        from ifrecon.io import demo_files
-
         store = jobs()
         root = store.folder
         kind_of = request.headers.get("content-type", "").split(";")[0].strip().lower()
@@ -324,62 +322,123 @@ def create_app(*, token: str | None = None, workers: int = 1,
             raise HTTPException(422, f"request: 'kind' is {str(kind)[:80]!r}; expected "
                                 "'check', 'reconstruct' or 'export'")
         options = {k: v for k, v in payload.items() if k not in ("kind", "path")}
-        if archive is not None and isinstance(options.get("scene"), str) \
-                and options["scene"].lstrip().startswith("{"):
-            try:  # a query's inline scene is JSON text; a file's name stays a name
-                options["scene"] = json.loads(options["scene"])
-            except PARSE_ERRORS:
-                raise HTTPException(422, "request: query parameter 'scene' is not JSON; "
-                                    "expected a scene file's name in the archive or a scene "
-                                    "object") from None
+        if archive is not None:
+            for key, what in (("scene", "a scene"), ("topics", "a topic map"),
+                              ("features", "a feature map")):
+                if isinstance(options.get(key), str) and options[key].lstrip().startswith("{"):
+                    try:  # a query's inline object is JSON text; a file's name stays a name
+                        options[key] = json.loads(options[key])
+                    except PARSE_ERRORS:
+                        raise HTTPException(422, f"request: query parameter {key!r} is not "
+                                            f"JSON; expected {what} file's name in the "
+                                            f"archive or {what} object") from None
         try:
             validate_options(kind, options)
         except BadInput as err:
             raise HTTPException(422, str(err)) from None
+        upload = None
         if archive is not None:
-            upload = uuid.uuid4().hex
+            upload = root / "uploads" / uuid.uuid4().hex
             raw = await body(request)
-            await run(work.unpack, raw, archive, str(root / "uploads" / upload), max_extract,
-                      max_members)
-            top = list((root / "uploads" / upload).iterdir())
+            await run(work.unpack, raw, archive, str(upload), max_extract, max_members)
+            top = list(upload.iterdir())
             # an archive of one folder (zip -r study.zip study): the job is of that folder
             inner = top[0].name if len(top) == 1 and top[0].is_dir() else ""
-            payload["path"] = f"uploads/{upload}/{inner}".rstrip("/")
-        recorded = None  # a bag's or a LeRobot dataset's episodes
+            payload["path"] = f"{upload.relative_to(root)}/{inner}".rstrip("/")
+        try:
+            return await queue(store, kind, payload, options, upload)
+        except HTTPException:  # a refused job keeps nothing of its archive
+            if upload is not None:
+                shutil.rmtree(upload, ignore_errors=True)
+            raise
+
+    async def queue(store: Any, kind: str, payload: dict[str, Any], options: dict[str, Any],
+                    upload: Path | None) -> Any:
+        """The job of ``payload['path']``'s files (or recordings' episodes), started."""
+        from ifrecon.io import demo_files
+
+        root = store.folder
+        key = "topics" if "topics" in options else "features" if "features" in options \
+            else None
         try:
             folder = inside_data(root, payload.get("path"))
-            if "topics" in options or "features" in options:
-                found = [folder]
+            if key is not None:
+                if upload is not None and isinstance(options[key], str):
+                    options[key] = await run(work.map_file, options[key], key, str(folder))
+                found = work.recordings_in(folder, key)
             else:
                 found = demo_files(folder)
             if isinstance(options.get("scene"), str):
                 work.served_scene(options["scene"], "scene", str(
                     folder if folder.is_dir() else folder.parent))
-        except BadInput as err:  # named under the data folder, whose place is the server's
-            raise HTTPException(422, str(err).replace(f"{root}/", "")) from None
+        except (BadInput, HTTPException) as err:
+            raise HTTPException(getattr(err, "status_code", 422), unsaid(
+                str(err.detail if isinstance(err, HTTPException) else err), root, upload)
+                ) from None
         outside = [f for f in found if not f.resolve().is_relative_to(root)]
         if outside:  # a link out of the data folder: the server reads nothing beyond it
             raise HTTPException(403, f"request: {outside[0].relative_to(root)} links outside "
                                 "the server's --data-dir")
-        if found == [folder] and folder.is_dir() and any(
-                not f.resolve().is_relative_to(root) for f in folder.rglob("*")):
-            raise HTTPException(403, f"request: {payload['path'][:200]!r} holds a link "
-                                "outside the server's --data-dir")
+        for f in found:
+            if key is not None and f.is_dir() and any(
+                    not g.resolve().is_relative_to(root) for g in f.rglob("*")):
+                raise HTTPException(403, f"request: {f.relative_to(root)} holds a link "
+                                    "outside the server's --data-dir")
         files = [str(f.relative_to(root)) for f in found]
-        if "topics" in options or "features" in options:
-            try:
-                recorded = await run(work.recording, str(folder), options)
-            except HTTPException as err:
-                raise HTTPException(err.status_code, str(err.detail).replace(f"{root}/", "")
-                                    ) from None
-            files = [os.path.relpath(str(d.source), root) for d in recorded]
+        recorded, outputs, unread = None, None, dict[str, str]()
+        if key is not None:
+            recorded, files, outputs, unread = await read_recordings(found, options, root,
+                                                                     upload)
         name = str(folder.relative_to(root)) if folder != root else "."
-        job = store.create(kind, name, options, files)
+        job = store.create(kind, name, options, files + list(unread))
+        for entry, message in unread.items():  # a recording that could not be read
+            store.finished(job, entry, None, None, message)
         task = asyncio.create_task(run_job(store, state["pool"], job, files, options,
-                                           time_limit, recorded))
+                                           time_limit, recorded, outputs))
         state["tasks"][job] = task
         task.add_done_callback(lambda _: state["tasks"].pop(job, None))
         return store.get(job)
+
+    def unsaid(message: str, root: Path, upload: Path | None) -> str:
+        """``message`` with its files named under the data folder (its place is the server's).
+
+        An archive's files are named as in the archive.
+        """
+        if upload is not None:
+            message = message.replace(f"{upload}/", "").replace(str(upload), "the archive")
+        return message.replace(f"{root}/", "")
+
+    async def read_recordings(found: list[Path], options: dict[str, Any], root: Path,
+                              upload: Path | None
+                              ) -> tuple[list[Any], list[str], list[str], dict[str, str]]:
+        """The recordings' episodes, each recording read in a worker (as many at once).
+
+        Returns the episodes, their names, a reconstruct's files for them
+        (``episode_000.csv``; of several recordings ``NAME/episode_000.csv``), and the
+        recordings that could not be read, with their messages (when none could, the
+        first is the answer: 422).
+        """
+        read = await asyncio.gather(*(run(work.recording, str(f), options) for f in found),
+                                    return_exceptions=True)
+        stems = [f.stem if f.is_file() else f.name for f in found]
+        if len(set(stems)) < len(stems):  # run1.bag beside run1.mcap: the names kept
+            stems = [f.name for f in found]
+        episodes, files, outputs, unread = [], [], [], {}
+        for f, stem, got in zip(found, stems, read, strict=True):
+            if isinstance(got, HTTPException):
+                unread[str(f.relative_to(root))] = unsaid(str(got.detail), root, upload)
+                continue
+            if isinstance(got, BaseException):
+                raise got
+            for k, demo in enumerate(got):
+                episodes.append(demo)
+                files.append(os.path.relpath(str(demo.source), root))
+                outputs.append(f"{stem}/episode_{k:03d}.csv" if len(found) > 1
+                               else f"episode_{k:03d}.csv")
+        if not episodes:
+            status = next(g.status_code for g in read if isinstance(g, HTTPException))
+            raise HTTPException(status, next(iter(unread.values())))
+        return episodes, files, outputs, unread
 
     def inside_data(data: Path, path: Any) -> Path:
         if not isinstance(path, str) or not path:
@@ -429,8 +488,10 @@ def create_app(*, token: str | None = None, workers: int = 1,
         """A job's result on the arm: the self-contained page of ``ifrecon view --html``.
 
         A lift's output is shown with its raw demonstration as the ghost; a check's input
-        alone. ``robot`` is needed when the job named none (a paper lift). The page is made
-        once, in a worker, and kept beside the job's outputs.
+        alone (an episode of a recording is read again from it with the job's map); an
+        export's episode as the dataset holds it, with its raw as the ghost. ``robot`` is
+        needed when the job named none (a paper lift); a job's own robot is the one shown.
+        The page is made once, in a worker, and kept beside the job's outputs.
         """
         store = jobs()
         try:
@@ -441,27 +502,22 @@ def create_app(*, token: str | None = None, workers: int = 1,
             raise HTTPException(409, f"result {result} is {entry['status']}"
                                 + (f" ({entry['error'][:200]})" if entry["error"] else "")
                                 + ": only a done result has a view")
-        if job["kind"] not in ("check", "reconstruct"):
-            raise HTTPException(409, f"result {result} is of a {job['kind']} job; a view is of "
-                                "a check or a reconstruct job's file")
         options = dict(job["options"])
-        if robot is not None:
-            options["robot"] = robot
-        if options.get("robot") is None:
+        if robot is not None and options.get("robot") not in (None, robot):
+            raise HTTPException(422, f"result {result} is of a job on {options['robot']}: it "
+                                f"is viewed on that arm (no ?robot=, or ?robot="
+                                f"{options['robot']})")
+        options["robot"] = options.get("robot") or robot
+        if options["robot"] is None:
             raise HTTPException(422, "the job named no robot: give one, ?robot=xarm7")
         page = store.folder / "jobs" / job["id"] / "views" / f"{result}-{options['robot']}.html"
         if not page.is_file():
             page.parent.mkdir(parents=True, exist_ok=True)
-            shown = store.folder / (entry["output"] or entry["file"])
-            raw = store.folder / entry["file"] if entry["output"] else None
-            if "topics" in options or "features" in options:  # an episode of a recording
-                if entry["output"] is None:
-                    raise HTTPException(409, f"result {result} is an episode of a recording "
-                                        "checked in place: it has no file to view")
-                raw = None
+            output = entry["output"] if job["kind"] == "reconstruct" else None
             try:
-                await run(work.view_page, str(shown), None if raw is None else str(raw),
-                          options, str(store.folder / job["path"]), str(page),
+                await run(work.view_page, job["kind"], str(store.folder / entry["file"]),
+                          None if output is None else str(store.folder / output), options,
+                          str(store.folder / job["path"]), str(page),
                           f"ifrecon: {entry['file']}")
             except HTTPException as err:
                 if not page.is_file():  # else another request made it meanwhile: served

@@ -161,10 +161,10 @@ def _extract(data: bytes, kind: str, folder: Path, limits: Limits) -> list[str]:
         files = []
         for m in members:
             path = folder / _safe_name(m.name)
-            if m.folder:
-                path.mkdir(parents=True, exist_ok=True)
-                continue
             try:
+                if m.folder:
+                    path.mkdir(parents=True, exist_ok=True)
+                    continue
                 path.parent.mkdir(parents=True, exist_ok=True)
                 with _open(archive, m) as src, open(path, "xb") as dst:
                     while chunk := src.read(_CHUNK):
@@ -177,8 +177,10 @@ def _extract(data: bytes, kind: str, folder: Path, limits: Limits) -> list[str]:
                                 too_large=True)
                         dst.write(chunk)
             except (OSError, EOFError, zlib.error, zipfile.BadZipFile, tarfile.TarError) as err:
+                # an OSError's text names the server's folder: its reason alone is said
+                why = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
                 raise BadArchive(f"archive member {m.name[:200]!r}: cannot be extracted "
-                                 f"({str(err)[:200]})") from None
+                                 f"({why[:200]})") from None
             os.chmod(path, 0o644)
             files.append(str(path.relative_to(folder)))
     return sorted(files)

@@ -255,7 +255,8 @@ EXPORT_NAMES = {"robomimic": "dataset.hdf5"}
 
 async def run_job(store: JobStore, pool: WorkerPool, job: str, files: list[str],
                   options: dict[str, Any], time_limit: float | None,
-                  episodes: Sequence[Any] | None = None) -> None:
+                  episodes: Sequence[Any] | None = None, outputs: Sequence[str] | None = None
+                  ) -> None:
     """Run ``job``'s files through :func:`ifrecon.batch.map` in ``pool``, and record them.
 
     The largest files go first. Cancelling the task (``DELETE /v1/jobs/{id}``) stops the
@@ -271,6 +272,8 @@ async def run_job(store: JobStore, pool: WorkerPool, job: str, files: list[str],
         time_limit: The longest one file may take [s] (None: no limit).
         episodes: A recording's episodes, one a file (each is sent to the worker that
             does it); None for files read by their workers.
+        outputs: A reconstruct job's files, relative to its folder, one an input (default:
+            the input's name; a recording's episodes ``episode_000.csv``, …).
 
     An export job writes its dataset (``DATA/jobs/<id>/dataset``, or ``dataset.hdf5``) of
     the files that did not fail, in their order, once they are done: its place is every
@@ -280,9 +283,13 @@ async def run_job(store: JobStore, pool: WorkerPool, job: str, files: list[str],
     out = store.folder / "jobs" / job
     out.mkdir(parents=True, exist_ok=kind == "check")
     store.status(job, "running")
-    names = [f"episode_{k:03d}.csv" if episodes is not None else Path(name).name
-             for k, name in enumerate(files)]
+    names = list(outputs) if outputs is not None else [
+        f"episode_{k:03d}.csv" if episodes is not None else Path(name).name
+        for k, name in enumerate(files)]
     targets = [str(out / n) if kind == "reconstruct" else None for n in names]
+    for target in targets:  # a recording of several: a folder each (jobs/ID/run1/...)
+        if target is not None:
+            Path(target).parent.mkdir(parents=True, exist_ok=True)
     root = str(store.folder / store.get(job)["path"])
     if episodes is None:
         fn: Callable[..., Any] = work.job_file

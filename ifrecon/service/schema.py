@@ -122,7 +122,8 @@ RECONSTRUCT: dict[str, Any] = {
 
 _ARCHIVE: dict[str, Any] = {"schema": {
     "type": "string", "format": "binary", "description": "a dataset archive of CSV/NPZ files "
-    "(and a scene file), extracted under --data-dir; the options in the query"}}
+    "(and a scene file), or with topics / features of ROS bags / LeRobot datasets (and their "
+    "map's TOML file), extracted under --data-dir; the options in the query"}}
 
 JOB: dict[str, Any] = {
     "requestBody": {"required": True, "content": {"application/json": {"schema": {
@@ -153,6 +154,13 @@ JOB: dict[str, Any] = {
         *_query(_CHECK_OPTIONS | {"interface": _UPLOAD_OPTIONS["interface"],
                                   "scene": {"type": "string", "description": "a scene "
                                             "file in the archive, or an inline scene as "
-                                            "JSON text"}})],
+                                            "JSON text"},
+                                  "topics": {"type": "string", "description": "the archive "
+                                             "holds ROS bags: a topic map's TOML file in it, "
+                                             "or the map as JSON text"},
+                                  "features": {"type": "string", "description": "the "
+                                               "archive holds LeRobot datasets: a feature "
+                                               "map's TOML file in it, or the map as JSON "
+                                               "text"}})],
 }
 """``POST /v1/jobs``."""

@@ -124,14 +124,8 @@ def served_scene(value: Any, where: str = "scene", root: str | None = None) -> A
         return parse_scene(value, f"request: {where!r}")
     if isinstance(value, str) and value and root is not None:
         base = Path(root).resolve()
-        try:
-            path = (base / value).resolve()
-            inside = path.is_relative_to(base) and path.is_file()
-        except (OSError, ValueError, RuntimeError):
-            inside = False
-        if not inside:
-            raise BadInput(f"request: {where!r} {value[:200]!r} names no file inside the "
-                           "job's folder; give a scene file there, or an inline scene")
+        path = _file_in(base, value, f"{where!r} {value[:200]!r} names no file inside the "
+                        "job's folder; give a scene file there, or an inline scene")
         scene = load_scene(path)
         for o in scene.obstacles:
             if o.kind == "mesh" and not Path(o.file).resolve().is_relative_to(base):
@@ -141,6 +135,23 @@ def served_scene(value: Any, where: str = "scene", root: str | None = None) -> A
     raise BadInput(f"request: {where!r} is {str(value)[:80]!r}; expected a scene object "
                    "{\"obstacles\": [{\"type\": \"box\", \"size\": [...], \"xyz\": [...]}]}"
                    + (" or a scene file in the job's folder" if root is not None else ""))
+
+
+def _file_in(base: Path, name: str, refused: str) -> Path:
+    """The file ``name`` in the folder ``base`` (resolved).
+
+    Raises:
+        BadInput: ``refused``, when it is no file or lies outside ``base`` (a request never
+            names a file elsewhere).
+    """
+    try:
+        path = (base / name).resolve()
+        inside = path.is_relative_to(base) and path.is_file()
+    except (OSError, ValueError, RuntimeError):
+        inside = False
+    if not inside:
+        raise BadInput(f"request: {refused}")
+    return path
 
 
 def unpack(data: bytes, kind: str, folder: str, size: int, members: int) -> list[str]:
@@ -479,14 +490,20 @@ def export_lift(options: dict[str, Any]) -> str:
 def _export_episode(demo: Demonstration, payload: dict[str, Any], name: str | None
                     ) -> dict[str, Any]:
     """One demonstration of an export job: lifted as ``ifrecon export`` lifts it."""
-    from ifrecon.learn.dataset import prepare_dataset
-
-    task = _option(payload, "task", str, "")
-    (episode,) = prepare_dataset([demo], robot=None if name is None else robot(name),
-                                 lift=export_lift(payload),  # type: ignore[arg-type]
-                                 task=task, params=params(payload.get("params"))).episodes
+    episode = _exported(demo, payload, name)
     return {"input": demo.source, "samples": len(episode.demo), "feasible": episode.feasible,
             "reason": episode.reason, "episode": episode}
+
+
+def _exported(demo: Demonstration, payload: dict[str, Any], name: str | None) -> Any:
+    """The :class:`~ifrecon.core.dataset.Episode` an export job makes of ``demo``."""
+    from ifrecon.learn.dataset import prepare_dataset
+
+    (episode,) = prepare_dataset([demo], robot=None if name is None else robot(name),
+                                 lift=export_lift(payload),  # type: ignore[arg-type]
+                                 task=_option(payload, "task", str, ""),
+                                 params=params(payload.get("params"))).episodes
+    return episode
 
 
 def export_dataset(episodes: list[Any], options: dict[str, Any], target: str
@@ -523,7 +540,8 @@ def recording(path: str, options: dict[str, Any]) -> list[Demonstration | PoseTr
     A bag through ``topics`` (a topic map, the TOML file's tables as JSON), a LeRobot
     dataset through ``features`` (a feature map). With ``robot``, a map's joints are that
     arm's (and a pose is its forward kinematics when the map gives joints and no pose), as
-    ``--robot`` does on the command line.
+    ``--robot`` does on the command line. A map's ``interface`` is a built-in name (the
+    server reads no interface file; the job's ``interface`` may be an inline definition).
 
     Raises:
         BadInput: the map or the recording, named (the map as the request's field).
@@ -537,16 +555,26 @@ def recording(path: str, options: dict[str, Any]) -> list[Demonstration | PoseTr
         from ifrecon.io.feature_map import feature_map
         from ifrecon.io.lerobot_dataset import read_lerobot
 
-        features = _map(options, "features")
-        return list(read_lerobot(path, feature_map(features, "request: 'features'"),
-                                 interface=iface, forward=forward, robot=name))
+        features = feature_map(_map(options, "features"), "request: 'features'")
+        _map_interface(features.interface, "features", iface)
+        return list(read_lerobot(path, features, interface=iface, forward=forward,
+                                 robot=name))
     from ifrecon.io.bag_format import read_bag
     from ifrecon.io.topic_map import topic_map
 
-    topics = _map(options, "topics")
-    return list(read_bag(path, topic_map(topics, "request: 'topics'"), interface=iface,
+    topics = topic_map(_map(options, "topics"), "request: 'topics'")
+    _map_interface(topics.interface, "topics", iface)
+    return list(read_bag(path, topics, interface=iface,
                          joint_names=None if arm is None else list(arm.joint_names),
                          forward=forward, robot=name))
+
+
+def _map_interface(value: str | None, key: str, given: Interface | None) -> None:
+    """A map's interface: a built-in name, unless the job gives its own (which wins)."""
+    if given is None and value is not None and value not in BUILTIN:
+        raise BadInput(f"request: {key!r} 'interface' is {value[:80]!r}; expected one of "
+                       f"{', '.join(sorted(BUILTIN))} (a server reads no interface file: give "
+                       "an inline definition as the job's 'interface')")
 
 
 def _map(options: dict[str, Any], key: str) -> dict[str, Any]:
@@ -557,33 +585,126 @@ def _map(options: dict[str, Any], key: str) -> dict[str, Any]:
     return value
 
 
-def view_page(shown: str, raw: str | None, options: dict[str, Any], root: str, target: str,
-              title: str) -> None:
-    """``GET /v1/results/{id}/view``: the page ``ifrecon view --html`` writes, at ``target``.
+def map_file(name: str, key: str, root: str) -> dict[str, Any]:
+    """A topic or feature map sent as a TOML file in a job's archive: its tables.
 
     Args:
-        shown: The demonstration file shown on the arm (a check's input, a lift's output).
-        raw: For a lift, its raw demonstration, shown as the ghost with its path; else None.
-        options: The job's options (robot, frame, scene, interface).
+        name: The file's name, relative to ``root``.
+        key: ``"topics"`` or ``"features"``, in messages.
+        root: The job's folder: the archive's top, or its one folder.
+
+    Raises:
+        BadInput: no such file inside ``root``, or not TOML (naming the file).
+    """
+    import tomllib
+
+    path = _file_in(Path(root).resolve(), name, f"{key!r} {name[:200]!r} names no file in "
+                    "the archive; give the map's TOML file in it, or the map inline as JSON "
+                    "text")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
+        raise BadInput(f"{name[:200]}: not a TOML {'topic' if key == 'topics' else 'feature'} "
+                       f"map ({str(err)[:200]})") from None
+    return data
+
+
+def recordings_in(folder: Path, key: str) -> list[Path]:
+    """The recordings a job over ``folder`` reads with its ``topics`` or ``features`` map.
+
+    ``folder`` itself when it is a recording (a bag file or ROS 2 bag folder; a LeRobot
+    dataset folder) or a file, else the recordings directly in it (not hidden ones, not
+    recursively, as a job's demonstration files), sorted by name.
+
+    Raises:
+        BadInput: a folder holding none, saying what was looked for.
+    """
+    from ifrecon.io.bag_format import is_bag
+    from ifrecon.io.lerobot_dataset import is_lerobot_dataset
+
+    one = is_bag if key == "topics" else is_lerobot_dataset
+    if one(folder) or not folder.is_dir():
+        return [folder]
+    found = sorted(p for p in folder.iterdir() if not p.name.startswith(".") and one(p))
+    if not found:
+        what = ("no ROS bag (a .bag, .db3 or .mcap file, or a ROS 2 bag folder with its "
+                "metadata.yaml)" if key == "topics" else
+                "no LeRobot dataset (a folder with meta/info.json)")
+        raise BadInput(f"{folder}: is no recording and holds {what} to read with {key!r}")
+    return found
+
+
+def recorded_episode(source: str, options: dict[str, Any]) -> Demonstration | PoseTrajectory:
+    """One episode of a recording, read again by the job's map: the one named ``source``.
+
+    Args:
+        source: The episode's name, ``RECORDING#episodeK`` (a bag of one episode: the
+            recording itself), as a job's entry names it, under the server's data folder.
+        options: The job's options (its map, interface, robot, frame).
+
+    Raises:
+        BadInput: the recording no longer holds that episode (it lists those it holds).
+    """
+    path, sep, tail = source.rpartition("#")
+    if not (sep and tail.startswith("episode")):
+        path = source
+    episodes = recording(path, options)
+    for demo in episodes:
+        if str(demo.source) == source:
+            return demo
+    held = ", ".join(Path(str(d.source)).name for d in episodes[:5])
+    raise BadInput(f"{source}: the recording holds no such episode now (it holds {held}"
+                   f"{' …' if len(episodes) > 5 else ''}); was it changed since the job ran?")
+
+
+def view_page(kind: str, source: str, output: str | None, options: dict[str, Any],
+              root: str, target: str, title: str) -> None:
+    """``GET /v1/results/{id}/view``: the page ``ifrecon view --html`` writes, at ``target``.
+
+    What is shown on the arm: a check's input (a file, or an episode of a recording, read
+    again with the job's map); a reconstruct's lifted file with its raw input as the ghost;
+    an export's episode as the dataset holds it (lifted again here, as the job lifted it,
+    with its raw as the ghost; a ``raw`` export's alone).
+
+    Args:
+        kind: The job's kind: ``"check"``, ``"reconstruct"`` or ``"export"``.
+        source: The result's input: a demonstration file, or a recording's episode
+            (``bag.mcap#episode3``) when ``options`` has a map.
+        output: A reconstruct's lifted file; else None.
+        options: The job's options (robot, frame, scene, interface, map, lift, params).
         root: The job's folder (its scene file, and the ``# scene:`` a file records, lie in it).
         target: Where the page goes (written atomically; it must not exist yet).
         title: The page's title.
     """
-    from ifrecon.io import load_trajectory
+    from ifrecon.io import load, load_trajectory
     from ifrecon.robot.scene import recorded_scene
     from ifrecon.viz.show import show
 
     name = _robot_name(options, required=True)
     iface = served_interface(options.get("interface"), "interface")
-    demo = load_trajectory(shown, iface)
-    compare = None if raw is None else load_trajectory(raw, iface)
+    recorded = "topics" in options or "features" in options
+    raw: Demonstration | PoseTrajectory
+    if recorded:
+        raw = recorded_episode(source, options)
+    else:
+        raw = load(source, iface) if kind == "export" else load_trajectory(source, iface)
+    shown: Demonstration | PoseTrajectory = raw
+    compare: Demonstration | PoseTrajectory | None = None
+    if kind == "reconstruct" and output is not None:
+        shown, compare = load_trajectory(output, iface), raw
+    elif kind == "export":
+        if not isinstance(raw, Demonstration):
+            raise BadInput(f"{raw.source}: no control mode and gripper read; a lift needs them")
+        episode = _exported(raw, options, _robot_name(options, required=False))
+        if export_lift(options) != "raw":
+            shown, compare = episode.demo, raw
     scene = served_scene(options.get("scene"), "scene", root)
     if scene is None:
-        recorded = recorded_scene(compare if compare is not None else demo)
-        if recorded is not None:
-            scene = served_scene(os.path.relpath(recorded.resolve(), Path(root).resolve()),
+        found = recorded_scene(compare if compare is not None else shown)
+        if found is not None:
+            scene = served_scene(os.path.relpath(found.resolve(), Path(root).resolve()),
                                  "metadata scene", root)
-    view = show(demo, robot(str(name)), compare=compare, scene=scene,
+    view = show(shown, robot(str(name)), compare=compare, scene=scene,
                 frame=_option(options, "frame", str, None))
     view.save_html(target, title=title)
 

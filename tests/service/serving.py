@@ -12,6 +12,7 @@ import numpy as np
 
 TOKEN = "s3cret-token"
 EXE = Path(sys.executable).parent / "ifrecon"  # the console script, as a user runs it
+ROOT = Path(__file__).resolve().parents[2]  # the checkout these tests are of
 
 
 def free_port():
@@ -34,9 +35,12 @@ class Server:
         self.log = open(Path(os.environ.get("TMPDIR", "/tmp"))
                         / f"ifrecon-serve-{self.port}.log", "w")
         extra = ["--token", token] if token else []
+        # the code under test, not the checkout the environment's editable install names
+        env = os.environ | {"PYTHONPATH": os.pathsep.join(
+            p for p in (str(ROOT), os.environ.get("PYTHONPATH")) if p)}
         self.proc = subprocess.Popen([str(EXE), "serve", "--port", str(self.port),
                                       "--workers", "1", *extra, *args],
-                                     stdout=self.log, stderr=subprocess.STDOUT)
+                                     stdout=self.log, stderr=subprocess.STDOUT, env=env)
         headers = {"Authorization": f"Bearer {token}"} if token else {}
         self.client = httpx.Client(base_url=self.url, timeout=60, headers=headers)
         try:

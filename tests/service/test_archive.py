@@ -157,3 +157,18 @@ def test_not_an_archive_and_bad_options_are_422(jobs):
     r = jobs.client.post("/v1/jobs?kind=check&robot=xarm7&colour=red",
                          content=_zip(_examples()), headers=ZIP)
     assert r.status_code == 422 and "'colour'" in r.json()["detail"]
+
+
+@pytest.mark.parametrize("members", [
+    {"study/" + "x" * 300 + ".csv": b"time\n"},  # longer than a file name may be
+    {"study/" + "x" * 300 + "/": b""},  # a folder of such a name
+    {"study/a.csv": b"time\n", "study/a.csv/b.csv": b"time\n"},  # a file where a folder goes
+])
+def test_a_member_that_cannot_be_written_is_422_naming_it_not_the_servers_folder(jobs, data,
+                                                                                 members):
+    before = _uploads(data)
+    r = jobs.client.post("/v1/jobs?kind=check&robot=xarm7", content=_zip(members), headers=ZIP)
+    assert r.status_code == 422, r.text
+    assert "cannot be extracted" in r.json()["detail"]
+    assert str(data) not in r.json()["detail"]
+    assert _uploads(data) == before

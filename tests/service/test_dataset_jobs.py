@@ -1,10 +1,16 @@
-"""Export jobs, and jobs over a ROS bag's or a LeRobot dataset's episodes (their maps inline),
-on a real uvicorn: the files and reports the command line gives; the client's archive jobs and
-result views."""
+"""Export jobs, and jobs over a ROS bag's or a LeRobot dataset's episodes (their maps inline,
+or in an archive sent with the recordings), on a real uvicorn: the files and reports the
+command line gives of the same recordings — ROS bags written by rosbags (a ROS 2 bag folder, a
+bare MCAP file) and a LeRobot dataset written by lerobot itself; bad maps and recordings
+refused naming them; the client's archive jobs; the views of files', recordings' episodes'
+(checked in place) and exports' results."""
 
+import io
 import json
 import shutil
 import tarfile
+import zipfile
+from pathlib import Path
 
 import pytest
 
@@ -22,15 +28,30 @@ from tests.cli.recordings import TOPICS, features, short_demos, topics_toml, wri
 from tests.io.lerobot_datasets import MAP, write_dataset
 from tests.service.serving import TOKEN, Server
 
+REFERENCE = Path(__file__).parents[1] / "io" / "data" / "lerobot-v3-reference"
+"""A LeRobot v3 dataset written by lerobot 0.4.4 (two episodes of 30 frames)."""
+POSES = {"position": {"feature": "observation.state", "names": ["x", "y", "z"]},
+         "orientation": {"feature": "observation.state", "names": ["rx", "ry", "rz"],
+                         "rotation": "rotvec"}}
+"""The reference dataset's feature map for its poses (a check needs no more)."""
+POSES_TOML = ("position = { feature = 'observation.state', names = ['x', 'y', 'z'] }\n"
+              "orientation = { feature = 'observation.state', names = ['rx', 'ry', 'rz'], "
+              "rotation = 'rotvec' }\n")
+
 
 @pytest.fixture(scope="module")
-def root(tmp_path_factory, xarm):
+def demos(xarm):
+    """Three short simulated demonstrations (3 s at 100 Hz each)."""
+    return short_demos(xarm, ("pour", "stir", "cut-food"))
+
+
+@pytest.fixture(scope="module")
+def root(tmp_path_factory, demos):
     """A --data-dir: demos/ (the two examples), a bag of three episodes, a LeRobot dataset."""
     data = tmp_path_factory.mktemp("datasets").resolve()
     (data / "demos").mkdir()
     for path in example_paths():
         shutil.copy(path, data / "demos" / path.name)
-    demos = short_demos(xarm, ("pour", "stir", "cut-food"))
     write_bag(data / "bag", demos)
     write_dataset(data / "lerobot", demos)
     return data
@@ -47,6 +68,19 @@ def server(root):
 def client(server):
     with Client(server.url, token=TOKEN) as c:
         yield c
+
+
+@pytest.fixture(scope="module")
+def bags(tmp_path_factory, demos):
+    """``study/``: ``run1`` (a ROS 2 bag folder of two episodes), ``run2.mcap`` (a bare MCAP
+    file of one episode) and ``topics.toml``, their topic map."""
+    folder = tmp_path_factory.mktemp("bags") / "study"
+    folder.mkdir()
+    write_bag(folder / "run1", demos[:2])
+    write_bag(folder.parent / "run2", demos[2:])
+    shutil.move(folder.parent / "run2" / "run2.mcap", folder / "run2.mcap")
+    (folder / "topics.toml").write_text(topics_toml())
+    return folder
 
 
 def _files(folder):
@@ -136,3 +170,173 @@ def test_the_client_submits_an_archive_and_refuses_what_is_none(client, tmp_path
         client.submit_archive("sort", archive)
     with pytest.raises(BadParameter, match="archive"):
         client.submit_archive("check", tmp_path / "demos.rar")
+
+
+def _zip(folder, top=None):
+    """``folder``'s files zipped (under ``top/`` when given), as bytes."""
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as z:
+        for p in sorted(folder.rglob("*")):
+            if p.is_file():
+                name = p.relative_to(folder).as_posix()
+                z.write(p, f"{top}/{name}" if top else name)
+    return buffer.getvalue()
+
+
+def _uploads(root):
+    folder = root / "uploads"
+    return sorted(folder.iterdir()) if folder.is_dir() else []
+
+
+def test_a_zip_of_bags_with_their_map_in_it_gives_the_clis_files(client, server, root,
+                                                                 bags, tmp_path, capsys):
+    archive = tmp_path / "study.zip"
+    archive.write_bytes(_zip(bags, "study"))
+    job = client.submit_archive("reconstruct", archive, topics="topics.toml", epsilon=50)
+    state = client.wait(job, timeout=300)
+    assert state["status"] == "done" and state["progress"]["total"] == 3, state
+    results = client.results(job)
+    files = [r["file"].split("/study/", 1)[1] for r in results]
+    assert files == ["run1#episode0", "run1#episode1", "run2.mcap"]
+    outputs = [Path(r["output"]).relative_to(f"jobs/{job}").as_posix() for r in results]
+    assert outputs == ["run1/episode_000.csv", "run1/episode_001.csv",
+                       "run2/episode_000.csv"]
+    for bag, name in (("run1", "run1"), ("run2.mcap", "run2")):
+        out = tmp_path / name
+        assert main(["reconstruct", str(bags / bag), "-o", str(out), "--topics",
+                     str(bags / "topics.toml"), "--epsilon", "50"]) == 0
+        capsys.readouterr()
+        for entry in results:
+            if Path(entry["output"]).parent.name == name:
+                written = root / entry["output"]
+                assert written.read_bytes() == (out / written.name).read_bytes()
+
+
+def test_a_tar_of_a_lerobot_written_dataset_with_its_map_as_json_gives_the_clis_reports(
+        client, tmp_path, capsys):
+    archive = tmp_path / "reference.tar.gz"
+    with tarfile.open(archive, "w:gz") as tar:
+        tar.add(REFERENCE, arcname="reference")
+    job = client.submit_archive("check", archive, robot="xarm7", features=POSES)
+    state = client.wait(job, timeout=300)
+    assert state["status"] == "done" and state["progress"]["done"] == 2, state
+    results = client.results(job)
+    assert [r["file"].rsplit("/", 1)[1] for r in results] == [
+        "reference#episode0", "reference#episode1"]
+    (tmp_path / "features.toml").write_text(POSES_TOML)
+    main(["check", str(REFERENCE), "--robot", "xarm7", "--features",
+          str(tmp_path / "features.toml"), "--json"])
+    cli = json.loads(capsys.readouterr().out)
+    assert len(cli) == 2
+    for served, entry in zip(results, cli, strict=True):
+        assert served["result"]["source"].split("#")[1] == entry["source"].split("#")[1]
+        assert served["result"] | {"source": None} == entry | {"source": None}
+
+
+def test_a_recording_that_cannot_be_read_fails_alone(client, root, bags, tmp_path):
+    folder = tmp_path / "study"
+    shutil.copytree(bags, folder)
+    (folder / "broken.mcap").write_bytes(b"not an mcap file at all")
+    archive = tmp_path / "study.zip"
+    archive.write_bytes(_zip(folder))
+    job = client.submit_archive("check", archive, robot="xarm7", topics=TOPICS)
+    state = client.wait(job, timeout=300)
+    assert state["status"] == "done" and state["progress"] == {"done": 3, "failed": 1,
+                                                               "total": 4}, state
+    (broken,) = [r for r in client.results(job) if r["status"] == "failed"]
+    assert broken["file"].endswith("broken.mcap") and "broken.mcap" in broken["error"]
+    assert str(root) not in broken["error"]  # the server's own folders are not said
+
+
+@pytest.mark.parametrize("members,query,named", [
+    ({"a.csv": b"time\n"}, {"topics": json.dumps(TOPICS)}, "no ROS bag"),
+    ({"meta.txt": b"x"}, {"features": json.dumps(POSES)}, "no LeRobot dataset"),
+    ({"b.mcap": b"junk"}, {"topics": "map.toml"}, "'map.toml' names no file"),
+    ({"b.mcap": b"junk", "map.toml": b"pose = ["}, {"topics": "map.toml"},
+     "map.toml: not a TOML topic map"),
+    ({"b.mcap": b"junk"}, {"topics": "{not json"}, "query parameter 'topics' is not JSON"),
+    ({"b.mcap": b"junk"}, {"topics": json.dumps(TOPICS | {"interface": "/etc/iface.toml"})},
+     "a server reads no interface file"),
+    ({"b.mcap": b"junk"}, {"topics": json.dumps(TOPICS)}, "b.mcap"),
+])
+def test_an_archive_job_refused_is_422_naming_why_and_keeps_nothing(server, root, members,
+                                                                    query, named):
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w") as z:
+        for name, data in members.items():
+            z.writestr(name, data)
+    before = _uploads(root)
+    r = server.client.post("/v1/jobs", params={"kind": "check", "robot": "xarm7"} | query,
+                           content=buffer.getvalue(), headers={"content-type": "application/zip"})
+    assert r.status_code == 422, r.text
+    assert named in r.json()["detail"]
+    assert str(root) not in r.json()["detail"]
+    assert _uploads(root) == before
+    assert server.client.get("/healthz").status_code == 200
+
+
+def _panel(page):
+    """A view page's panel (the verdict, the legend, the plots of the trajectories shown):
+    the same for the same demonstrations, where the 3-D scene's objects have fresh uuids."""
+    start = page.index('<div id="ifrecon-panel">')
+    return page[start:page.index("<script", start)]
+
+
+def _shown(demo, robot, compare=None):
+    from ifrecon.viz.show import show
+
+    return _panel(show(demo, robot, compare=compare).html("ifrecon: x"))
+
+
+def test_an_episode_checked_in_place_is_viewed_from_its_recording(client, root, bags, xarm):
+    from ifrecon.io.bag_format import read_bag
+    from ifrecon.io.topic_map import topic_map
+
+    shutil.copytree(bags, root / "study", dirs_exist_ok=True)
+    job = client.submit_job("check", "study/run1", robot="xarm7", topics=TOPICS)
+    assert client.wait(job, timeout=300)["status"] == "done"
+    second = client.results(job)[1]
+    assert second["output"] is None  # checked in place: no file written
+    page = client.view(second["id"])
+    assert f"<title>ifrecon: {second['file']}</title>" in page
+    episode = read_bag(root / "study" / "run1", topic_map(TOPICS))[1]
+    first = read_bag(root / "study" / "run1", topic_map(TOPICS))[0]
+    assert _panel(page) == _shown(episode, xarm)
+    assert _panel(page) != _shown(first, xarm)  # the other episode's
+    with pytest.raises(RequestRefused, match="viewed on that arm"):
+        client.view(second["id"], robot="jaco2")
+
+
+def test_a_lifted_episodes_view_has_its_raw_episode_as_the_ghost(client, root, bags, xarm):
+    from ifrecon.io import load_trajectory
+    from ifrecon.io.bag_format import read_bag
+    from ifrecon.io.topic_map import topic_map
+
+    shutil.copytree(bags, root / "study", dirs_exist_ok=True)
+    job = client.submit_job("reconstruct", "study/run2.mcap", topics=TOPICS,
+                            params={"epsilon": 50})
+    assert client.wait(job, timeout=300)["status"] == "done"
+    (entry,) = client.results(job)
+    page = client.view(entry["id"], robot="xarm7")
+    lifted = load_trajectory(root / entry["output"])
+    (raw,) = read_bag(root / "study" / "run2.mcap", topic_map(TOPICS))
+    assert _panel(page) == _shown(lifted, xarm, raw)
+    assert _panel(page) != _shown(lifted, xarm)  # without the ghost
+
+
+def test_an_export_jobs_result_is_viewed_as_the_dataset_holds_it(client, root, xarm):
+    from ifrecon.io import load
+    from ifrecon.learn.dataset import prepare_dataset
+
+    job = client.submit_job("export", "demos", format="lerobot", lift="paper",
+                            params={"epsilon": 50})
+    assert client.wait(job, timeout=300)["status"] == "done"
+    entry = client.results(job)[0]
+    with pytest.raises(RequestRefused, match=r"\?robot="):
+        client.view(entry["id"])
+    page = client.view(entry["id"], robot="xarm7")
+    raw = load(root / entry["file"])
+    (episode,) = prepare_dataset([raw], lift="paper", epsilon=50).episodes
+    assert _panel(page) == _shown(episode.demo, xarm, raw)
+    assert _panel(page) != _shown(raw, xarm)  # the raw file alone
+    assert client.view(entry["id"], robot="xarm7") == page  # kept, not made again
