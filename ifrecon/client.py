@@ -239,7 +239,8 @@ class Client:
 
         Args:
             kind: ``"check"``, ``"reconstruct"`` or ``"export"``.
-            archive: A ``.zip``, ``.tar``, ``.tar.gz`` or ``.tgz`` file.
+            archive: A ``.zip``, ``.tar``, ``.tar.gz`` (``.tgz``), ``.tar.bz2`` or ``.tar.xz``
+                file.
             robot: As :meth:`submit_job`.
             **options: As :meth:`submit_job` but ``params`` (give its fields, ``epsilon``,
                 ``delta``, themselves); ``scene`` is a scene file's name in the archive or an
@@ -253,11 +254,10 @@ class Client:
 
         path = Path(archive)
         name = path.name.lower()
-        media = ("application/zip" if name.endswith(".zip") else "application/gzip"
-                 if name.endswith((".tar.gz", ".tgz")) else "application/x-tar"
-                 if name.endswith(".tar") else None)
+        media = next((m for suffixes, m in _ARCHIVES if name.endswith(suffixes)), None)
         if media is None:
-            raise BadParameter("archive", str(archive), "a .zip, .tar, .tar.gz or .tgz file")
+            raise BadParameter("archive", str(archive), "a .zip, .tar, .tar.gz, .tgz, "
+                               ".tar.bz2 or .tar.xz file")
         query = {"kind": kind, "robot": robot} | options
         for key in ("scene", "topics", "features"):
             if isinstance(query.get(key), dict):
@@ -319,6 +319,13 @@ class Client:
                 raise ServiceTimedOut(None, f"job {job_id} is still {state['status']} after "
                                       f"{timeout:g} s")
             time.sleep(poll)
+
+
+_ARCHIVES = (((".zip",), "application/zip"), ((".tar",), "application/x-tar"),
+             ((".tar.gz", ".tgz"), "application/gzip"),
+             ((".tar.bz2", ".tbz2", ".tbz"), "application/x-bzip2"),
+             ((".tar.xz", ".txz"), "application/x-xz"))
+"""An archive's file name endings, and the content type it is sent as."""
 
 
 def _query(value: Any) -> str:

@@ -27,9 +27,12 @@
   (:mod:`ifrecon.service.archive`);
   ``GET /v1/jobs`` (every job), ``GET /v1/jobs/{id}``, ``GET /v1/jobs/{id}/results``,
   ``DELETE /v1/jobs/{id}`` — every demonstration file of a folder under ``data_dir``
-  (:mod:`ifrecon.service.jobs`), run through :func:`ifrecon.batch.map` in the pool;
+  (:mod:`ifrecon.service.jobs`), run through :func:`ifrecon.batch.map` in the pool; with a
+  ``topics`` (``features``) map, every episode of the ROS bags (LeRobot datasets) the path
+  is or holds, the archive's included (the map inline, or a TOML file in the archive);
 * ``GET /v1/results/{id}/view`` — a job's result (ids as its results list them) as the page
-  ``ifrecon view --html`` makes.
+  ``ifrecon view --html`` makes: a check's input, a lift or an export's episode with its raw
+  as the ghost (a recording's episodes read again from it).
 
 The work runs in a pool of worker processes (``workers``), never in the event loop; each
 worker keeps the robot models it has built. A call over ``time_limit`` [s] is 504 and its

@@ -9,8 +9,8 @@ that stops while a job runs finds it ``running`` when it starts again and marks 
 A reconstruct job writes its lifted files under ``DATA/jobs/<id>/`` (each atomically, by
 :func:`ifrecon.io.save`, never over a file there), and an export job its dataset there, as
 ``ifrecon export`` writes it: a folder only the server creates, so the user's own files are
-never written. A job of a bag or a LeRobot dataset (a topic or feature map inline) has one
-entry an episode.
+never written. A job of bags or LeRobot datasets (a topic or feature map) has one entry an
+episode; a reconstruct job of several writes a folder a recording (``NAME/episode_000.csv``).
 """
 
 from __future__ import annotations

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from ifrecon.service.archive import ARCHIVES
+
 _NUMBERS: dict[str, Any] = {"type": "array", "items": {"type": "number"}}
 EXPORT_FORMATS = ("lerobot", "robomimic", "joint-trajectory", "joint-csv")
 """An export job's formats (:data:`ifrecon.io.exports.EXPORTERS`, not imported here: the
@@ -131,7 +133,8 @@ JOB: dict[str, Any] = {
         "properties": {"kind": {"type": "string", "enum": ["check", "reconstruct", "export"]},
                        "path": {"type": "string",
                                 "description": "a folder under the server's --data-dir (with "
-                                "topics: a bag; with features: a LeRobot dataset)"},
+                                "topics: a bag or a folder of bags; with features: a LeRobot "
+                                "dataset or a folder of them)"},
                        "interface": {"type": "string"}, "params": PARAMS,
                        "format": {"type": "string", "enum": list(EXPORT_FORMATS),
                                   "description": "export: the dataset's format"},
@@ -146,8 +149,7 @@ JOB: dict[str, Any] = {
                                     "JSON)"},
                        "scene": {"oneOf": [SCENE, {"type": "string", "description":
                                                    "a scene file in the job's folder"}]}}
-        | _CHECK_OPTIONS}}, "application/zip": _ARCHIVE, "application/x-tar": _ARCHIVE,
-        "application/gzip": _ARCHIVE}},
+        | _CHECK_OPTIONS}}} | dict.fromkeys(ARCHIVES, _ARCHIVE)},
     "parameters": [{"name": "kind", "in": "query", "required": False, "schema": {
         "type": "string", "enum": ["check", "reconstruct", "export"]},
         "description": "with an archive: what the job does"},

@@ -340,3 +340,12 @@ def test_an_export_jobs_result_is_viewed_as_the_dataset_holds_it(client, root, x
     assert _panel(page) == _shown(episode.demo, xarm, raw)
     assert _panel(page) != _shown(raw, xarm)  # the raw file alone
     assert client.view(entry["id"], robot="xarm7") == page  # kept, not made again
+
+
+def test_a_job_over_a_folder_of_bags_runs_every_bags_episodes(client, root, bags):
+    shutil.copytree(bags, root / "study", dirs_exist_ok=True)
+    job = client.submit_job("check", "study", robot="xarm7", topics=TOPICS)
+    state = client.wait(job, timeout=300)
+    assert state["status"] == "done" and state["progress"]["done"] == 3, state
+    assert [r["file"] for r in client.results(job)] == [
+        "study/run1#episode0", "study/run1#episode1", "study/run2.mcap"]

@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 
 from ifrecon.examples import example_paths
+from ifrecon.service.archive import ARCHIVES
 from tests.cli.recordings import TOPICS, topics_toml
 from tests.service.serving import TOKEN, Server
 
@@ -24,9 +25,11 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 AUTH = {"Authorization": f"Bearer {TOKEN}"}
-ARCHIVE_TYPES = {"application/zip": "zip", "application/x-tar": "tar",
-                 "application/gzip": "tar.gz"}
-"""The archive content types the schema declares for POST /v1/jobs, and how each is built."""
+COMPRESSION = {"zip": "zip", "gzip": "tar.gz", "bzip2": "tar.bz2", "xz": "tar.xz"}
+ARCHIVE_TYPES = {media: next((v for k, v in COMPRESSION.items() if k in media), "tar")
+                 for media in ARCHIVES}
+"""The archive content types POST /v1/jobs takes (and the schema declares), and how an
+archive of each is built (zip, or tar compressed so)."""
 REFERENCE = Path(__file__).parents[1] / "io" / "data" / "lerobot-v3-reference"
 POSES = {"position": {"feature": "observation.state", "names": ["x", "y", "z"]},
          "orientation": {"feature": "observation.state", "names": ["rx", "ry", "rz"],
@@ -142,8 +145,8 @@ def request(rng, contents):
 
 
 def archive(rng, members, kind):
-    """The bytes of an archive of ``kind`` (zip, tar, tar.gz) of ``members``; one in ten
-    cut short."""
+    """The bytes of an archive of ``kind`` (zip, tar, tar.gz, tar.bz2, tar.xz) of
+    ``members``; one in ten cut short."""
     buffer = io.BytesIO()
     if kind == "zip":
         with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as z:
@@ -159,7 +162,8 @@ def archive(rng, members, kind):
                     warnings.simplefilter("ignore")
                     z.writestr(info, data)
     else:
-        with tarfile.open(fileobj=buffer, mode="w:gz" if kind == "tar.gz" else "w") as t:
+        mode = {"tar.gz": "w:gz", "tar.bz2": "w:bz2", "tar.xz": "w:xz"}.get(kind, "w")
+        with tarfile.open(fileobj=buffer, mode=mode) as t:
             for name, data, type_, target in members:
                 info = tarfile.TarInfo(name)
                 info.type, info.linkname = type_, target
