@@ -343,16 +343,17 @@ def create_app(*, token: str | None = None, workers: int = 1,
         if archive is not None:
             upload = root / "uploads" / uuid.uuid4().hex
             raw = await body(request)
-            await run(work.unpack, raw, archive, str(upload), max_extract, max_members)
-            top = list(upload.iterdir())
-            # an archive of one folder (zip -r study.zip study): the job is of that folder
-            inner = top[0].name if len(top) == 1 and top[0].is_dir() else ""
-            payload["path"] = f"{upload.relative_to(root)}/{inner}".rstrip("/")
         try:
-            return await queue(store, kind, payload, options, upload)
-        except HTTPException:  # a refused job keeps nothing of its archive
             if upload is not None:
-                shutil.rmtree(upload, ignore_errors=True)
+                await run(work.unpack, raw, archive, str(upload), max_extract, max_members)
+                top = list(upload.iterdir())
+                # an archive of one folder (zip -r study.zip study): the job is of that folder
+                inner = top[0].name if len(top) == 1 and top[0].is_dir() else ""
+                payload["path"] = f"{upload.relative_to(root)}/{inner}".rstrip("/")
+            return await queue(store, kind, payload, options, upload)
+        except BaseException:  # refused, over the time limit (its worker killed mid-way:
+            if upload is not None:  # it could not clean up) or the server stopping: a job
+                shutil.rmtree(upload, ignore_errors=True)  # not made keeps nothing
             raise
 
     async def queue(store: Any, kind: str, payload: dict[str, Any], options: dict[str, Any],

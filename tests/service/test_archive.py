@@ -172,3 +172,17 @@ def test_a_member_that_cannot_be_written_is_422_naming_it_not_the_servers_folder
     assert "cannot be extracted" in r.json()["detail"]
     assert str(data) not in r.json()["detail"]
     assert _uploads(data) == before
+
+
+def test_an_archive_over_the_time_limit_is_504_and_nothing_of_it_is_kept(jobs, data):
+    # 10,000 members take 2.0 s to extract here, over the server's 1 s limit: the worker is
+    # killed mid-way (it cannot clean up after itself) and the server removes the folder
+    many = _zip({f"study/d{k // 100}/f{k}.csv": b"time\n" for k in range(10_000)})
+    before = _uploads(data)
+    r = jobs.client.post("/v1/jobs?kind=check&robot=xarm7&topics=%7B%7D", content=many,
+                         headers=ZIP)
+    # a machine that extracts it within 1 s refuses it after: no bag in it for 'topics'
+    assert r.status_code in (504, 422), r.text
+    assert "time limit" in r.json()["detail"] or "no ROS bag" in r.json()["detail"]
+    assert _uploads(data) == before
+    assert jobs.client.get("/healthz").status_code == 200
