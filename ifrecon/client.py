@@ -272,7 +272,8 @@ class Client:
 
         Args:
             result_id: The result's id, as :meth:`results` gives it (``JOB-K``).
-            robot: The arm, when the job named none (a paper lift).
+            robot: The arm, when the job named none (a paper lift); a job is viewed on its
+                own robot.
         """
         params = {} if robot is None else {"robot": robot}
         page: str = self._call("GET", f"/v1/results/{result_id}/view", params=params).text

@@ -349,3 +349,16 @@ def test_a_job_over_a_folder_of_bags_runs_every_bags_episodes(client, root, bags
     assert state["status"] == "done" and state["progress"]["done"] == 3, state
     assert [r["file"] for r in client.results(job)] == [
         "study/run1#episode0", "study/run1#episode1", "study/run2.mcap"]
+
+
+def test_an_export_of_a_bags_episodes_is_viewed_from_the_bag(client, root, xarm):
+    from ifrecon.io.bag_format import read_bag
+    from ifrecon.io.topic_map import topic_map
+    from ifrecon.learn.dataset import prepare_dataset
+
+    job = client.submit_job("export", "bag", topics=TOPICS, format="lerobot", lift="paper")
+    assert client.wait(job, timeout=300)["status"] == "done"
+    entry = client.results(job)[2]
+    raw = read_bag(root / "bag", topic_map(TOPICS))[2]
+    (episode,) = prepare_dataset([raw], lift="paper").episodes
+    assert _panel(client.view(entry["id"], robot="xarm7")) == _shown(episode.demo, xarm, raw)
