@@ -511,17 +511,17 @@ def create_app(*, token: str | None = None, workers: int = 1,
             raise HTTPException(422, f"result {result} is of a job on {options['robot']}: it "
                                 f"is viewed on that arm (no ?robot=, or ?robot="
                                 f"{options['robot']})")
-        options["robot"] = options.get("robot") or robot
-        if options["robot"] is None:
+        arm = options.get("robot") or robot
+        if arm is None:
             raise HTTPException(422, "the job named no robot: give one, ?robot=xarm7")
-        page = store.folder / "jobs" / job["id"] / "views" / f"{result}-{options['robot']}.html"
+        page = store.folder / "jobs" / job["id"] / "views" / f"{result}-{arm}.html"
         if not page.is_file():
             page.parent.mkdir(parents=True, exist_ok=True)
             output = entry["output"] if job["kind"] == "reconstruct" else None
             try:
                 await run(work.view_page, job["kind"], str(store.folder / entry["file"]),
                           None if output is None else str(store.folder / output), options,
-                          str(store.folder / job["path"]), str(page),
+                          arm, str(store.folder / job["path"]), str(page),
                           f"ifrecon: {entry['file']}")
             except HTTPException as err:
                 if not page.is_file():  # else another request made it meanwhile: served

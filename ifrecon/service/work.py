@@ -646,7 +646,7 @@ def recorded_episode(source: str, options: dict[str, Any]) -> Demonstration | Po
         BadInput: the recording no longer holds that episode (it lists those it holds).
     """
     path, sep, tail = source.rpartition("#")
-    if not (sep and tail.startswith("episode")):
+    if not (sep and tail.startswith("episode") and tail[7:].isdigit()):  # run#2.mcap's own
         path = source
     episodes = recording(path, options)
     for demo in episodes:
@@ -658,7 +658,7 @@ def recorded_episode(source: str, options: dict[str, Any]) -> Demonstration | Po
 
 
 def view_page(kind: str, source: str, output: str | None, options: dict[str, Any],
-              root: str, target: str, title: str) -> None:
+              arm: str, root: str, target: str, title: str) -> None:
     """``GET /v1/results/{id}/view``: the page ``ifrecon view --html`` writes, at ``target``.
 
     What is shown on the arm: a check's input (a file, or an episode of a recording, read
@@ -672,6 +672,7 @@ def view_page(kind: str, source: str, output: str | None, options: dict[str, Any
             (``bag.mcap#episode3``) when ``options`` has a map.
         output: A reconstruct's lifted file; else None.
         options: The job's options (robot, frame, scene, interface, map, lift, params).
+        arm: The robot it is shown on: the job's, or the one asked for when it named none.
         root: The job's folder (its scene file, and the ``# scene:`` a file records, lie in it).
         target: Where the page goes (written atomically; it must not exist yet).
         title: The page's title.
@@ -680,7 +681,6 @@ def view_page(kind: str, source: str, output: str | None, options: dict[str, Any
     from ifrecon.robot.scene import recorded_scene
     from ifrecon.viz.show import show
 
-    name = _robot_name(options, required=True)
     iface = served_interface(options.get("interface"), "interface")
     recorded = "topics" in options or "features" in options
     raw: Demonstration | PoseTrajectory
@@ -704,7 +704,7 @@ def view_page(kind: str, source: str, output: str | None, options: dict[str, Any
         if found is not None:
             scene = served_scene(os.path.relpath(found.resolve(), Path(root).resolve()),
                                  "metadata scene", root)
-    view = show(shown, robot(str(name)), compare=compare, scene=scene,
+    view = show(shown, robot(arm), compare=compare, scene=scene,
                 frame=_option(options, "frame", str, None))
     view.save_html(target, title=title)
 

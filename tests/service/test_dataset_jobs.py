@@ -324,22 +324,37 @@ def test_a_lifted_episodes_view_has_its_raw_episode_as_the_ghost(client, root, b
     assert _panel(page) != _shown(lifted, xarm)  # without the ghost
 
 
-def test_an_export_jobs_result_is_viewed_as_the_dataset_holds_it(client, root, xarm):
+def _exported_view(client, root, arm):
+    """An export job of demos/ with no robot (so the paper lift), its first result viewed on
+    ``arm``: the page's panel, and the panels of the paper lift and the raw file on it."""
     from ifrecon.io import load
     from ifrecon.learn.dataset import prepare_dataset
+    from ifrecon.robot.model import load_robot
 
-    job = client.submit_job("export", "demos", format="lerobot", lift="paper",
-                            params={"epsilon": 50})
+    job = client.submit_job("export", "demos", format="lerobot", params={"epsilon": 50})
     assert client.wait(job, timeout=300)["status"] == "done"
     entry = client.results(job)[0]
     with pytest.raises(RequestRefused, match=r"\?robot="):
         client.view(entry["id"])
-    page = client.view(entry["id"], robot="xarm7")
-    raw = load(root / entry["file"])
+    page = client.view(entry["id"], robot=arm)
+    assert client.view(entry["id"], robot=arm) == page  # kept, not made again
+    raw, robot = load(root / entry["file"]), load_robot(arm)
     (episode,) = prepare_dataset([raw], lift="paper", epsilon=50).episodes
-    assert _panel(page) == _shown(episode.demo, xarm, raw)
-    assert _panel(page) != _shown(raw, xarm)  # the raw file alone
-    assert client.view(entry["id"], robot="xarm7") == page  # kept, not made again
+    return _panel(page), _shown(episode.demo, robot, raw), _shown(raw, robot)
+
+
+def test_an_export_jobs_result_is_viewed_as_the_dataset_holds_it(client, root):
+    page, lifted, raw = _exported_view(client, root, "xarm7")
+    assert page == lifted
+    assert page != raw  # the raw file alone
+
+
+@pytest.mark.slow
+def test_an_export_without_a_robot_is_viewed_as_its_paper_lift_on_any_arm(client, root):
+    # the kinematic lift of these demonstrations on the Jaco2 differs from the paper's (on
+    # the xArm7 they agree); 74 s: the checks of its view on an arm that cannot reach them, here
+    page, lifted, _ = _exported_view(client, root, "jaco2")
+    assert page == lifted
 
 
 def test_a_job_over_a_folder_of_bags_runs_every_bags_episodes(client, root, bags):
