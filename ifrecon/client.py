@@ -230,18 +230,22 @@ class Client:
 
     def submit_archive(self, kind: str, archive: str | Path, *, robot: str | None = None,
                        **options: Any) -> str:
-        """Start a job over a zip or tar archive of demonstration files: the job's id.
+        """Start a job over a zip or tar archive of demonstration files or recordings: its id.
 
         The archive is uploaded and extracted by the server under its ``--data-dir`` (within
         its limits of size and members); the job is of its files, or of its one folder.
+        With ``topics`` (``features``) it is of the ROS bags (LeRobot datasets) the archive
+        holds, or is: each recording's episodes, one entry each.
 
         Args:
             kind: ``"check"``, ``"reconstruct"`` or ``"export"``.
-            archive: A ``.zip``, ``.tar``, ``.tar.gz`` or ``.tgz`` file.
+            archive: A ``.zip``, ``.tar``, ``.tar.gz`` (``.tgz``), ``.tar.bz2`` or ``.tar.xz``
+                file.
             robot: As :meth:`submit_job`.
             **options: As :meth:`submit_job` but ``params`` (give its fields, ``epsilon``,
-                ``delta``, themselves) and the maps; ``scene`` is a scene file's name in the
-                archive or an inline scene (a dict).
+                ``delta``, themselves); ``scene`` is a scene file's name in the archive or an
+                inline scene (a dict), ``topics`` and ``features`` a map's TOML file in the
+                archive or the map (a dict).
 
         Raises:
             BadParameter: not a zip or tar file by its name.
@@ -250,14 +254,14 @@ class Client:
 
         path = Path(archive)
         name = path.name.lower()
-        media = ("application/zip" if name.endswith(".zip") else "application/gzip"
-                 if name.endswith((".tar.gz", ".tgz")) else "application/x-tar"
-                 if name.endswith(".tar") else None)
+        media = next((m for suffixes, m in _ARCHIVES if name.endswith(suffixes)), None)
         if media is None:
-            raise BadParameter("archive", str(archive), "a .zip, .tar, .tar.gz or .tgz file")
+            raise BadParameter("archive", str(archive), "a .zip, .tar, .tar.gz, .tgz, "
+                               ".tar.bz2 or .tar.xz file")
         query = {"kind": kind, "robot": robot} | options
-        if isinstance(query.get("scene"), dict):
-            query["scene"] = json.dumps(query["scene"])
+        for key in ("scene", "topics", "features"):
+            if isinstance(query.get(key), dict):
+                query[key] = json.dumps(query[key])
         params = {k: _query(v) for k, v in query.items() if v is not None}
         job: str = self._call("POST", "/v1/jobs", params=params, content=path.read_bytes(),
                               headers={"Content-Type": media}).json()["id"]
@@ -268,7 +272,8 @@ class Client:
 
         Args:
             result_id: The result's id, as :meth:`results` gives it (``JOB-K``).
-            robot: The arm, when the job named none (a paper lift).
+            robot: The arm, when the job named none (a paper lift); a job is viewed on its
+                own robot.
         """
         params = {} if robot is None else {"robot": robot}
         page: str = self._call("GET", f"/v1/results/{result_id}/view", params=params).text
@@ -315,6 +320,13 @@ class Client:
                 raise ServiceTimedOut(None, f"job {job_id} is still {state['status']} after "
                                       f"{timeout:g} s")
             time.sleep(poll)
+
+
+_ARCHIVES = (((".zip",), "application/zip"), ((".tar",), "application/x-tar"),
+             ((".tar.gz", ".tgz"), "application/gzip"),
+             ((".tar.bz2", ".tbz2", ".tbz"), "application/x-bzip2"),
+             ((".tar.xz", ".txz"), "application/x-xz"))
+"""An archive's file name endings, and the content type it is sent as."""
 
 
 def _query(value: Any) -> str:

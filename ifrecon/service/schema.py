@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from ifrecon.service.archive import ARCHIVES
+
 _NUMBERS: dict[str, Any] = {"type": "array", "items": {"type": "number"}}
 EXPORT_FORMATS = ("lerobot", "robomimic", "joint-trajectory", "joint-csv")
 """An export job's formats (:data:`ifrecon.io.exports.EXPORTERS`, not imported here: the
@@ -122,7 +124,8 @@ RECONSTRUCT: dict[str, Any] = {
 
 _ARCHIVE: dict[str, Any] = {"schema": {
     "type": "string", "format": "binary", "description": "a dataset archive of CSV/NPZ files "
-    "(and a scene file), extracted under --data-dir; the options in the query"}}
+    "(and a scene file), or with topics / features of ROS bags / LeRobot datasets (and their "
+    "map's TOML file), extracted under --data-dir; the options in the query"}}
 
 JOB: dict[str, Any] = {
     "requestBody": {"required": True, "content": {"application/json": {"schema": {
@@ -130,7 +133,8 @@ JOB: dict[str, Any] = {
         "properties": {"kind": {"type": "string", "enum": ["check", "reconstruct", "export"]},
                        "path": {"type": "string",
                                 "description": "a folder under the server's --data-dir (with "
-                                "topics: a bag; with features: a LeRobot dataset)"},
+                                "topics: a bag or a folder of bags; with features: a LeRobot "
+                                "dataset or a folder of them)"},
                        "interface": {"type": "string"}, "params": PARAMS,
                        "format": {"type": "string", "enum": list(EXPORT_FORMATS),
                                   "description": "export: the dataset's format"},
@@ -145,14 +149,20 @@ JOB: dict[str, Any] = {
                                     "JSON)"},
                        "scene": {"oneOf": [SCENE, {"type": "string", "description":
                                                    "a scene file in the job's folder"}]}}
-        | _CHECK_OPTIONS}}, "application/zip": _ARCHIVE, "application/x-tar": _ARCHIVE,
-        "application/gzip": _ARCHIVE}},
+        | _CHECK_OPTIONS}}} | dict.fromkeys(ARCHIVES, _ARCHIVE)},
     "parameters": [{"name": "kind", "in": "query", "required": False, "schema": {
         "type": "string", "enum": ["check", "reconstruct", "export"]},
         "description": "with an archive: what the job does"},
         *_query(_CHECK_OPTIONS | {"interface": _UPLOAD_OPTIONS["interface"],
                                   "scene": {"type": "string", "description": "a scene "
                                             "file in the archive, or an inline scene as "
-                                            "JSON text"}})],
+                                            "JSON text"},
+                                  "topics": {"type": "string", "description": "the archive "
+                                             "holds ROS bags: a topic map's TOML file in it, "
+                                             "or the map as JSON text"},
+                                  "features": {"type": "string", "description": "the "
+                                               "archive holds LeRobot datasets: a feature "
+                                               "map's TOML file in it, or the map as JSON "
+                                               "text"}})],
 }
 """``POST /v1/jobs``."""
