@@ -20,8 +20,13 @@ def raw(xarm):
     return d.with_(position=far)
 
 
-def test_the_summary_says_what_the_report_says(xarm, raw):
-    report = check_feasibility(raw, xarm)
+@pytest.fixture(scope="module")
+def report(xarm, raw):
+    """The raw demonstration's check (a reach search from half-way on: checked once)."""
+    return check_feasibility(raw, xarm)
+
+
+def test_the_summary_says_what_the_report_says(raw, report):
     kept = FeasibilitySummary.of(report)
     assert not kept.feasible and kept.first_failure == report.first_failure
     assert (kept.reason, kept.verdict, kept.failure) == (report.reason, report.verdict,
@@ -30,15 +35,14 @@ def test_the_summary_says_what_the_report_says(xarm, raw):
     assert str(kept) == str(report) and kept.samples == len(raw)
 
 
-def test_the_summary_hands_out_copies(xarm, raw):
-    kept = FeasibilitySummary.of(check_feasibility(raw, xarm))
+def test_the_summary_hands_out_copies(report):
+    kept = FeasibilitySummary.of(report)
     kept.summary()["failure"]["row"] = -1
     assert kept.summary()["failure"]["row"] == kept.first_failure
 
 
-def test_a_robot_aware_lift_reports_the_raw_check_it_made(xarm, raw):
+def test_a_robot_aware_lift_reports_the_raw_check_it_made(xarm, raw, report):
     rec = reconstruct(raw, robot=xarm)
-    report = check_feasibility(raw, xarm)
     assert isinstance(rec.raw_feasibility, FeasibilitySummary)
     assert rec.raw_feasibility.summary() == report.summary()
     assert json.loads(rec.to_json())["robot"]["raw"] == json.loads(json.dumps(report.summary()))
