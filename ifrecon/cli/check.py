@@ -144,17 +144,17 @@ def run(args: argparse.Namespace) -> int:
 
     def check_recording(path: Path) -> None:
         """Each episode of a bag (--topics) or a LeRobot dataset (--features), checked."""
-        from ifrecon.cli.convert import read_episodes
+        from ifrecon.cli.convert import recording_episodes
 
         if not many:
-            episodes = read_episodes(str(path), args.topics, robot, args.frame,
-                                     args.interface, args.features)
+            episodes = recording_episodes(str(path), args.topics, robot, args.frame,
+                                          args.interface, args.features)
         else:
             batch.files.append(path)
             episodes = []
             with batch.each(path):
-                episodes = read_episodes(str(path), args.topics, robot, args.frame,
-                                         args.interface, args.features)
+                episodes = recording_episodes(str(path), args.topics, robot, args.frame,
+                                              args.interface, args.features)
                 batch.files.remove(path)
         run_episodes(batch, episodes, _check_episode, [(d, options) for d in episodes], args,
                      lambda _, checked: reports.append(checked), shared=(robot, scene))
@@ -259,11 +259,18 @@ def _check_in_worker(shared: tuple[Any, Any] | None, path: str, o: Options,
     return checked
 
 
-def _check_episode(shared: tuple[Any, Any] | None, demo: Any, o: Options) -> Checked:
-    """One episode of a recording checked, in a worker (``shared``: as :func:`_check_in_worker`)."""
+def _check_episode(shared: tuple[Any, Any] | None, episode: Any, o: Options) -> Checked:
+    """One episode of a recording read and checked, in a worker.
+
+    ``episode`` is one of :func:`~ifrecon.cli.convert.recording_episodes` (the worker reads
+    it); ``shared`` as :func:`_check_in_worker`.
+    """
+    from ifrecon.cli.convert import read_episode
+
     robot, scene = shared if shared is not None else built(
         ("check", o.robot, o.scene, o.frame), lambda: _models(o))
-    return Checked.of(check_demo(demo, robot, scene, o), o.json)
+    return Checked.of(check_demo(read_episode(episode, robot, o.frame), robot, scene, o),
+                      o.json)
 
 
 def _models(o: Options) -> tuple[Any, Any]:

@@ -56,11 +56,15 @@ def add_parser(sub: Any) -> None:
     p.set_defaults(run=run)
 
 
-def read_episodes(source: str, topics_file: str | None, robot_name: Any, frame: str | None,
-                  interface: str | None, features_file: str | None = None) -> list[Any]:
+def recording_episodes(source: str, topics_file: str | None, robot: Any, frame: str | None,
+                       interface: str | None, features_file: str | None = None) -> list[Any]:
     """The episodes of a bag (``topics_file``) or a LeRobot dataset (``features_file``).
 
-    ``robot_name`` is a robot's name or TOML path, a loaded robot, or None.
+    Each is a :class:`~ifrecon.io.bag_format.BagEpisode` or a
+    :class:`~ifrecon.io.lerobot_dataset.DatasetEpisode`: its name (``source``), its length
+    and how to read it, not its samples; :func:`read_episode` reads one (in a worker, or here
+    one at a time), so that no process holds the whole recording. ``robot`` is a loaded
+    robot or None.
     """
     from ifrecon.io.lerobot_dataset import is_lerobot_dataset
 
@@ -71,30 +75,47 @@ def read_episodes(source: str, topics_file: str | None, robot_name: Any, frame: 
     if not dataset and topics_file is None:
         raise BadInput(f"{source}: give --topics MAP.toml for a ROS bag (or --features for a "
                        "LeRobot dataset folder, which has a meta/info.json)")
-    names = forward = None
-    name = None
-    if robot_name is not None:
-        from ifrecon.robot.model import load_robot
-
-        robot = load_robot(robot_name)
-        robot.frame_id(frame)
-        names, name = list(robot.joint_names), robot.name
-
-        def forward(angles: Any) -> Any:
-            return robot.poses(angles, frame)
+    forward = _forward(robot, frame)
+    name = robot.name if robot is not None else None
     if dataset:
         from ifrecon.io.feature_map import load_feature_map
-        from ifrecon.io.lerobot_dataset import read_lerobot
+        from ifrecon.io.lerobot_dataset import lerobot_episodes
 
         assert features_file is not None
-        return list(read_lerobot(source, load_feature_map(features_file),
-                                 interface=interface, forward=forward, robot=name))
-    from ifrecon.io.bag_format import read_bag
+        return list(lerobot_episodes(source, load_feature_map(features_file),
+                                     interface=interface, forward=forward, robot=name))
+    from ifrecon.io.bag_format import bag_episodes
     from ifrecon.io.topic_map import load_topic_map
 
     assert topics_file is not None
-    return list(read_bag(source, load_topic_map(topics_file), interface=interface,
-                         joint_names=names, forward=forward, robot=name))
+    return list(bag_episodes(source, load_topic_map(topics_file), interface=interface,
+                             joint_names=None if robot is None else list(robot.joint_names),
+                             forward=forward, robot=name))
+
+
+def _forward(robot: Any, frame: str | None) -> Any:
+    """The robot's forward kinematics of ``frame`` (checked), or None without a robot."""
+    if robot is None:
+        return None
+    robot.frame_id(frame)
+
+    def forward(angles: Any) -> Any:
+        return robot.poses(angles, frame)
+    return forward
+
+
+def read_episode(episode: Any, robot: Any, frame: str | None) -> Any:
+    """One episode of :func:`recording_episodes` read, with ``robot``'s kinematics if given."""
+    return episode.read(_forward(robot, frame))
+
+
+def load_robot_arg(robot_name: Any) -> Any:
+    """A robot of its name or TOML path (a loaded robot as it is), or None."""
+    if robot_name is None or not isinstance(robot_name, str):
+        return robot_name
+    from ifrecon.robot.model import load_robot
+
+    return load_robot(robot_name)
 
 
 def add_recording_args(p: argparse.ArgumentParser, what: str) -> None:
@@ -128,17 +149,23 @@ def episode_output(out: Path, args: argparse.Namespace, inputs: list[str | None]
 
 
 def write_episodes(source: str, episodes: list[Any], out: Path, single: bool, fmt: str,
-                   force: bool, what: str) -> None:
-    """Write a recording's episodes: one file, or a folder of ``episode_000.<fmt>`` and on."""
+                   force: bool, what: str, read: Any = None) -> None:
+    """Write a recording's episodes: one file, or a folder of ``episode_000.<fmt>`` and on.
+
+    ``episodes`` are demonstrations, or what ``read`` makes one of (read one at a time, as
+    each is written).
+    """
+    def demo(k: int) -> Any:
+        return episodes[k] if read is None else read(episodes[k])
     if single:
         if len(episodes) > 1:
             raise BadInput(f"{source}: holds {len(episodes)} episodes; -o {out} names one "
                            "file: give a folder instead")
-        save(episodes[0], out, overwrite=force)
+        save(demo(0), out, overwrite=force)
         return
     with atomic_directory(out, what, overwrite=force) as stage:
-        for k, demo in enumerate(episodes):
-            save(demo, stage / f"episode_{k:03d}.{fmt}")
+        for k in range(len(episodes)):
+            save(demo(k), stage / f"episode_{k:03d}.{fmt}")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -146,10 +173,12 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.output)
     single = episode_output(out, args, [args.input, args.topics, args.features,
                                         args.interface])
-    episodes = read_episodes(args.input, args.topics, args.robot, args.frame, args.interface,
-                             args.features)
+    robot = load_robot_arg(args.robot)
+    episodes = recording_episodes(args.input, args.topics, robot, args.frame, args.interface,
+                                  args.features)
     write_episodes(args.input, episodes, out, single, args.format, args.force,
-                   "demonstrations converted from a recording")
+                   "demonstrations converted from a recording",
+                   read=lambda e: read_episode(e, robot, args.frame))
     total = sum(len(d) for d in episodes)
     where = str(out) if single else f"{out}/"
     note(f"{args.input}: {len(episodes)} episode{'s' if len(episodes) > 1 else ''}, "

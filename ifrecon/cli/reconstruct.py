@@ -29,7 +29,8 @@ from ifrecon.cli.convert import (
     INPUT_HELP,
     add_recording_args,
     episode_output,
-    read_episodes,
+    read_episode,
+    recording_episodes,
 )
 from ifrecon.cli.workers import built, run_episodes, run_in_workers
 from ifrecon.core.demonstration import Demonstration
@@ -250,9 +251,9 @@ def _run_recording(args: argparse.Namespace, params: Any, robot: Any, scene: Any
     as_dataset = bool(args.features) and not single
     if as_dataset:  # refused now, not after the lift
         check_liftable(args.input, load_feature_map(args.features), robot is not None)
-    episodes = read_episodes(args.input, args.topics, robot, args.frame, args.interface,
-                             args.features)
-    if not isinstance(episodes[0], Demonstration):
+    episodes = recording_episodes(args.input, args.topics, robot, args.frame, args.interface,
+                                  args.features)
+    if not episodes[0].lifts:
         raise BadInput(f"{episodes[0].source}: no control mode and gripper read (the map "
                        "gives none): lifting needs them; check and view take poses alone")
     if single and len(episodes) > 1:
@@ -266,12 +267,12 @@ def _run_recording(args: argparse.Namespace, params: Any, robot: Any, scene: Any
     back: list[LiftedEpisode] = []  # the raw and lifted episodes, for one file or a dataset
     infeasible = 0
 
-    def record(demo: Demonstration, target: str, r: EpisodeLift) -> None:
+    def record(episode: Any, target: str, r: EpisodeLift) -> None:
         nonlocal infeasible
         infeasible += r.infeasible
-        if r.lifted is not None:
-            back.append(LiftedEpisode(demo, r.lifted, r.source_rows, r.feasible))
-        summaries.append({"input": demo.source} | r.summary | {"output": target}
+        if r.lifted is not None and r.raw is not None:
+            back.append(LiftedEpisode(r.raw, r.lifted, r.source_rows, r.feasible))
+        summaries.append({"input": episode.source} | r.summary | {"output": target}
                          if isinstance(r.summary, dict) else r.summary)
 
     def lift_all(stage: Path | None) -> None:
@@ -321,6 +322,7 @@ class EpisodeLift(NamedTuple):
         lifted: The lifted demonstration when the parent writes it (one file, a dataset);
             None when the worker wrote it.
         source_rows: With ``lifted``: the raw sample of every lifted sample (N_lifted,).
+        raw: With ``lifted``: the episode as read.
     """
 
     summary: dict[str, Any] | str
@@ -328,17 +330,20 @@ class EpisodeLift(NamedTuple):
     feasible: bool | None
     lifted: Demonstration | None
     source_rows: Any
+    raw: Demonstration | None
 
 
-def _lift_episode(shared: tuple[Any, Any] | None, demo: Demonstration, o: LiftOptions,
+def _lift_episode(shared: tuple[Any, Any] | None, episode: Any, o: LiftOptions,
                   target: str | None) -> EpisodeLift:
-    """One episode of a recording lifted in a worker; written to ``target`` if given.
+    """One episode of a recording read and lifted in a worker; written to ``target`` if given.
 
-    ``shared`` is the parent's robot and scene (a forked worker), or None (a Ray worker
+    ``episode`` is one of :func:`~ifrecon.cli.convert.recording_episodes` (the worker reads
+    it). ``shared`` is the parent's robot and scene (a forked worker), or None (a Ray worker
     builds its own, once: :func:`~ifrecon.cli.workers.built`).
     """
     robot, scene = shared if shared is not None else built(
         ("reconstruct", o.robot, o.scene), lambda: _models(o))
+    demo = read_episode(episode, robot, o.frame)
     rec = reconstruct(demo, params=o.params, robot=robot, scene=scene, frame=o.frame,
                       solver=o.solver)
     bad = rec.feasibility is not None and not (rec.feasibility.feasible
@@ -347,5 +352,5 @@ def _lift_episode(shared: tuple[Any, Any] | None, demo: Demonstration, o: LiftOp
     summary = rec.to_dict() if o.json else str(rec)
     if target is not None:
         save(rec.demo, Path(target), overwrite=o.force)
-        return EpisodeLift(summary, bad, feasible, None, None)
-    return EpisodeLift(summary, bad, feasible, rec.demo, rec.source_rows)
+        return EpisodeLift(summary, bad, feasible, None, None, None)
+    return EpisodeLift(summary, bad, feasible, rec.demo, rec.source_rows, demo)

@@ -75,14 +75,15 @@ def run(args: argparse.Namespace) -> int:
     if args.html:
         claim(args.html, args, inputs, kind=".html")
     if args.topics or args.features:
-        from ifrecon.cli.convert import read_episodes
+        from ifrecon.cli.convert import load_robot_arg, read_episode, recording_episodes
 
-        episodes = read_episodes(args.input, args.topics, args.robot, args.frame,
-                                 args.interface, args.features)
+        robot = load_robot_arg(args.robot)
+        episodes = recording_episodes(args.input, args.topics, robot, args.frame,
+                                      args.interface, args.features)
         if not 0 <= args.episode < len(episodes):
             raise BadInput(f"{args.input}: --episode {args.episode}; the recording has "
                            f"episodes 0 … {len(episodes) - 1}")
-        demo = episodes[args.episode]
+        demo = read_episode(episodes[args.episode], robot, args.frame)
     else:
         demo = load_trajectory(args.input, args.interface)
     compared = [load_trajectory(f, args.interface) for f in args.compare]

@@ -32,7 +32,8 @@ a non-finite value, a stream with no message in an episode — raise
 from __future__ import annotations
 
 import warnings
-from collections.abc import Callable, Sequence
+from array import array
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -176,35 +177,49 @@ def _wanted(topics: TopicMap) -> _Wanted:
     return _Wanted(fields)
 
 
-def _read_streams(path: Path, topics: TopicMap, wanted: _Wanted) -> dict[str, _Stream]:
-    """Every wanted topic's messages, decoded."""
-    source = str(path)
+def _open(path: Path) -> tuple[Any, tuple[type[Exception], ...]]:
+    """An open reader of the bag, and the errors its parsers raise."""
     errors = _reader_errors()
-    streams = {t: _Stream(t) for t in wanted.fields}
     try:
         reader = _reader(path)
         reader.open()
     except errors as err:
-        raise BadBag(f"{source}: not a ROS bag that can be read ({type(err).__name__}: "
+        raise BadBag(f"{path}: not a ROS bag that can be read ({type(err).__name__}: "
                      f"{err}); expected a ROS 1 .bag, a ROS 2 bag folder with its "
                      "metadata.yaml, or a .db3 or .mcap file") from None
+    return reader, errors
+
+
+def _check_topics(source: str, reader: Any, topics: TopicMap, wanted: _Wanted) -> None:
+    """Every wanted topic is in the bag, of a type its fields accept."""
+    present: dict[str, str] = {}
+    for c in reader.connections:
+        present.setdefault(c.topic, c.msgtype)
+    for topic, served in wanted.fields.items():
+        if topic not in present:
+            what = " and ".join(f for f, _ in served)
+            listed = ", ".join(f"{t} ({m})" for t, m in sorted(present.items())) or "none"
+            raise BadBag(f"{source}: topic {topic} ({what}, from {topics.source}) is not "
+                         f"in the bag; its topics: {listed}")
+        for what, accepted in served:
+            if present[topic] not in accepted:
+                raise BadBag(f"{source}: topic {topic} ({what}) holds {present[topic]}; "
+                             f"expected {' or '.join(accepted)}")
+
+
+def _decoded(source: str, reader: Any, errors: tuple[type[Exception], ...],
+             topics: Sequence[str], start: int | None = None, stop: int | None = None,
+             first: int = 0) -> Iterator[tuple[str, Any, int, int]]:
+    """The messages of ``topics`` recorded in [``start``, ``stop``) [ns], decoded, in order.
+
+    Yields each message's topic, the message, its recording time [ns] and its position on
+    its topic (counted from ``first``: the position of the span's first message).
+    """
+    conns = [c for c in reader.connections if c.topic in topics]
+    counts = dict.fromkeys(topics, first)
     try:
-        present: dict[str, str] = {}
-        for c in reader.connections:
-            present.setdefault(c.topic, c.msgtype)
-        for topic, served in wanted.fields.items():
-            if topic not in present:
-                what = " and ".join(f for f, _ in served)
-                listed = ", ".join(f"{t} ({m})" for t, m in sorted(present.items())) or "none"
-                raise BadBag(f"{source}: topic {topic} ({what}, from {topics.source}) is not "
-                             f"in the bag; its topics: {listed}")
-            for what, accepted in served:
-                if present[topic] not in accepted:
-                    raise BadBag(f"{source}: topic {topic} ({what}) holds {present[topic]}; "
-                                 f"expected {' or '.join(accepted)}")
-        conns = [c for c in reader.connections if c.topic in wanted.fields]
-        counts = dict.fromkeys(wanted.fields, 0)
-        for conn, received, raw in reader.messages(connections=conns):
+        for conn, received, raw in reader.messages(connections=conns, start=start,
+                                                   stop=stop):
             k = counts[conn.topic]
             counts[conn.topic] += 1
             try:
@@ -213,19 +228,15 @@ def _read_streams(path: Path, topics: TopicMap, wanted: _Wanted) -> dict[str, _S
                 raise BadBag(f"{source}: topic {conn.topic}, message {k} (recorded at "
                              f"{received} ns) does not decode as {conn.msgtype} "
                              f"({type(err).__name__}: {err})") from None
-            s = streams[conn.topic]
-            s.stamps.append(_stamp(msg, received) if conn.msgtype != TF_TYPE else received)
-            s.values.append(msg)
-            s.index.append(k)
+            yield conn.topic, msg, received, k
     except errors as err:
         raise BadBag(f"{source}: cannot be read to the end ({type(err).__name__}: {err})") \
             from None
-    finally:
-        try:
-            reader.close()
-        except errors:
-            pass
-    return streams
+
+
+def _received_stamp(msgtype: str, msg: Any, received: int) -> int:
+    """A message's time on its stream [ns]: its header stamp (a tf message: its recording)."""
+    return _stamp(msg, received) if msgtype != TF_TYPE else received
 
 
 def _tf_poses(source: str, stream: _Stream, tf: TfSource) -> _Stream:
@@ -348,45 +359,196 @@ def _window(s: _Series, a: int, b: int, hold: bool) -> _Series | None:
     return _Series(s.topic, s.stamps[lo:hi], s.values[lo:hi], s.index[lo:hi])
 
 
-def read_bag(path: str | Path, topics: TopicMap, *, interface: str | Interface | None = None,
-             joint_names: Sequence[str] | None = None, forward: Forward | None = None,
-             robot: str | None = None) -> list[Demonstration | PoseTrajectory]:
-    """Read a bag's episodes as demonstrations (module docstring).
+@dataclass(frozen=True)
+class TopicSpan:
+    """The messages of one topic that an episode needs: those recorded in [start, stop).
 
-    Args:
-        path: The bag (file or ROS 2 folder).
-        topics: Where each field comes from.
-        interface: Overrides the topic map's interface.
-        joint_names: The robot's joint names, in its order: the joint columns (needed with a
-            ``joints`` topic).
-        forward: The robot's forward kinematics (needed when the map has joints and no pose).
-        robot: The robot's name, recorded in the demonstrations.
-
-    Returns:
-        One :class:`Demonstration` per episode when the map gives mode and gripper (and an
-        interface), else one :class:`PoseTrajectory` per episode.
-
-    Raises:
-        BadInput: the bag or the map does not give what is needed (the message names the
-            bag, the topic and the message).
+    Attributes:
+        topic: The topic.
+        start: The first such message's recording time [ns].
+        stop: One past the last one's recording time [ns].
+        first: The first such message's position on its topic (0-based; messages name it).
     """
-    path = Path(path)
-    source = str(path)
+
+    topic: str
+    start: int
+    stop: int
+    first: int
+
+
+@dataclass(frozen=True)
+class BagEpisode:
+    """One episode of a bag, not read yet: what reading it alone needs (picklable, small).
+
+    :func:`bag_episodes` makes them from one pass over the bag that keeps two numbers a
+    message (its stamp and its recording time); :meth:`read` reads the episode's own messages
+    (rosbags' time-range reading, one topic at a time) and gives what :func:`read_bag` gives of
+    it, so that a worker reads its own episode and the process that lists the episodes
+    holds none of them.
+
+    Attributes:
+        source: The episode's name (``bag.mcap#episode3``; the bag's path for a bag of one).
+        path: The bag.
+        topics: The topic map.
+        interface: The interface of its demonstrations, or None for pose trajectories.
+        joint_names: The robot's joint names (with a ``joints`` topic), or None.
+        robot: The robot's name, recorded in the demonstration.
+        window: The episode's first and last stamp [ns] of the pose (or joints) stream.
+        spans: The messages to read, a topic each.
+        samples: How many samples it resamples to (its length).
+    """
+
+    source: str
+    path: str
+    topics: TopicMap
+    interface: Interface | None
+    joint_names: tuple[str, ...] | None
+    robot: str | None
+    window: tuple[int, int]
+    spans: tuple[TopicSpan, ...]
+    samples: int
+
+    def __len__(self) -> int:
+        """Its samples (as the demonstration read will have)."""
+        return self.samples
+
+    @property
+    def lifts(self) -> bool:
+        """Whether it reads as a :class:`Demonstration` (mode, gripper and an interface)."""
+        return self.interface is not None
+
+    def read(self, forward: Forward | None = None) -> Demonstration | PoseTrajectory:
+        """The episode, as :func:`read_bag` reads it.
+
+        Args:
+            forward: The robot's forward kinematics (needed when the map has joints and no
+                pose).
+
+        Raises:
+            BadInput: a message of the episode that does not decode or holds a bad value
+                (names the bag, the topic and the message).
+        """
+        source = self.path
+        if self.topics.pose is None and forward is None:
+            raise BadBag(f"{source}: the topic map gives joints but no pose; the pose is the "
+                         "robot's forward kinematics of the joints: give the robot (--robot)")
+        reader, errors = _open(Path(self.path))
+        streams = {s.topic: _Stream(s.topic) for s in self.spans}
+        try:
+            for span in self.spans:
+                for topic, msg, received, k in _decoded(source, reader, errors, [span.topic],
+                                                        span.start, span.stop, span.first):
+                    kind = next(c.msgtype for c in reader.connections if c.topic == topic)
+                    s = streams[topic]
+                    s.stamps.append(_received_stamp(kind, msg, received))
+                    s.values.append(msg)
+                    s.index.append(k)
+        finally:
+            _close(reader, errors)
+        series = _series_of(source, self.topics, streams, self.joint_names, self.interface)
+        a, b = self.window
+        demo = _episode(self.source, series, a, b, self.topics, self.interface, forward,
+                        self.robot)
+        if demo is None:  # the index said it has samples: the bag changed since
+            raise BadBag(f"{source}: the messages of {self.source} changed since the bag "
+                         "was listed; read it again")
+        return demo
+
+
+def _close(reader: Any, errors: tuple[type[Exception], ...]) -> None:
     try:
-        exists = path.exists()
-    except (OSError, ValueError):
-        exists = False
-    if not exists:
-        raise BadBag(f"{source}: no such file or folder")
-    if topics.joints is not None and not joint_names:
-        raise BadBag(f"{source}: the topic map reads joints from {topics.joints}; give the "
-                     "robot (--robot) whose joint names they are")
-    lifts = topics.mode is not None and topics.gripper is not None
-    loaded = recording_interface(source, "topic map", topics.source,
-                                 pose=topics.pose is not None, forward=forward, lifts=lifts,
-                                 interface=interface, map_interface=topics.interface)
-    wanted = _wanted(topics)
-    streams = _read_streams(path, topics, wanted)
+        reader.close()
+    except errors:
+        pass
+
+
+class _Entries:
+    """A stream's stamps and recording times [ns], in the bag's order.
+
+    Two numbers an entry: a message, or a matching transform of a tf message.
+    """
+
+    def __init__(self) -> None:
+        self.stamps = array("q")
+        self.received = array("q")
+
+    def frozen(self) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+        """Entries in stamp order (stable): stamps, recording times; the distinct stamps."""
+        t = np.frombuffer(self.stamps, dtype=np.int64)
+        r = np.frombuffer(self.received, dtype=np.int64)
+        order = np.argsort(t, kind="stable")
+        return t[order], r[order], np.unique(t)
+
+
+def _index(path: Path, topics: TopicMap, wanted: _Wanted
+           ) -> tuple[dict[str, _Entries], dict[str, NDArray[np.int64]], _Stream | None]:
+    """One pass over the bag: each field's entries, each topic's recording times, episodes.
+
+    What it keeps is two numbers an entry (and the episode topic's values), not the messages:
+    a bag's length costs 16 bytes a message here.
+    """
+    source = str(path)
+    reader, errors = _open(path)
+    keys = _keys(topics)
+    received: dict[str, array[int]] = {t: array("q") for t in wanted.fields}
+    entries = {k: _Entries() for k in keys}
+    by_topic: dict[str, list[str]] = {}
+    for key, t in keys.items():
+        by_topic.setdefault(t, []).append(key)
+    episode = _Stream(topics.episode) if topics.episode is not None else None
+    tf = topics.pose if isinstance(topics.pose, TfSource) else None
+    seen: set[tuple[str, str]] = set()
+    kinds: dict[str, str] = {}
+    try:
+        _check_topics(source, reader, topics, wanted)
+        kinds = {c.topic: c.msgtype for c in reader.connections if c.topic in wanted.fields}
+        for topic, msg, at, k in _decoded(source, reader, errors, list(wanted.fields)):
+            received[topic].append(at)
+            stamp = _received_stamp(kinds[topic], msg, at)
+            if episode is not None and topic == episode.topic:
+                episode.stamps.append(stamp)
+                episode.values.append(_episode_value(msg))
+                episode.index.append(k)
+            for key in by_topic.get(topic, ()):
+                e = entries[key]
+                if key == "pose" and tf is not None:
+                    for tr in msg.transforms:
+                        pair = (tr.header.frame_id.lstrip("/"), tr.child_frame_id.lstrip("/"))
+                        seen.add(pair)
+                        if pair == (tf.parent, tf.child):
+                            e.stamps.append(_stamp(tr, at))
+                            e.received.append(at)
+                    continue
+                e.stamps.append(stamp)
+                e.received.append(at)
+    finally:
+        _close(reader, errors)
+    for key, topic in keys.items():
+        if not len(entries[key].stamps):
+            if key == "pose" and tf is not None and len(received[topic]):
+                listed = ", ".join(f"{p} → {c}" for p, c in sorted(seen)) or "none"
+                raise BadBag(f"{source}: topic {topic} has no transform {tf.parent} → "
+                             f"{tf.child} (the pose); its transforms: {listed}")
+            raise BadBag(f"{source}: topic {topic} ({key}) has no message")
+    if episode is not None and not episode.stamps:
+        raise BadBag(f"{source}: topic {episode.topic} (episode) has no message")
+    times = {t: np.frombuffer(r, dtype=np.int64) for t, r in received.items()}
+    return entries, times, episode
+
+
+def _keys(topics: TopicMap) -> dict[str, str]:
+    """The fields an episode is made of, and the topic each is read from."""
+    pose = topics.pose.topic if isinstance(topics.pose, TfSource) else topics.pose
+    gripper = topics.gripper.topic if isinstance(topics.gripper, JointGripper) else \
+        topics.gripper
+    given = {"pose": pose, "joints": topics.joints, "gripper": gripper, "mode": topics.mode}
+    return {k: t for k, t in given.items() if t is not None}
+
+
+def _series_of(source: str, topics: TopicMap, streams: dict[str, _Stream],
+               joint_names: Sequence[str] | None, loaded: Interface | None
+               ) -> dict[str, _Series]:
+    """Each field's series of the messages read, their values checked."""
     series: dict[str, _Series] = {}
     if isinstance(topics.pose, TfSource):
         series["pose"] = _series(source, _tf_poses(source, streams[topics.pose.topic],
@@ -433,34 +595,155 @@ def read_bag(path: str | Path, topics: TopicMap, *, interface: str | Interface |
                         if loaded is not None else "a 1-based control mode (≥ 1)")
             raise BadBag(f"{source}: topic {modes.topic}, message {modes.index[k]}: mode "
                          f"{found}; expected {expected}")
+    return series
+
+
+HELD = frozenset({"mode"})
+"""Fields held from their last message before an episode (zero-order hold)."""
+
+
+def _span(firsts: dict[str, int], lasts: dict[str, int], b: int) -> tuple[int, int]:
+    """An episode's sampled span [ns]: where every stream has messages, within [·, ``b``]."""
+    start = max(firsts.values())
+    stop = min(t for k, t in lasts.items() if k not in HELD)
+    return start, min(stop, b)
+
+
+def _samples(start: int, stop: int, rate: float) -> int:
+    """The samples of a span [ns] on the ``rate`` [Hz] grid (0 when it has none)."""
+    return 0 if stop <= start else len(resample.grid(0.0, (stop - start) / 1e9, rate))
+
+
+def bag_episodes(path: str | Path, topics: TopicMap, *,
+                 interface: str | Interface | None = None,
+                 joint_names: Sequence[str] | None = None, forward: Forward | None = None,
+                 robot: str | None = None) -> list[BagEpisode]:
+    """A bag's episodes, each to be read on its own (:class:`BagEpisode`).
+
+    One pass over the bag decodes every message of the map's topics once, checks what the
+    whole bag decides (topics, types, decoding, where episodes start, how long they are) and
+    keeps 16 bytes a message; each episode's values are read and checked by
+    :meth:`BagEpisode.read`. Arguments as :func:`read_bag` (``forward`` is only checked
+    for here: the episodes take it when they are read).
+
+    Raises:
+        BadInput: the bag or the map does not give what is needed (the message names the
+            bag, the topic and the message).
+    """
+    path = Path(path)
+    source = str(path)
+    try:
+        exists = path.exists()
+    except (OSError, ValueError):
+        exists = False
+    if not exists:
+        raise BadBag(f"{source}: no such file or folder")
+    if topics.joints is not None and not joint_names:
+        raise BadBag(f"{source}: the topic map reads joints from {topics.joints}; give the "
+                     "robot (--robot) whose joint names they are")
+    lifts = topics.mode is not None and topics.gripper is not None
+    loaded = recording_interface(source, "topic map", topics.source,
+                                 pose=topics.pose is not None, forward=forward, lifts=lifts,
+                                 interface=interface, map_interface=topics.interface)
+    if not joint_names:
+        joint_names = None
+    wanted = _wanted(topics)
+    entries, times, episode_stream = _index(path, topics, wanted)
+    keys = _keys(topics)
+    frozen = {k: e.frozen() for k, e in entries.items()}
+    primary_key = "pose" if "pose" in keys else "joints"
+    ps = frozen[primary_key][2]
+    primary = _Series(keys[primary_key], ps, ps, [])
     episode = None
-    if topics.episode is not None:
-        episode = _series(source, streams[topics.episode], "episode", _episode_value,
-                          dtype=object)
-    primary = series["pose"] if "pose" in series else series["joints"]
-    out: list[Demonstration | PoseTrajectory] = []
+    if episode_stream is not None:
+        episode = _series(source, episode_stream, "episode", lambda v: v, dtype=object)
     windows = _split(primary, episode, topics.gap)
     span = sum(b - a for a, b in windows) / 1e9
     if span * topics.rate > MAX_SAMPLES:
         raise BadBag(f"{source}: {span:.6g} s at {topics.rate:g} Hz would be "
                      f"{span * topics.rate:.3g} samples; expected at most {MAX_SAMPLES:.0e} "
                      f"(give a lower 'rate' in {topics.source})")
+    out: list[BagEpisode] = []
     skipped = []
-    for k, (a, b) in enumerate(windows):
-        name = source if len(windows) == 1 else f"{source}#episode{k}"
-        demo = _episode(name, series, a, b, topics, loaded, forward, robot)
-        if demo is None:
-            skipped.append(k)
-            continue
-        out.append(demo)
+    for n, (a, b) in enumerate(windows):
+        firsts: dict[str, int] = {}
+        lasts: dict[str, int] = {}
+        ranges: dict[str, tuple[int, int]] = {}
+        for key, (st, rc, distinct) in frozen.items():
+            lo = int(np.searchsorted(distinct, a, side="right")) - 1 if key in HELD else \
+                int(np.searchsorted(distinct, a, side="left"))
+            lo = max(lo, 0)
+            hi = int(np.searchsorted(distinct, b, side="right"))
+            if hi <= lo:
+                break
+            firsts[key], lasts[key] = int(distinct[lo]), int(distinct[hi - 1])
+            i0 = int(np.searchsorted(st, distinct[lo], side="left"))
+            i1 = int(np.searchsorted(st, b, side="right"))
+            got = rc[i0:i1]
+            r0, r1 = int(got.min()), int(got.max())
+            t = keys[key]
+            have = ranges.get(t)
+            ranges[t] = (r0, r1) if have is None else (min(have[0], r0), max(have[1], r1))
+        else:
+            start, stop = _span(firsts, lasts, b)
+            samples = _samples(start, stop, topics.rate)
+            if samples >= 2:
+                spans = tuple(TopicSpan(t, r0, r1 + 1, int((times[t] < r0).sum()))
+                              for t, (r0, r1) in ranges.items())
+                out.append(BagEpisode(
+                    source if len(windows) == 1 else f"{source}#episode{n}", source, topics,
+                    loaded, None if joint_names is None else tuple(joint_names), robot,
+                    (a, b), spans, samples))
+                continue
+        skipped.append(n)
     if skipped and out:
         warnings.warn(f"{source}: {len(skipped)} of {len(windows)} episodes (from episode "
                       f"{skipped[0]}) have fewer than two samples at {topics.rate:g} Hz where "
                       "every stream has messages; they are skipped", BagWarning, stacklevel=2)
     if not out:
         raise BadBag(f"{source}: no episode has two samples where every stream of the topic "
-                     f"map has messages ({', '.join(s.topic for s in series.values())})")
+                     f"map has messages ({', '.join(dict.fromkeys(keys.values()))})")
     return out
+
+
+def iter_bag(path: str | Path, topics: TopicMap, *, interface: str | Interface | None = None,
+             joint_names: Sequence[str] | None = None, forward: Forward | None = None,
+             robot: str | None = None) -> Iterator[Demonstration | PoseTrajectory]:
+    """A bag's episodes as demonstrations, read one at a time as they are asked for.
+
+    As :func:`read_bag`, but an episode is read only when the previous one has been taken:
+    the memory it needs is the bag's index (:func:`bag_episodes`) and one episode.
+    """
+    for episode in bag_episodes(path, topics, interface=interface, joint_names=joint_names,
+                                forward=forward, robot=robot):
+        yield episode.read(forward)
+
+
+def read_bag(path: str | Path, topics: TopicMap, *, interface: str | Interface | None = None,
+             joint_names: Sequence[str] | None = None, forward: Forward | None = None,
+             robot: str | None = None) -> list[Demonstration | PoseTrajectory]:
+    """Read a bag's episodes as demonstrations (module docstring), all at once.
+
+    Args:
+        path: The bag (file or ROS 2 folder).
+        topics: Where each field comes from.
+        interface: Overrides the topic map's interface.
+        joint_names: The robot's joint names, in its order: the joint columns (needed with a
+            ``joints`` topic).
+        forward: The robot's forward kinematics (needed when the map has joints and no pose).
+        robot: The robot's name, recorded in the demonstrations.
+
+    Returns:
+        One :class:`Demonstration` per episode when the map gives mode and gripper (and an
+        interface), else one :class:`PoseTrajectory` per episode. (:func:`iter_bag` gives
+        them one at a time; :func:`bag_episodes` as episodes a worker reads.)
+
+    Raises:
+        BadInput: the bag or the map does not give what is needed (the message names the
+            bag, the topic and the message).
+    """
+    return list(iter_bag(path, topics, interface=interface, joint_names=joint_names,
+                         forward=forward, robot=robot))
 
 
 class BagWarning(UserWarning):
@@ -470,16 +753,14 @@ class BagWarning(UserWarning):
 def _episode(name: str, series: dict[str, _Series], a: int, b: int, topics: TopicMap,
              interface: Interface | None, forward: Forward | None, robot: str | None
              ) -> Demonstration | PoseTrajectory | None:
-    held = {"mode"}
     parts = {}
     for key, s in series.items():
-        w = _window(s, a, b, key in held)
+        w = _window(s, a, b, key in HELD)
         if w is None:
             return None
         parts[key] = w
-    start = max(int(w.stamps[0]) for w in parts.values())
-    stop = min(int(w.stamps[-1]) for k, w in parts.items() if k not in held)
-    stop = min(stop, b)
+    start, stop = _span({k: int(w.stamps[0]) for k, w in parts.items()},
+                        {k: int(w.stamps[-1]) for k, w in parts.items()}, b)
     if stop <= start:
         return None
     ref = start
@@ -514,4 +795,5 @@ def _episode(name: str, series: dict[str, _Series], a: int, b: int, topics: Topi
                          **fields)
 
 
-__all__ = ["BadBag", "BagWarning", "is_bag", "read_bag"]
+__all__ = ["BadBag", "BagEpisode", "BagWarning", "TopicSpan", "bag_episodes", "is_bag", "iter_bag",
+           "read_bag"]

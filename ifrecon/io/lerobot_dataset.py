@@ -27,6 +27,8 @@ from __future__ import annotations
 import json
 import math
 import warnings
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -142,16 +144,20 @@ def element_columns(info: dict[str, Any], source: Path, elements: Elements, what
     return list(range(width))
 
 
-def numeric_column(pa: Any, f: Path, name: str, col: Any) -> NDArray[Any]:
+def numeric_column(pa: Any, f: Path, name: str, col: Any,
+                   rows: NDArray[np.intp] | None = None) -> NDArray[Any]:
     """One column as numbers (rows, width): a plain column is one element wide.
+
+    ``rows``: the file's row of each of the column's (messages name them), when the column
+    is some of a file's rows.
 
     Raises:
         BadInput: nulls, lists of differing lengths, or values that are not numbers.
     """
     if col.null_count:
         row = int(np.flatnonzero(np.asarray(col.is_null().to_numpy(zero_copy_only=False)))[0])
-        raise BadInput(f"{f}: column {name!r} row {row} is null; expected a value in every "
-                       "frame")
+        raise BadInput(f"{f}: column {name!r} row {_row(row, rows)} is null; expected a value "
+                       "in every frame")
     typ = col.type
     if pa.types.is_fixed_size_list(typ) or pa.types.is_list(typ) or \
             pa.types.is_large_list(typ):
@@ -160,8 +166,9 @@ def numeric_column(pa: Any, f: Path, name: str, col: Any) -> NDArray[Any]:
             if not pa.types.is_fixed_size_list(typ) else np.full(len(col), typ.list_size)
         if len(lengths) and (lengths != lengths[0]).any():
             row = int(np.flatnonzero(lengths != lengths[0])[0])
-            raise BadInput(f"{f}: column {name!r} row {row} holds {int(lengths[row])} "
-                           f"elements, row 0 {int(lengths[0])}; expected the same in every "
+            raise BadInput(f"{f}: column {name!r} row {_row(row, rows)} holds "
+                           f"{int(lengths[row])} elements, row {_row(0, rows)} "
+                           f"{int(lengths[0])}; expected the same in every "
                            "frame")
         if not (pa.types.is_integer(item) or pa.types.is_floating(item) or
                 pa.types.is_boolean(item)) or col.flatten().null_count:
@@ -172,6 +179,11 @@ def numeric_column(pa: Any, f: Path, name: str, col: Any) -> NDArray[Any]:
     if not (pa.types.is_integer(typ) or pa.types.is_floating(typ) or pa.types.is_boolean(typ)):
         raise BadInput(f"{f}: column {name!r} holds {typ}; expected numbers")
     return np.asarray(col.to_numpy(zero_copy_only=False)).reshape(len(col), 1)
+
+
+def _row(k: int, rows: NDArray[np.intp] | None) -> int:
+    """The file's row of a column's ``k``-th."""
+    return k if rows is None else int(rows[k])
 
 
 def data_files(root: Path) -> list[Path]:
@@ -185,55 +197,6 @@ def data_files(root: Path) -> list[Path]:
         raise BadInput(f"{root / 'data'}: no chunk-*/file-*.parquet file; expected the "
                        "dataset's frames")
     return files
-
-
-def _frames(root: Path, features: list[str]) -> dict[str, NDArray[Any]]:
-    """Every frame's ``features`` (rows, width), episode, frame index and timestamp (rows, 1).
-
-    From all data files, checked (numbers, one width a column, whole indices, finite times).
-    """
-    try:
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-    except ImportError as err:
-        raise MissingDependency("reading LeRobot datasets", "learn") from err
-    files = data_files(root)
-    wanted = [*dict.fromkeys(features), "episode_index", "frame_index", "timestamp"]
-    parts: dict[str, list[NDArray[Any]]] = {k: [] for k in wanted}
-    for f in files:
-        try:
-            table = pq.read_table(f)
-        except (pa.ArrowException, OSError, ValueError) as err:
-            raise BadInput(f"{f}: not a readable Parquet file ({err})") from None
-        for k in wanted:
-            if k not in table.column_names:
-                raise BadInput(f"{f}: no column {k!r}; its columns: "
-                               f"{', '.join(table.column_names) or 'none'}")
-            values = numeric_column(pa, f, k, table.column(k).combine_chunks())
-            if parts[k] and values.shape[1] != parts[k][0].shape[1]:
-                raise BadInput(f"{f}: column {k!r} holds {values.shape[1]} elements a frame, "
-                               f"{files[0]} {parts[k][0].shape[1]}; expected the same")
-            parts[k].append(values)
-    out = {k: np.concatenate(v) for k, v in parts.items()}
-    if not len(out["frame_index"]):
-        raise BadInput(f"{root / 'data'}: no frames; expected at least one episode")
-    for k in ("episode_index", "frame_index", "timestamp"):
-        if out[k].shape[1] != 1:
-            raise BadInput(f"{files[0]}: column {k!r} holds {out[k].shape[1]} elements a "
-                           "frame; expected one number")
-    for k in ("episode_index", "frame_index"):
-        v = out[k][:, 0]
-        bad = np.flatnonzero(~np.isfinite(v.astype(float)) | (v.astype(float) != np.round(
-            v.astype(float))) | (v.astype(float) < 0))
-        if len(bad):
-            raise BadInput(f"{root}: {k} of row {int(bad[0])} is {float(v[bad[0]]):g}; "
-                           "expected a whole number ≥ 0")
-    ts = out["timestamp"][:, 0].astype(float)
-    bad = np.flatnonzero(~np.isfinite(ts))
-    if len(bad):
-        raise BadInput(f"{root}: timestamp of row {int(bad[0])} is {ts[bad[0]]}; expected a "
-                       "finite time [s]")
-    return out
 
 
 def _orientation(values: F64, rotation: str) -> F64:
@@ -251,17 +214,219 @@ def _orientation(values: F64, rotation: str) -> F64:
     return out
 
 
-def read_lerobot(path: str | Path, features: FeatureMap, *,
-                 interface: str | Interface | None = None, forward: Forward | None = None,
-                 robot: str | None = None) -> list[Demonstration | PoseTrajectory]:
-    """Read a LeRobot v3 dataset's episodes (module docstring), in episode order.
+def _pyarrow() -> tuple[Any, Any]:
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError as err:
+        raise MissingDependency("reading LeRobot datasets", "learn") from err
+    return pa, pq
 
-    Args:
-        path: The dataset folder.
-        features: Which features hold which fields.
-        interface: Overrides the feature map's interface.
-        forward: The robot's forward kinematics (needed when the map has joints, no pose).
-        robot: The robot's name, recorded in the demonstrations.
+
+INDEX_COLUMNS = ("episode_index", "frame_index", "timestamp")
+"""The columns that say which frame a row is: all that is read of a dataset to list it."""
+
+
+def _index(root: Path, features: list[str]
+           ) -> tuple[list[Path], list[int], dict[str, NDArray[Any]]]:
+    """The data files, their rows, and every row's episode, frame index and timestamp.
+
+    Only those three columns are read (a column of a million frames is 8 MB); the other
+    columns are only looked for in each file's schema.
+    """
+    pa, pq = _pyarrow()
+    files = data_files(root)
+    wanted = [*dict.fromkeys(features), *INDEX_COLUMNS]
+    parts: dict[str, list[NDArray[Any]]] = {k: [] for k in INDEX_COLUMNS}
+    sizes = []
+    for f in files:
+        try:
+            names = pq.read_schema(f).names
+            table = pq.read_table(f, columns=[k for k in INDEX_COLUMNS if k in names])
+        except (pa.ArrowException, OSError, ValueError) as err:
+            raise BadInput(f"{f}: not a readable Parquet file ({err})") from None
+        for k in wanted:
+            if k not in names:
+                raise BadInput(f"{f}: no column {k!r}; its columns: "
+                               f"{', '.join(names) or 'none'}")
+        for k in INDEX_COLUMNS:
+            parts[k].append(numeric_column(pa, f, k, table.column(k).combine_chunks()))
+        sizes.append(table.num_rows)
+    out = {k: np.concatenate(v) for k, v in parts.items()}
+    if not len(out["frame_index"]):
+        raise BadInput(f"{root / 'data'}: no frames; expected at least one episode")
+    for k in INDEX_COLUMNS:
+        if out[k].shape[1] != 1:
+            raise BadInput(f"{files[0]}: column {k!r} holds {out[k].shape[1]} elements a "
+                           "frame; expected one number")
+    for k in ("episode_index", "frame_index"):
+        v = out[k][:, 0]
+        bad = np.flatnonzero(~np.isfinite(v.astype(float)) | (v.astype(float) != np.round(
+            v.astype(float))) | (v.astype(float) < 0))
+        if len(bad):
+            raise BadInput(f"{root}: {k} of row {int(bad[0])} is {float(v[bad[0]]):g}; "
+                           "expected a whole number ≥ 0")
+    ts = out["timestamp"][:, 0].astype(float)
+    bad = np.flatnonzero(~np.isfinite(ts))
+    if len(bad):
+        raise BadInput(f"{root}: timestamp of row {int(bad[0])} is {ts[bad[0]]}; expected a "
+                       "finite time [s]")
+    return files, sizes, out
+
+
+@dataclass(frozen=True)
+class DatasetEpisode:
+    """One episode of a LeRobot dataset, not read yet: what reading it alone needs.
+
+    :func:`lerobot_episodes` makes them from the dataset's index columns; :meth:`read` reads
+    the episode's own rows (the Parquet row groups that hold them: lerobot writes a row group
+    an episode) and gives what :func:`read_lerobot` gives of it, so that a worker reads its
+    own episode and the process that lists the episodes holds none of them. Picklable.
+
+    Attributes:
+        source: The episode's name (``DATASET#episode3``).
+        root: The dataset folder.
+        episode: Its ``episode_index``.
+        features: The feature map.
+        interface: The interface of its demonstrations, or None for pose trajectories.
+        robot: The robot's name, recorded in the demonstration (or the dataset's
+            ``robot_type``).
+        fps: The dataset's frame rate [Hz].
+        rows: Its rows in frame order: a data file and the rows in it, for each file that
+            holds some (in file order).
+    """
+
+    source: str
+    root: str
+    episode: int
+    features: FeatureMap
+    interface: Interface | None
+    robot: str | None
+    fps: float
+    rows: tuple[tuple[str, NDArray[np.intp]], ...]
+
+    def __len__(self) -> int:
+        """Its frames (as the demonstration read will have)."""
+        return sum(len(r) for _, r in self.rows)
+
+    @property
+    def lifts(self) -> bool:
+        """Whether it reads as a :class:`Demonstration` (mode, gripper and an interface)."""
+        return self.interface is not None
+
+    def read(self, forward: Forward | None = None) -> Demonstration | PoseTrajectory:
+        """The episode, as :func:`read_lerobot` reads it.
+
+        Args:
+            forward: The robot's forward kinematics (needed when the map has joints, no pose).
+
+        Raises:
+            BadInput: a value of the episode that is missing or bad (names the file, the
+                feature, the episode and the frame).
+        """
+        root, features = Path(self.root), self.features
+        if features.position is None and forward is None:
+            raise BadInput(f"{root}: the feature map gives joints but no pose; the pose is "
+                           "the robot's forward kinematics of the joints: give the robot "
+                           "(--robot)")
+        info = dataset_info(root)
+        entries = _entries(features)
+        cols = {k: element_columns(info, root, e, k) for k, e in entries.items()}
+        names = list(dict.fromkeys(e.feature for e in entries.values()))
+        frames = _episode_frames(root, self.rows, [*names, "frame_index"])
+        for e in entries.values():
+            width = feature_width(info, root, e.feature)
+            if frames[e.feature].shape[1] != width:
+                raise BadInput(f"{root / 'data'}: column {e.feature!r} holds "
+                               f"{frames[e.feature].shape[1]} elements a frame; "
+                               f"meta/info.json gives it shape {width}")
+        frame = frames["frame_index"][:, 0].astype(np.int64)
+        episode = np.full(len(frame), self.episode, dtype=np.int64)
+        values = {k: frames[e.feature][:, cols[k]].astype(np.float64)
+                  for k, e in entries.items()}
+        for k, v in values.items():
+            bad = np.flatnonzero(~np.isfinite(v).all(axis=1))
+            if len(bad):
+                i = int(bad[0])
+                raise BadInput(f"{root}: feature {entries[k].feature!r} ({k}) of episode "
+                               f"{self.episode}, frame {int(frame[i])}: {v[i].tolist()}; "
+                               "expected finite numbers")
+        _check_values(root, values, entries, episode, frame, self.interface)
+        time = (frame - frame[0]) / self.fps
+        joints = values.get("joints")
+        if "position" in values:
+            assert features.orientation is not None and features.orientation.rotation
+            position = values["position"]
+            orientation = _orientation(values["orientation"], features.orientation.rotation)
+        else:
+            assert forward is not None and joints is not None
+            position, orientation = forward(joints)
+        fields: dict[str, Any] = {"time": time, "position": position,
+                                  "orientation": orientation, "joints": joints,
+                                  "robot": self.robot, "source": self.source}
+        if self.interface is None:
+            return PoseTrajectory(**fields)
+        if "mask" in values:  # a lifted dataset's: modes may be 0
+            fields["mask"] = values["mask"].astype(bool)
+        return Demonstration(gripper=values["gripper"][:, 0],
+                             mode=values["mode"][:, 0].astype(np.int64),
+                             interface=self.interface, **fields)
+
+
+def _entries(features: FeatureMap) -> dict[str, Elements]:
+    return {k: getattr(features, k) for k in ("position", "orientation", "gripper", "mode",
+                                              "joints", "mask")
+            if getattr(features, k) is not None}
+
+
+_GROUPS: dict[tuple[Any, ...], Any] = {}
+"""The row groups read last (one entry): the next episode of a worker is most often in them."""
+
+
+def _episode_frames(root: Path, rows: Sequence[tuple[str, NDArray[np.intp]]],
+                    columns: list[str]) -> dict[str, NDArray[Any]]:
+    """``columns`` (rows, width) of an episode's rows, read from the row groups holding them.
+
+    Only those rows are checked (numbers, one width a column); messages name the file's row.
+    """
+    pa, pq = _pyarrow()
+    parts: dict[str, list[NDArray[Any]]] = {k: [] for k in columns}
+    for name, local in rows:
+        f = Path(name)
+        try:
+            meta = pq.ParquetFile(f).metadata
+            ends = np.cumsum([meta.row_group(i).num_rows for i in range(meta.num_row_groups)])
+            first = int(np.searchsorted(ends, int(local.min()), side="right"))
+            last = int(np.searchsorted(ends, int(local.max()), side="right"))
+            groups = list(range(first, last + 1))
+            key = (name, f.stat().st_mtime_ns, tuple(groups), tuple(columns))
+            table = _GROUPS.get(key)
+            if table is None:
+                _GROUPS.clear()
+                table = _GROUPS[key] = pq.ParquetFile(f).read_row_groups(groups,
+                                                                         columns=columns)
+        except (pa.ArrowException, OSError, ValueError) as err:
+            raise BadInput(f"{f}: not a readable Parquet file ({err})") from None
+        offset = int(ends[first - 1]) if first else 0
+        taken = table.take(pa.array(local - offset))
+        for k in columns:
+            values = numeric_column(pa, f, k, taken.column(k).combine_chunks(), rows=local)
+            if parts[k] and values.shape[1] != parts[k][0].shape[1]:
+                raise BadInput(f"{f}: column {k!r} holds {values.shape[1]} elements a frame, "
+                               f"{rows[0][0]} {parts[k][0].shape[1]}; expected the same")
+            parts[k].append(values)
+    return {k: np.concatenate(v) for k, v in parts.items()}
+
+
+def lerobot_episodes(path: str | Path, features: FeatureMap, *,
+                     interface: str | Interface | None = None, forward: Forward | None = None,
+                     robot: str | None = None) -> list[DatasetEpisode]:
+    """A LeRobot v3 dataset's episodes, each to be read on its own (:class:`DatasetEpisode`).
+
+    Reads the dataset's index columns (episode, frame index, timestamp) and checks what they
+    decide (the columns are there, each frame once, timestamps on their frames); each
+    episode's features are read and checked by :meth:`DatasetEpisode.read`. Arguments as
+    :func:`read_lerobot` (``forward`` is only checked for here).
 
     Raises:
         BadInput: the dataset or the map does not give what is needed.
@@ -276,29 +441,14 @@ def read_lerobot(path: str | Path, features: FeatureMap, *,
                                  pose=features.position is not None, forward=forward,
                                  lifts=lifts, interface=interface,
                                  map_interface=features.interface)
-    entries = {k: getattr(features, k) for k in ("position", "orientation", "gripper", "mode",
-                                                 "joints", "mask")
-               if getattr(features, k) is not None}
-    cols = {k: element_columns(info, root, e, k) for k, e in entries.items()}
-    frames = _frames(root, [e.feature for e in entries.values()])
-    for e in entries.values():
-        width = feature_width(info, root, e.feature)
-        if frames[e.feature].shape[1] != width:
-            raise BadInput(f"{root / 'data'}: column {e.feature!r} holds "
-                           f"{frames[e.feature].shape[1]} elements a frame; meta/info.json "
-                           f"gives it shape {width}")
+    entries = _entries(features)
+    for what, wanted in entries.items():
+        element_columns(info, root, wanted, what)
+    files, sizes, frames = _index(root, [w.feature for w in entries.values()])
     episode = frames["episode_index"][:, 0].astype(np.int64)
     frame = frames["frame_index"][:, 0].astype(np.int64)
-    values = {k: frames[e.feature][:, cols[k]].astype(np.float64) for k, e in entries.items()}
-    for k, v in values.items():
-        bad = np.flatnonzero(~np.isfinite(v).all(axis=1))
-        if len(bad):
-            i = int(bad[0])
-            raise BadInput(f"{root}: feature {entries[k].feature!r} ({k}) of episode "
-                           f"{int(episode[i])}, frame {int(frame[i])}: {v[i].tolist()}; "
-                           "expected finite numbers")
-    _check_values(root, values, entries, episode, frame, loaded)
-    out: list[Demonstration | PoseTrajectory] = []
+    starts = np.r_[0, np.cumsum(sizes)]
+    out: list[DatasetEpisode] = []
     for e, rows in episode_rows(root, episode, frame):
         f = frame[rows]
         if len(rows) < 2:
@@ -313,31 +463,49 @@ def read_lerobot(path: str | Path, features: FeatureMap, *,
             raise BadInput(f"{root}: episode {int(e)}, frame {int(f[j])}: timestamp "
                            f"{stamp[j]:.6g} s is not its frame's {f[j] / fps:.6g} s at "
                            f"{fps:g} fps; expected one frame every 1/fps")
-        joints = values["joints"][rows] if "joints" in values else None
-        if "position" in values:
-            assert features.orientation is not None and features.orientation.rotation
-            position = values["position"][rows]
-            orientation = _orientation(values["orientation"][rows],
-                                       features.orientation.rotation)
-        else:
-            assert forward is not None and joints is not None
-            position, orientation = forward(joints)
-        name = f"{root}#episode{int(e)}"
-        fields: dict[str, Any] = {"time": time, "position": position,
-                                  "orientation": orientation, "joints": joints,
-                                  "robot": robot or info.get("robot_type") or None,
-                                  "source": name}
-        if loaded is None:
-            out.append(PoseTrajectory(**fields))
-            continue
-        if "mask" in values:  # a lifted dataset's: modes may be 0
-            fields["mask"] = values["mask"][rows].astype(bool)
-        out.append(Demonstration(gripper=values["gripper"][rows, 0],
-                                 mode=values["mode"][rows, 0].astype(np.int64),
-                                 interface=loaded, **fields))
+        where = np.searchsorted(starts, rows, side="right") - 1
+        parts = []
+        for i in dict.fromkeys(where.tolist()):
+            inside = rows[where == i]
+            parts.append((str(files[i]), (inside - starts[i]).astype(np.intp)))
+        out.append(DatasetEpisode(f"{root}#episode{int(e)}", str(root), int(e), features,
+                                  loaded, robot or info.get("robot_type") or None, fps,
+                                  tuple(parts)))
     if not out:
         raise BadInput(f"{root}: no episode has two frames; expected at least one")
     return out
+
+
+def iter_lerobot(path: str | Path, features: FeatureMap, *,
+                 interface: str | Interface | None = None, forward: Forward | None = None,
+                 robot: str | None = None) -> Iterator[Demonstration | PoseTrajectory]:
+    """A dataset's episodes, read one at a time as they are asked for (as :func:`read_lerobot`).
+
+    The memory it needs is the index columns (:func:`lerobot_episodes`) and one episode's
+    row groups.
+    """
+    for episode in lerobot_episodes(path, features, interface=interface, forward=forward,
+                                    robot=robot):
+        yield episode.read(forward)
+
+
+def read_lerobot(path: str | Path, features: FeatureMap, *,
+                 interface: str | Interface | None = None, forward: Forward | None = None,
+                 robot: str | None = None) -> list[Demonstration | PoseTrajectory]:
+    """Read a LeRobot v3 dataset's episodes (module docstring), in episode order, all at once.
+
+    Args:
+        path: The dataset folder.
+        features: Which features hold which fields.
+        interface: Overrides the feature map's interface.
+        forward: The robot's forward kinematics (needed when the map has joints, no pose).
+        robot: The robot's name, recorded in the demonstrations.
+
+    Raises:
+        BadInput: the dataset or the map does not give what is needed.
+    """
+    return list(iter_lerobot(path, features, interface=interface, forward=forward,
+                             robot=robot))
 
 
 def episode_rows(root: Path, episode: NDArray[np.int64], frame: NDArray[np.int64]
@@ -399,5 +567,6 @@ def _check_values(root: Path, values: dict[str, F64], entries: dict[str, Element
                 "a quaternion of non-zero length")
 
 
-__all__ = ["DatasetWarning", "data_files", "dataset_info", "element_columns", "episode_rows",
-           "feature_width", "is_lerobot_dataset", "numeric_column", "read_lerobot"]
+__all__ = ["DatasetEpisode", "DatasetWarning", "data_files", "dataset_info", "element_columns",
+           "episode_rows", "feature_width", "is_lerobot_dataset", "iter_lerobot",
+           "lerobot_episodes", "numeric_column", "read_lerobot"]

@@ -396,3 +396,91 @@ def test_nothing_is_written_into_a_bag_read_by_its_single_file(tmp_path, capsys)
         main(["check", str(db3), "--robot", "xarm7", "--topics", str(topics), "--features",
               str(topics)])
     assert exit_.value.code == 2 and "not allowed with" in capsys.readouterr().err
+
+
+def write_long_bag(path, layout, episodes, *, only=None):
+    """``episodes`` episodes of 1 s, 1.5 s apart (a silence of 0.5 s splits them): poses at
+    50 Hz received up to 30 ms late and out of stamp order, the gripper at 10 Hz, a mode
+    message 0.3 s into each episode (the one before it holds into its start). ``only``: just
+    that episode's messages and the mode message held into it (the episode alone)."""
+    rng = np.random.default_rng(1)
+    w = BagWriter(layout)
+    for e in range(episodes):
+        start = 1.5 * e
+        keep = only is None or only == e
+        for k in range(51):
+            t = start + k / 50
+            p, q = true_pose(t)
+            late = t + rng.uniform(0.0, 0.03)
+            if keep:
+                w.pose_stamped(late, "/tool_pose", t, p, q)
+        for k in range(11):
+            t = start + k / 10
+            if keep:
+                w.number(t, "/gripper", "std_msgs/msg/Float64", float(true_gripper(t % 1.0)))
+        if keep or only == e + 1:  # the next episode starts in this mode
+            w.number(start + 0.3, "/control_mode", "std_msgs/msg/Int32", 1 + e % 3)
+    return w.write(path.with_suffix(".bag") if layout == "ros1" else path)
+
+
+LONG_MAP = MAP | {"gap": 0.4}
+
+
+@pytest.mark.parametrize("layout", LAYOUTS)
+def test_an_episode_of_a_long_bag_reads_as_the_episode_recorded_alone(tmp_path, layout):
+    # each episode reads only its own messages (and the mode message held into it) by their
+    # recording times, and the result is what the same messages alone give
+    topics = topic_map(LONG_MAP)
+    long = read_bag(write_long_bag(tmp_path / "long", layout, 5), topics)
+    assert len(long) == 5
+    for e in (1, 4):
+        (alone,) = read_bag(write_long_bag(tmp_path / f"alone{e}", layout, 5, only=e), topics)
+        for name in ("time", "position", "orientation", "gripper", "mode"):
+            np.testing.assert_array_equal(getattr(long[e], name), getattr(alone, name))
+    assert long[2].mode[0] == 2  # held from episode 1's mode message
+    assert set(long[2].mode[30:]) == {3}
+
+
+@pytest.mark.parametrize("layout", ["ros1", "mcap"])
+def test_a_bags_episodes_are_read_one_at_a_time_as_they_are_taken(tmp_path, layout,
+                                                                   monkeypatch):
+    # the index pass decodes each message once; after it, holding episode k, nothing
+    # recorded after episode k was decoded again (episode k + 1 starts at 1.5 (k + 1) s)
+    from ifrecon.io import bag_format
+    from ifrecon.io.bag_format import iter_bag
+    from tests.io.bags import stamp_of
+
+    bag = write_long_bag(tmp_path / "long", layout, 6)
+    decoded: list[tuple[bool, int]] = []  # (an episode's read, recording time [ns])
+    real = bag_format._decoded
+
+    def spy(*args, **kwargs):
+        for item in real(*args, **kwargs):
+            decoded.append((len(args) > 4 or "start" in kwargs, item[2]))
+            yield item
+    monkeypatch.setattr(bag_format, "_decoded", spy)
+    seen = []
+    for k, demo in enumerate(iter_bag(bag, topic_map(LONG_MAP))):
+        next_start = sum(stamp_of(1.5 * (k + 1))[i] * m for i, m in ((0, 10**9), (1, 1)))
+        reread = [at for again, at in decoded if again]
+        assert reread and max(reread) < next_start
+        seen.append(demo)
+    index = [at for again, at in decoded if not again]
+    assert len(index) == 6 * (51 + 11 + 1)  # every message once, in one pass
+    assert [len(d) for d in seen] == [len(d) for d in read_bag(bag, topic_map(LONG_MAP))]
+
+
+def test_an_episode_is_listed_with_its_length_and_read_after_a_pickle(tmp_path):
+    # what a worker gets: the episode's name, length and spans, not its samples
+    import pickle
+
+    from ifrecon.io.bag_format import bag_episodes
+
+    bag = write_long_bag(tmp_path / "long", "mcap", 3)
+    listed = bag_episodes(bag, topic_map(LONG_MAP))
+    read = read_bag(bag, topic_map(LONG_MAP))
+    assert [len(e) for e in listed] == [len(d) for d in read]
+    assert [e.source for e in listed] == [d.source for d in read]
+    again = pickle.loads(pickle.dumps(listed[2])).read()
+    np.testing.assert_array_equal(again.position, read[2].position)
+    assert len(pickle.dumps(listed[2])) < 4000  # bytes: no samples travel with it

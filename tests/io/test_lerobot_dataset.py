@@ -259,3 +259,88 @@ def test_view_shows_one_episode_of_a_dataset(tmp_path, capsys):
     assert main(["view", str(REFERENCE), "--robot", "xarm7", "--features", str(features),
                  "--episode", "2", "-o", str(tmp_path / "no.html")]) == 2
     assert "episodes 0 … 1" in capsys.readouterr().err
+
+
+def _demos(n, frames=40):
+    """``n`` small demonstrations of differing lengths (a staircase each, modes 1–3)."""
+    from tests.helpers import from_steps
+
+    rng = np.random.default_rng(3)
+    out = []
+    for e in range(n):
+        m = frames + 7 * e
+        modes = 1 + (np.arange(m) * 3 // m)
+        steps = np.zeros((m - 1, 6))
+        steps[:, e % 6] = rng.uniform(0.0, 1e-3, m - 1)
+        out.append(from_steps(modes, steps, gripper=np.linspace(0.0, 1.0, m)))
+    return out
+
+
+def _rewrite(root, dest, *, files, row_group):
+    """``root``'s dataset with its frames split into ``files`` data files of row groups of
+    ``row_group`` rows (the same frames; lerobot writes a row group an episode)."""
+    shutil.copytree(root, dest)
+    data = dest / "data" / "chunk-000"
+    table = pq.read_table(data / "file-000.parquet")
+    (data / "file-000.parquet").unlink()
+    cut = np.linspace(0, table.num_rows, files + 1).astype(int)
+    for k in range(files):
+        part = table.slice(cut[k], cut[k + 1] - cut[k])
+        pq.write_table(part, data / f"file-{k:03d}.parquet", row_group_size=row_group)
+    return dest
+
+
+def test_an_episode_reads_the_same_from_any_files_and_row_groups(tmp_path):
+    # an episode's rows are read from the row groups that hold them, across files
+    from tests.io.lerobot_datasets import MAP, write_dataset
+
+    demos = _demos(5)
+    root = write_dataset(tmp_path / "one", demos)
+    fmap = feature_map(__import__("tomllib").loads(MAP) | {"interface": "sip-puff"})
+    whole = read_lerobot(root, fmap)
+    split = read_lerobot(_rewrite(root, tmp_path / "split", files=2, row_group=37), fmap)
+    assert [len(e) for e in whole] == [len(d) for d in demos]
+    for a, b in zip(whole, split, strict=True):
+        for name in ("time", "position", "orientation", "gripper", "mode"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    np.testing.assert_array_equal(whole[3].mode, demos[3].mode)
+    np.testing.assert_allclose(whole[3].position, demos[3].position, atol=1e-7)  # float32
+
+
+def test_a_datasets_episodes_are_read_one_at_a_time_as_they_are_taken(tmp_path,
+                                                                      monkeypatch):
+    # listing reads the index columns only; holding episode k, no feature of a later
+    # episode has been read (a row group an episode, as lerobot writes them)
+    from ifrecon.io.lerobot_dataset import iter_lerobot
+    from tests.io.lerobot_datasets import MAP, write_dataset
+
+    demos = _demos(6)
+    sizes = [len(d) for d in demos]
+    root = write_dataset(tmp_path / "one", demos)
+    data = root / "data" / "chunk-000" / "file-000.parquet"
+    table = pq.read_table(data)
+    with pq.ParquetWriter(data, table.schema) as w:  # a row group an episode
+        for s, n in zip(np.r_[0, np.cumsum(sizes)][:-1], sizes, strict=True):
+            w.write_table(table.slice(int(s), int(n)))
+    read_rows: list[tuple[tuple[str, ...], int]] = []
+    real_groups, real_table = pq.ParquetFile.read_row_groups, pq.read_table
+
+    def groups(self, *args, columns=None, **kwargs):
+        t = real_groups(self, *args, columns=columns, **kwargs)
+        read_rows.append((tuple(columns or ()), t.num_rows))
+        return t
+
+    def whole(*args, columns=None, **kwargs):
+        t = real_table(*args, columns=columns, **kwargs)
+        read_rows.append((tuple(columns or ()), t.num_rows))
+        return t
+    monkeypatch.setattr(pq.ParquetFile, "read_row_groups", groups)
+    monkeypatch.setattr(pq, "read_table", whole)
+    fmap = feature_map(__import__("tomllib").loads(MAP) | {"interface": "sip-puff"})
+    for k, episode in enumerate(iter_lerobot(root, fmap)):
+        assert len(episode) == sizes[k]
+        features = sum(n for cols, n in read_rows if "observation.state" in cols)
+        assert features == sum(sizes[:k + 1])
+        index = [cols for cols, _ in read_rows if "observation.state" not in cols]
+        assert all(set(cols) <= {"episode_index", "frame_index", "timestamp"}
+                   for cols in index)
