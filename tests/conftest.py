@@ -60,3 +60,14 @@ def ray_local():
         pytest.skip(f"a local Ray instance cannot start here: {type(err).__name__}: {err}")
     yield ray
     ray.shutdown()
+
+
+@pytest.fixture
+def two_demos_folder(tmp_path):
+    """A folder ``in/`` of two small demonstrations: a.csv (300 samples), b.csv (200)."""
+    from ifrecon import save
+
+    folder = tmp_path / "in"
+    save(simple_demo(300), folder / "a.csv")
+    save(simple_demo(200), folder / "b.csv")
+    return folder

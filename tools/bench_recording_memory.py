@@ -75,10 +75,15 @@ def write_recordings(n: int, where: Path, seconds: float | None) -> int:
 
 
 def measure(argv: list[str]) -> tuple[float, float, int]:
-    """Peak RSS [MB] of the command's own process, its wall time [s], its exit status."""
+    """Peak RSS [MB] of the command's own process, its wall time [s], its exit status.
+
+    Run from a scratch folder: from the checkout, its ``ifrecon`` would come before
+    ``PYTHONPATH``'s.
+    """
     start = time.perf_counter()
-    done = subprocess.run([sys.executable, "-c", WRAPPER, *argv], capture_output=True,
-                          text=True, env=os.environ.copy(), check=False)
+    with tempfile.TemporaryDirectory() as elsewhere:  # not the checkout: PYTHONPATH decides
+        done = subprocess.run([sys.executable, "-c", WRAPPER, *argv], capture_output=True,
+                              text=True, env=os.environ.copy(), check=False, cwd=elsewhere)
     seconds = time.perf_counter() - start
     line = [x for x in done.stderr.splitlines() if x.startswith("RSS_KB")]
     if not line or done.returncode not in (0, 3):
@@ -104,7 +109,7 @@ def main() -> None:
             samples = write_recordings(args.episodes, where, args.seconds)
             print(f"{args.episodes} episodes, {samples} samples "
                   f"({samples / 100 / 60:.1f} min at 100 Hz) in {where}")
-        bag_mb = (where / "long.mcap").stat().st_size / 1e6
+        bag_mb = sum(f.stat().st_size for f in (where / "long.mcap").rglob("*.mcap")) / 1e6
         runs = [("bag (MCAP)", [str(where / "long.mcap"), "--topics",
                                 str(where / "topics.toml")], bag_mb),
                 ("LeRobot dataset", [str(where / "long_dataset"), "--features",

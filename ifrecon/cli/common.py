@@ -253,14 +253,23 @@ def _exists(path: str | Path) -> bool:
 
 def claim(out: str | Path, args: argparse.Namespace, inputs: Iterable[str | None],
           folder: bool = False, kind: str | None = None) -> Path:
-    """Check before any work that ``out`` may be written (:func:`ifrecon.io.claim_output`)."""
+    """Check before any work that ``out`` may be written (:func:`ifrecon.io.claim_output`).
+
+    ``out`` may be an fsspec URL (:func:`ifrecon.io.remote.claim_url`); it is returned as it
+    was given then, a :class:`~pathlib.Path` otherwise.
+    """
     from ifrecon.io.ownership import claim_output
+    from ifrecon.io.remote import claim_url, is_url
 
     given = existing(inputs)
     # a folder's files count one by one: one may be a symlink into the output
     files = [str(f) for p in input_folders(given) for f in _listed_files(p)]
+    force = bool(getattr(args, "force", False))
+    if is_url(out):
+        claim_url(str(out), folder=folder, overwrite=force, inputs=[*given, *files], kind=kind)
+        return out  # type: ignore[return-value]
     return claim_output(out, inputs=[*given, *files], read_folders=input_folders(given),
-                        folder=folder, overwrite=bool(getattr(args, "force", False)), kind=kind)
+                        folder=folder, overwrite=force, kind=kind)
 
 
 def require_distinct_names(files: list[Path], where: str) -> None:

@@ -129,13 +129,16 @@ def add_recording_args(p: argparse.ArgumentParser, what: str) -> None:
                        f"(README, 'LeRobot datasets'): {what}")
 
 
-def episode_output(out: Path, args: argparse.Namespace, inputs: list[str | None]) -> bool:
+def episode_output(out: Path | str, args: argparse.Namespace, inputs: list[str | None]
+                   ) -> bool:
     """Claim ``out`` for a recording's episodes; True when it names one file (.csv/.npz).
 
     A bag's single file read from its ROS 2 folder makes the folder an input too: nothing
-    is written into a bag.
+    is written into a bag. ``out`` may be an fsspec URL.
     """
-    single = out.suffix.lower() in (".csv", ".npz")
+    from ifrecon.io.remote import name_of
+
+    single = Path(name_of(out)).suffix.lower() in (".csv", ".npz")
     folders = []
     for name in inputs:
         try:

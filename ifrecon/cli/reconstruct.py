@@ -35,10 +35,10 @@ from ifrecon.cli.convert import (
 from ifrecon.cli.workers import built, run_episodes, run_in_workers
 from ifrecon.core.demonstration import Demonstration
 from ifrecon.exceptions import BadInput
-from ifrecon.io import file_format, load, save
-from ifrecon.io.atomic import atomic_directory
+from ifrecon.io import file_format, load
 from ifrecon.io.feature_map import load_feature_map
 from ifrecon.io.lerobot_lifted import LiftedEpisode, check_liftable, write_lifted_lerobot
+from ifrecon.io.remote import is_url, join, name_of, output_directory, save_output
 from ifrecon.lift.reconstruction import reconstruct
 
 
@@ -107,11 +107,11 @@ def run(args: argparse.Namespace) -> int:
         return _run_recording(args, params, robot, scene)
     files = input_files([args.input])
     many = Path(args.input).is_dir()
-    out = Path(args.output)
-    if many and out.suffix.lower() in (".csv", ".npz"):
+    out: Any = args.output if is_url(args.output) else Path(args.output)  # a URL: fsspec's
+    if many and Path(name_of(out)).suffix.lower() in (".csv", ".npz"):
         raise BadInput(f"{out}: IN is a directory, so OUT must be a directory, not a file")
     if not many:
-        file_format(out)
+        file_format(Path(name_of(out)))
     claim(out, args, [args.input, args.interface, args.scene], folder=many)
     batch = Batch(files, "reconstruct", args.fail_fast, args.debug)
     summaries: list[dict[str, Any]] = []
@@ -120,8 +120,8 @@ def run(args: argparse.Namespace) -> int:
     options = LiftOptions(args.robot, args.scene, args.interface, args.frame, args.solver,
                           params, args.json, args.force)
 
-    def record(path: Path, target: Path, summary: dict[str, Any] | str, bad: bool,
-               folder: Path | None) -> None:
+    def record(path: Path, target: str, summary: dict[str, Any] | str, bad: bool,
+               folder: str | None) -> None:
         if bad:
             infeasible.append(str(path))
         if isinstance(summary, dict):
@@ -130,11 +130,12 @@ def run(args: argparse.Namespace) -> int:
             print(summary)
             print(f"lifted {path}\n" if folder is not None else f"wrote {target}\n")
 
-    def lift_all(folder: Path | None) -> None:
+    def lift_all(folder: str | None) -> None:
         if folder is not None and in_workers(args, files):
-            tasks = [(str(p), options, str(folder / p.name)) for p in files]
+            tasks = [(str(p), options, join(folder, p.name)) for p in files]
             run_in_workers(batch, files, _lift_in_worker, tasks, jobs_for(args, files),
-                           lambda path, r: record(path, out / path.name, r[0], r[1], folder),
+                           lambda path, r: record(path, join(out, path.name), r[0], r[1],
+                                                  folder),
                            shared=(robot, scene), executor=args.executor,
                            address=args.ray_address)
             return
@@ -143,14 +144,14 @@ def run(args: argparse.Namespace) -> int:
                 # the raw demonstration and the rest of the reconstruction are gone by now:
                 # only the lifted one is in memory while it is written
                 lifted = lift_file(path, robot, scene, options)
-                target = out / path.name if folder is not None else out
-                save(_rebased(lifted.demo, target), folder / path.name if folder is not None
-                     else out, overwrite=args.force)
+                target = join(out, path.name) if folder is not None else str(out)
+                save_output(_rebased(lifted.demo, target), join(folder, path.name)
+                            if folder is not None else out, overwrite=args.force)
                 record(path, target, lifted.summary, lifted.infeasible, folder)
                 del lifted
 
     if many:
-        with atomic_directory(out, "lifted demonstrations", overwrite=args.force) as stage:
+        with output_directory(out, "lifted demonstrations", overwrite=args.force) as stage:
             lift_all(stage)
             batch.require_some()
         if not args.json:  # only now is anything written
@@ -208,17 +209,25 @@ def _lift_in_worker(shared: tuple[Any, Any] | None, path: str, o: LiftOptions,
     robot, scene = shared if shared is not None else built(
         ("reconstruct", o.robot, o.scene), lambda: _models(o))
     lifted = lift_file(Path(path), robot, scene, o)
-    save(_rebased(lifted.demo, target), Path(target), overwrite=o.force)
+    save_output(_rebased(lifted.demo, target), target, overwrite=o.force)
     return lifted.summary, lifted.infeasible
 
 
 def _rebased(demo: Demonstration, target: str | Path) -> Demonstration:
-    """``demo`` with its ``# scene:`` relative to the folder of ``target``, where it is saved."""
+    """``demo`` with its ``# scene:`` relative to the folder of ``target``, where it is saved.
+
+    At a URL the scene stays on this machine: its absolute path is recorded.
+    """
     from dataclasses import replace
 
     from ifrecon.robot.scene import rebased_scene
 
-    value = rebased_scene(demo.scene, demo.source, target)
+    if is_url(target):
+        value = demo.scene
+        if value and demo.source and not Path(value).is_absolute():
+            value = str((Path(demo.source).parent / value).resolve())
+    else:
+        value = rebased_scene(demo.scene, demo.source, target)
     return demo if value == demo.scene else replace(demo, scene=value)
 
 
@@ -245,10 +254,14 @@ def _run_recording(args: argparse.Namespace, params: Any, robot: Any, scene: Any
     dataset with the input's features (:mod:`ifrecon.io.lerobot_lifted`), needs every
     episode: one that fails stops the command with nothing written.
     """
-    out = Path(args.output)
+    out: Any = args.output if is_url(args.output) else Path(args.output)  # a URL: fsspec's
     inputs = [args.input, args.topics, args.features, args.interface, args.scene]
     single = episode_output(out, args, inputs)
     as_dataset = bool(args.features) and not single
+    if as_dataset and is_url(out):
+        raise BadInput(f"{out}: a LeRobot dataset is written to a local folder (or a file "
+                       "system mounted as one); a URL takes one file or a folder of "
+                       "episode files (--topics)")
     if as_dataset:  # refused now, not after the lift
         check_liftable(args.input, load_feature_map(args.features), robot is not None)
     episodes = recording_episodes(args.input, args.topics, robot, args.frame, args.interface,
@@ -275,10 +288,10 @@ def _run_recording(args: argparse.Namespace, params: Any, robot: Any, scene: Any
         summaries.append({"input": episode.source} | r.summary | {"output": target}
                          if isinstance(r.summary, dict) else r.summary)
 
-    def lift_all(stage: Path | None) -> None:
-        targets = [str(out) if whole else str(out / f"episode_{k:03d}.csv")
+    def lift_all(stage: str | None) -> None:
+        targets = [str(out) if whole else join(out, f"episode_{k:03d}.csv")
                    for k in range(len(episodes))]
-        tasks = [(d, options, None if stage is None else str(stage / Path(t).name))
+        tasks = [(d, options, None if stage is None else join(stage, name_of(t)))
                  for d, t in zip(episodes, targets, strict=True)]
         by_name = {str(d.source): (d, t) for d, t in zip(episodes, targets, strict=True)}
         run_episodes(batch, episodes, _lift_episode, tasks, args,
@@ -291,9 +304,9 @@ def _run_recording(args: argparse.Namespace, params: Any, robot: Any, scene: Any
                                  lift="paper" if robot is None else "kinematic",
                                  overwrite=args.force, inputs=existing(inputs))
         else:
-            save(back[0].lifted, out, overwrite=args.force)
+            save_output(back[0].lifted, out, overwrite=args.force)
     else:
-        with atomic_directory(out, "lifted demonstrations of a recording",
+        with output_directory(out, "lifted demonstrations of a recording",
                               overwrite=args.force) as stage:
             lift_all(stage)
             batch.require_some()
@@ -351,6 +364,6 @@ def _lift_episode(shared: tuple[Any, Any] | None, episode: Any, o: LiftOptions,
     feasible = None if rec.feasibility is None else rec.feasibility.feasible
     summary = rec.to_dict() if o.json else str(rec)
     if target is not None:
-        save(rec.demo, Path(target), overwrite=o.force)
+        save_output(rec.demo, target, overwrite=o.force)
         return EpisodeLift(summary, bad, feasible, None, None, None)
     return EpisodeLift(summary, bad, feasible, rec.demo, rec.source_rows, demo)

@@ -43,12 +43,13 @@ _PLACE_ERRORS = {errno.EACCES, errno.EPERM, errno.EROFS, errno.ENOSPC, errno.EDQ
                  errno.EINVAL, errno.EXDEV, errno.ENOTEMPTY, errno.EBUSY, errno.ELOOP}
 
 
-def _host_tag() -> str:
+def host_tag() -> str:
+    """This host's short tag in temporaries' names (of its name's hash)."""
     return hashlib.sha1(socket.gethostname().encode()).hexdigest()[:8]
 
 
 def _temp_prefix(target: Path) -> str:
-    return f".{target.name}.ifrecon-{_host_tag()}-{os.getpid()}-"
+    return f".{target.name}.ifrecon-{host_tag()}-{os.getpid()}-"
 
 
 _TEMP = re.compile(r"\.(?P<name>.+)\.ifrecon-(?P<host>[0-9a-f]{8})-(?P<pid>\d+)-"
@@ -85,7 +86,7 @@ def remove_stale(target: Path) -> list[Path]:
             if not m or m.group("name") != target.name:
                 continue
             pid = int(m.group("pid"))
-            if m.group("host") == _host_tag():
+            if m.group("host") == host_tag():
                 if pid == os.getpid() or _alive(pid):
                     continue
             else:

@@ -475,22 +475,23 @@ class _Entries:
     def frozen(self) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
         """Entries in stamp order (stable): stamps, recording times; the distinct stamps."""
         t = np.frombuffer(self.stamps, dtype=np.int64)
-        r = np.frombuffer(self.received, dtype=np.int64)
         order = np.argsort(t, kind="stable")
-        return t[order], r[order], np.unique(t)
+        return t[order], np.frombuffer(self.received, dtype=np.int64)[order], np.unique(t)
 
 
 def _index(path: Path, topics: TopicMap, wanted: _Wanted
            ) -> tuple[dict[str, _Entries], dict[str, NDArray[np.int64]], _Stream | None]:
-    """One pass over the bag: each field's entries, each topic's recording times, episodes.
+    """One pass over the bag: each field's entries, their topics' recording times, episodes.
 
     What it keeps is two numbers an entry (and the episode topic's values), not the messages:
-    a bag's length costs 16 bytes a message here.
+    a bag's length costs 16 bytes a message here. A topic's recording times [ns], in the
+    bag's order, are those of its field's entries, but for a tf topic (an entry a matching
+    transform), whose own are kept too.
     """
     source = str(path)
     reader, errors = _open(path)
     keys = _keys(topics)
-    received: dict[str, array[int]] = {t: array("q") for t in wanted.fields}
+    received = array("q")  # the tf topic's, if the pose is read from one
     entries = {k: _Entries() for k in keys}
     by_topic: dict[str, list[str]] = {}
     for key, t in keys.items():
@@ -503,7 +504,8 @@ def _index(path: Path, topics: TopicMap, wanted: _Wanted
         _check_topics(source, reader, topics, wanted)
         kinds = {c.topic: c.msgtype for c in reader.connections if c.topic in wanted.fields}
         for topic, msg, at, k in _decoded(source, reader, errors, list(wanted.fields)):
-            received[topic].append(at)
+            if tf is not None and topic == tf.topic:
+                received.append(at)
             stamp = _received_stamp(kinds[topic], msg, at)
             if episode is not None and topic == episode.topic:
                 episode.stamps.append(stamp)
@@ -525,14 +527,16 @@ def _index(path: Path, topics: TopicMap, wanted: _Wanted
         _close(reader, errors)
     for key, topic in keys.items():
         if not len(entries[key].stamps):
-            if key == "pose" and tf is not None and len(received[topic]):
+            if key == "pose" and tf is not None and len(received):
                 listed = ", ".join(f"{p} → {c}" for p, c in sorted(seen)) or "none"
                 raise BadBag(f"{source}: topic {topic} has no transform {tf.parent} → "
                              f"{tf.child} (the pose); its transforms: {listed}")
             raise BadBag(f"{source}: topic {topic} ({key}) has no message")
     if episode is not None and not episode.stamps:
         raise BadBag(f"{source}: topic {episode.topic} (episode) has no message")
-    times = {t: np.frombuffer(r, dtype=np.int64) for t, r in received.items()}
+    times = {t: np.frombuffer(entries[k].received, dtype=np.int64) for k, t in keys.items()}
+    if tf is not None:
+        times[tf.topic] = np.frombuffer(received, dtype=np.int64)
     return entries, times, episode
 
 
@@ -650,52 +654,59 @@ def bag_episodes(path: str | Path, topics: TopicMap, *,
     wanted = _wanted(topics)
     entries, times, episode_stream = _index(path, topics, wanted)
     keys = _keys(topics)
-    frozen = {k: e.frozen() for k, e in entries.items()}
     primary_key = "pose" if "pose" in keys else "joints"
-    ps = frozen[primary_key][2]
+    ps = np.unique(np.frombuffer(entries[primary_key].stamps, dtype=np.int64))
     primary = _Series(keys[primary_key], ps, ps, [])
     episode = None
     if episode_stream is not None:
         episode = _series(source, episode_stream, "episode", lambda v: v, dtype=object)
     windows = _split(primary, episode, topics.gap)
+    del ps, primary
     span = sum(b - a for a, b in windows) / 1e9
     if span * topics.rate > MAX_SAMPLES:
         raise BadBag(f"{source}: {span:.6g} s at {topics.rate:g} Hz would be "
                      f"{span * topics.rate:.3g} samples; expected at most {MAX_SAMPLES:.0e} "
                      f"(give a lower 'rate' in {topics.source})")
-    out: list[BagEpisode] = []
-    skipped = []
-    for n, (a, b) in enumerate(windows):
-        firsts: dict[str, int] = {}
-        lasts: dict[str, int] = {}
-        ranges: dict[str, tuple[int, int]] = {}
-        for key, (st, rc, distinct) in frozen.items():
+    # each field's stamp-ordered copy in turn (not all at once): the first and last stamp
+    # each episode takes of it and the recording times of the messages those need
+    firsts: list[dict[str, int] | None] = [{} for _ in windows]
+    lasts: list[dict[str, int]] = [{} for _ in windows]
+    ranges: list[dict[str, tuple[int, int]]] = [{} for _ in windows]
+    for key in keys:
+        st, rc, distinct = entries[key].frozen()
+        for n, (a, b) in enumerate(windows):
+            got_firsts = firsts[n]
+            if got_firsts is None:
+                continue
             lo = int(np.searchsorted(distinct, a, side="right")) - 1 if key in HELD else \
                 int(np.searchsorted(distinct, a, side="left"))
             lo = max(lo, 0)
             hi = int(np.searchsorted(distinct, b, side="right"))
             if hi <= lo:
-                break
-            firsts[key], lasts[key] = int(distinct[lo]), int(distinct[hi - 1])
+                firsts[n] = None  # no message of this field in the episode
+                continue
+            got_firsts[key], lasts[n][key] = int(distinct[lo]), int(distinct[hi - 1])
             i0 = int(np.searchsorted(st, distinct[lo], side="left"))
             i1 = int(np.searchsorted(st, b, side="right"))
-            got = rc[i0:i1]
-            r0, r1 = int(got.min()), int(got.max())
+            r0, r1 = int(rc[i0:i1].min()), int(rc[i0:i1].max())
             t = keys[key]
-            have = ranges.get(t)
-            ranges[t] = (r0, r1) if have is None else (min(have[0], r0), max(have[1], r1))
-        else:
-            start, stop = _span(firsts, lasts, b)
-            samples = _samples(start, stop, topics.rate)
-            if samples >= 2:
-                spans = tuple(TopicSpan(t, r0, r1 + 1, int((times[t] < r0).sum()))
-                              for t, (r0, r1) in ranges.items())
-                out.append(BagEpisode(
-                    source if len(windows) == 1 else f"{source}#episode{n}", source, topics,
-                    loaded, None if joint_names is None else tuple(joint_names), robot,
-                    (a, b), spans, samples))
-                continue
-        skipped.append(n)
+            have = ranges[n].get(t)
+            ranges[n][t] = (r0, r1) if have is None else (min(have[0], r0), max(have[1], r1))
+        del st, rc, distinct
+    out: list[BagEpisode] = []
+    skipped = []
+    for n, (a, b) in enumerate(windows):
+        got = firsts[n]
+        samples = 0 if got is None else _samples(*_span(got, lasts[n], b), topics.rate)
+        if samples < 2:
+            skipped.append(n)
+            continue
+        spans = tuple(TopicSpan(t, r0, r1 + 1, int(np.count_nonzero(times[t] < r0)))
+                      for t, (r0, r1) in ranges[n].items())
+        out.append(BagEpisode(
+            source if len(windows) == 1 else f"{source}#episode{n}", source, topics, loaded,
+            None if joint_names is None else tuple(joint_names), robot, (a, b), spans,
+            samples))
     if skipped and out:
         warnings.warn(f"{source}: {len(skipped)} of {len(windows)} episodes (from episode "
                       f"{skipped[0]}) have fewer than two samples at {topics.rate:g} Hz where "

@@ -7,17 +7,12 @@ import json
 
 import pytest
 
-from ifrecon import save
 from ifrecon.cli import main
-from tests.conftest import simple_demo
 
 
 @pytest.fixture
-def folder(tmp_path):
-    folder = tmp_path / "in"
-    save(simple_demo(300), folder / "a.csv")
-    save(simple_demo(200), folder / "b.csv")
-    return folder
+def folder(two_demos_folder):
+    return two_demos_folder
 
 
 def _bad(path):
