@@ -12,8 +12,6 @@ from typing import Any
 
 from ifrecon.cli.common import add_force_arg, claim, note
 from ifrecon.exceptions import BadInput
-from ifrecon.io import save
-from ifrecon.io.atomic import atomic_directory
 
 FORMATS = ("csv", "npz")
 INPUT_HELP = ("a demonstration file (.csv, .npz) or a directory of them; a ROS bag (.bag, a ROS 2 "
@@ -151,29 +149,33 @@ def episode_output(out: Path | str, args: argparse.Namespace, inputs: list[str |
     return single
 
 
-def write_episodes(source: str, episodes: list[Any], out: Path, single: bool, fmt: str,
+def write_episodes(source: str, episodes: list[Any], out: Path | str, single: bool, fmt: str,
                    force: bool, what: str, read: Any = None) -> None:
     """Write a recording's episodes: one file, or a folder of ``episode_000.<fmt>`` and on.
 
     ``episodes`` are demonstrations, or what ``read`` makes one of (read one at a time, as
-    each is written).
+    each is written). ``out`` may be an fsspec URL (:mod:`ifrecon.io.remote`).
     """
+    from ifrecon.io.remote import join, output_directory, save_output
+
     def demo(k: int) -> Any:
         return episodes[k] if read is None else read(episodes[k])
     if single:
         if len(episodes) > 1:
             raise BadInput(f"{source}: holds {len(episodes)} episodes; -o {out} names one "
                            "file: give a folder instead")
-        save(demo(0), out, overwrite=force)
+        save_output(demo(0), out, overwrite=force)
         return
-    with atomic_directory(out, what, overwrite=force) as stage:
+    with output_directory(out, what, overwrite=force) as stage:
         for k in range(len(episodes)):
-            save(demo(k), stage / f"episode_{k:03d}.{fmt}")
+            save_output(demo(k), join(stage, f"episode_{k:03d}.{fmt}"))
 
 
 def run(args: argparse.Namespace) -> int:
     """Execute the command."""
-    out = Path(args.output)
+    from ifrecon.io.remote import is_url
+
+    out: Any = args.output if is_url(args.output) else Path(args.output)  # a URL: fsspec's
     single = episode_output(out, args, [args.input, args.topics, args.features,
                                         args.interface])
     robot = load_robot_arg(args.robot)

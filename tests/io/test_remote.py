@@ -92,15 +92,20 @@ def test_an_unknown_scheme_is_bad_input_naming_it(inputs, capsys):
     assert "nosuch://x/y" in err and "Traceback" not in err
 
 
-def test_a_bags_episodes_lifted_to_a_url_are_the_files_a_local_folder_gets(tmp_path, memory):
-    # each episode's worker writes its file into the staging folder at the URL (one process
-    # here: memory:// is this process's own)
+def _bag(tmp_path):
+    """A bag of two episodes (tests/cli/recordings.py) and its topic map."""
     pytest.importorskip("rosbags", reason="the bags extra (rosbags) is not installed")
     from tests.cli.recordings import topics_toml, write_bag
 
-    bag = write_bag(tmp_path / "rec", [simple_demo(300), simple_demo(250)])
     topics = tmp_path / "topics.toml"
     topics.write_text(topics_toml())
+    return write_bag(tmp_path / "rec", [simple_demo(300), simple_demo(250)]), topics
+
+
+def test_a_bags_episodes_lifted_to_a_url_are_the_files_a_local_folder_gets(tmp_path, memory):
+    # each episode's worker writes its file into the staging folder at the URL (one process
+    # here: memory:// is this process's own)
+    bag, topics = _bag(tmp_path)
     local = tmp_path / "local"
     argv = ["reconstruct", str(bag), "--topics", str(topics), "--jobs", "1", "-o"]
     assert main([*argv, str(local)]) == 0
@@ -109,3 +114,14 @@ def test_a_bags_episodes_lifted_to_a_url_are_the_files_a_local_folder_gets(tmp_p
     assert names == [MARKER, "episode_000.csv", "episode_001.csv"]
     for name in names[1:]:
         assert memory.cat_file(f"/bucket/episodes/{name}") == (local / name).read_bytes()
+
+
+def test_a_bag_converted_to_a_url_is_the_files_a_local_folder_gets(tmp_path, memory):
+    bag, topics = _bag(tmp_path)
+    local = tmp_path / "local"
+    argv = ["convert", str(bag), "--topics", str(topics), "--format", "npz", "-o"]
+    assert main([*argv, str(local)]) == 0
+    assert main([*argv, "memory://bucket/converted"]) == 0
+    for name in ("episode_000.npz", "episode_001.npz"):
+        assert memory.cat_file(f"/bucket/converted/{name}") == (local / name).read_bytes()
+    assert main([*argv, "memory://bucket/converted"]) == 2  # not again without --force
