@@ -31,9 +31,10 @@ a non-finite value, a stream with no message in an episode — raise
 
 from __future__ import annotations
 
+import struct
 import warnings
 from array import array
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Collection, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -209,21 +210,26 @@ def _check_topics(source: str, reader: Any, topics: TopicMap, wanted: _Wanted) -
 
 def _decoded(source: str, reader: Any, errors: tuple[type[Exception], ...],
              topics: Sequence[str], start: int | None = None, stop: int | None = None,
-             first: int = 0) -> Iterator[tuple[str, Any, int, int]]:
+             first: int = 0, raw: Collection[str] = ()
+             ) -> Iterator[tuple[str, Any, int, int]]:
     """The messages of ``topics`` recorded in [``start``, ``stop``) [ns], decoded, in order.
 
     Yields each message's topic, the message, its recording time [ns] and its position on
-    its topic (counted from ``first``: the position of the span's first message).
+    its topic (counted from ``first``: the position of the span's first message). Messages
+    of the topics in ``raw`` come as their serialized bytes, not decoded.
     """
     conns = [c for c in reader.connections if c.topic in topics]
     counts = dict.fromkeys(topics, first)
     try:
-        for conn, received, raw in reader.messages(connections=conns, start=start,
-                                                   stop=stop):
+        for conn, received, data in reader.messages(connections=conns, start=start,
+                                                    stop=stop):
             k = counts[conn.topic]
             counts[conn.topic] += 1
+            if conn.topic in raw:
+                yield conn.topic, data, received, k
+                continue
             try:
-                msg = reader.deserialize(raw, conn.msgtype)
+                msg = reader.deserialize(data, conn.msgtype)
             except errors as err:
                 raise BadBag(f"{source}: topic {conn.topic}, message {k} (recorded at "
                              f"{received} ns) does not decode as {conn.msgtype} "
@@ -232,6 +238,26 @@ def _decoded(source: str, reader: Any, errors: tuple[type[Exception], ...],
     except errors as err:
         raise BadBag(f"{source}: cannot be read to the end ({type(err).__name__}: {err})") \
             from None
+
+
+HEADER_FIRST = (*POSE_TYPES, JOINT_TYPE)
+"""Message types whose first field is a std_msgs/Header: the index reads its stamp alone."""
+
+
+def _raw_stamp(data: bytes, ros1: bool, received: int) -> int:
+    """The header stamp [ns] of a serialized message of :data:`HEADER_FIRST`.
+
+    The ROS wire formats put the header first: ROS 1 (little-endian) seq, sec, nsec; ROS 2
+    CDR a 4-byte encapsulation header (its second byte names the byte order), then sec,
+    nanosec. Reading these 8 bytes instead of decoding the message makes the index pass about
+    as fast as reading the bag. A stamp of 0 is the recording time, as :func:`_stamp` has it.
+    """
+    if ros1:
+        sec, nsec = struct.unpack_from("<II", data, 4)
+    else:
+        sec, nsec = struct.unpack_from("<iI" if data[1] & 1 else ">iI", data, 4)
+    ns = int(sec) * 1_000_000_000 + int(nsec)
+    return ns if ns != 0 else received
 
 
 def _received_stamp(msgtype: str, msg: Any, received: int) -> int:
@@ -500,13 +526,28 @@ def _index(path: Path, topics: TopicMap, wanted: _Wanted
     tf = topics.pose if isinstance(topics.pose, TfSource) else None
     seen: set[tuple[str, str]] = set()
     kinds: dict[str, str] = {}
+    ros1 = path.suffix.lower() == ".bag"
     try:
         _check_topics(source, reader, topics, wanted)
         kinds = {c.topic: c.msgtype for c in reader.connections if c.topic in wanted.fields}
-        for topic, msg, at, k in _decoded(source, reader, errors, list(wanted.fields)):
+        # only a stamp is needed of most messages: of the header, or the recording time;
+        # their values are decoded and checked when their episode is read
+        raw = {t for t, m in kinds.items() if t != topics.episode
+               and not (tf is not None and t == tf.topic)}
+        for topic, msg, at, k in _decoded(source, reader, errors, list(wanted.fields),
+                                          raw=raw):
             if tf is not None and topic == tf.topic:
                 received.append(at)
-            stamp = _received_stamp(kinds[topic], msg, at)
+            if topic not in raw:
+                stamp = _received_stamp(kinds[topic], msg, at)
+            elif kinds[topic] not in HEADER_FIRST:
+                stamp = at
+            else:
+                try:
+                    stamp = _raw_stamp(msg, ros1, at)
+                except (struct.error, IndexError):
+                    raise BadBag(f"{source}: topic {topic}, message {k} (recorded at {at} "
+                                 f"ns) is too short for a {kinds[topic]}") from None
             if episode is not None and topic == episode.topic:
                 episode.stamps.append(stamp)
                 episode.values.append(_episode_value(msg))
