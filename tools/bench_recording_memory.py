@@ -5,8 +5,9 @@ Writes one long recording of simulated episodes (the paper's tasks on the xArm7,
 gripper, mode and episode topics) and a LeRobot v3 dataset with pyarrow
 (``tests/io/lerobot_datasets.py``) — then runs ``ifrecon convert REC -o DIR`` (reading and
 writing every episode) and ``ifrecon check REC --robot xarm7 --jobs N`` on each in a fresh
-process and prints the peak resident memory of that process alone
-(``getrusage(RUSAGE_SELF).ru_maxrss``: the parent, not its workers) and its wall time.
+process and prints the peak resident memory of that process alone (``VmHWM`` of
+``/proc/self/status``: the parent, not its workers; ``ru_maxrss`` would carry this tool's
+own peak over the fork and exec) and its wall time.
 
 Run it against two checkouts to compare them (``PYTHONPATH`` chooses the ifrecon measured):
 ``PYTHONPATH=. python tools/bench_recording_memory.py [--episodes 60] [--seconds S]
@@ -18,6 +19,7 @@ of a whole simulated demonstration, 13 s of work an episode, makes a long run).
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import subprocess
 import sys
@@ -35,7 +37,12 @@ try:
     code = main()
 except SystemExit as stop:
     code = stop.code
-print("RSS_KB", resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr)
+try:  # this process's own peak: Linux keeps ru_maxrss across exec (the parent's at fork)
+    with open("/proc/self/status") as f:
+        peak = next(int(x.split()[1]) for x in f if x.startswith("VmHWM:"))
+except (OSError, StopIteration):
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print("RSS_KB", peak, file=sys.stderr)
 sys.exit(code)
 """
 
@@ -68,10 +75,23 @@ def write_recordings(n: int, where: Path, seconds: float | None) -> int:
 
     demos = simulated(n, seconds)
     write_bag(where / "long.mcap", demos)
-    write_dataset(where / "long_dataset", demos)
+    row_group_an_episode(write_dataset(where / "long_dataset", demos))
     (where / "topics.toml").write_text(topics_toml())
     (where / "features.toml").write_text(MAP + f"interface = {TOPICS['interface']!r}\n")
     return sum(len(d) for d in demos)
+
+
+def row_group_an_episode(root: Path) -> None:
+    """Rewrite the dataset's data file with a row group an episode, as lerobot writes it."""
+    import pyarrow.parquet as pq
+
+    f = root / "data" / "chunk-000" / "file-000.parquet"
+    table = pq.read_table(f)
+    episode = table.column("episode_index").to_numpy()
+    starts = np.r_[0, np.flatnonzero(np.diff(episode)) + 1, len(episode)]
+    with pq.ParquetWriter(f, table.schema) as w:
+        for a, b in itertools.pairwise(starts):
+            w.write_table(table.slice(int(a), int(b - a)))
 
 
 def measure(argv: list[str]) -> tuple[float, float, int]:

@@ -13,7 +13,14 @@ It prints each run's wall time, episodes/s and speed-up over ``--jobs 1``, and R
 against the pool; every run's output files are compared byte for byte with the serial run's.
 Goals: ``--jobs 2`` ≥ 1.7× ``--jobs 1``; Ray within 25 % of ``--jobs 2``.
 
-Run: ``python tools/bench_scale.py [--episodes 24] [--repeat 2] [--command reconstruct]``.
+With ``--input bag`` the same episodes are one MCAP bag (rosbags' writer, an episode topic;
+``reconstruct BAG --topics MAP -o DIR``: a folder of ``episode_000.csv`` …), with
+``--input lerobot`` one LeRobot v3 dataset (pyarrow, a row group an episode as lerobot writes;
+``reconstruct DATASET --features MAP -o DIR``: a lifted dataset): the recordings' episode
+paths, where the parent lists the episodes and each worker reads its own.
+
+Run: ``python tools/bench_scale.py [--episodes 24] [--repeat 2] [--command reconstruct]
+[--input folder|bag|lerobot] [--no-ray]``.
 """
 
 from __future__ import annotations
@@ -38,17 +45,40 @@ from ifrecon.sim.tasks import TASKS
 INTERFACES = ("sip-puff", "joystick")
 
 
-def write_episodes(n: int, out: Path) -> int:
-    """``n`` simulated episodes (tasks and interfaces in turn) in ``out``; their samples."""
+def write_episodes(n: int, out: Path, kind: str = "folder") -> tuple[int, int, list[str]]:
+    """``n`` simulated episodes (tasks and interfaces in turn) in ``out``.
+
+    ``kind``: a folder of CSV files, a bag (``out/rec.mcap``) or a LeRobot dataset
+    (``out/dataset``); a recording's map has one interface: the sip/puff ones. Returns the episodes
+    written, their samples and the command's input arguments.
+    """
     robot = load_robot("xarm7")
     names = sorted(TASKS)
-    samples = 0
+    demos = []
     for k in range(n):
         task, interface = names[k % len(names)], INTERFACES[(k // len(names)) % 2]
         demo, _, _ = simulate(task, interface, robot, np.random.default_rng(k))
-        save(demo.with_(joints=None), out / f"{k:03d}_{task}_{interface}.csv")
-        samples += len(demo)
-    return samples
+        demos.append((f"{k:03d}_{task}_{interface}.csv", demo.with_(joints=None)))
+    samples = sum(len(d) for _, d in demos)
+    if kind == "folder":
+        for name, demo in demos:
+            save(demo, out / name)
+        return n, samples, [str(out)]
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    from tests.cli.recordings import TOPICS, topics_toml, write_bag
+    from tests.io.lerobot_datasets import MAP, write_dataset
+    from tools.bench_recording_memory import row_group_an_episode
+
+    maps = out / "map.toml"
+    sip_puff = [d for _, d in demos if d.interface.name == "sip-puff"]  # a map: one interface
+    count = (len(sip_puff), sum(len(d) for d in sip_puff))
+    if kind == "bag":
+        maps.write_text(topics_toml())
+        return (*count, [str(write_bag(out / "rec.mcap", sip_puff)), "--topics", str(maps)])
+    row_group_an_episode(write_dataset(out / "dataset", sip_puff))
+    maps.write_text(MAP + f"interface = {TOPICS['interface']!r}\n")
+    return (*count,
+            [str(out / "dataset"), "--features", str(maps)])
 
 
 def ifrecon_exe() -> str:
@@ -68,9 +98,15 @@ def run(argv: list[str]) -> float:
 
 
 def same_files(a: Path, b: Path) -> bool:
-    """Whether two output folders hold the same demonstration files, byte for byte."""
-    names = sorted(p.name for p in a.glob("*.csv"))
-    return names == sorted(p.name for p in b.glob("*.csv")) and all(
+    """Whether two output folders hold the same files, byte for byte.
+
+    All but ifrecon's marker, whose manifest holds the files' modification times.
+    """
+    def listed(root: Path) -> list[str]:
+        return sorted(str(p.relative_to(root)) for p in root.rglob("*")
+                      if p.is_file() and p.name != ".ifrecon-output")
+    names = listed(a)
+    return bool(names) and names == listed(b) and all(
         (a / n).read_bytes() == (b / n).read_bytes() for n in names)
 
 
@@ -81,18 +117,24 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=2, help="runs of each executor "
                         "(interleaved); the median is reported")
     parser.add_argument("--command", choices=("reconstruct", "check"), default="reconstruct")
+    parser.add_argument("--input", choices=("folder", "bag", "lerobot"), default="folder")
+    parser.add_argument("--no-ray", action="store_true", help="the pool and serial runs only")
     args = parser.parse_args()
+    if args.input != "folder" and args.command == "check":
+        parser.error("--input bag|lerobot: reconstruct only (check writes no files of them)")
     scratch = Path(tempfile.mkdtemp(prefix="bench_scale_"))
     try:
         demos = scratch / "demos"
         demos.mkdir()
-        samples = write_episodes(args.episodes, demos)
-        print(f"{args.episodes} simulated episodes, {samples} samples "
+        args.episodes, samples, given = write_episodes(args.episodes, demos, args.input)
+        print(f"{args.input}: {args.episodes} simulated episodes, {samples} samples "
               f"({samples / 100 / 60:.1f} min at 100 Hz) in {demos}; "
               f"load {os.getloadavg()[0]:.2f}, {os.cpu_count()} cores", flush=True)
         exe = ifrecon_exe()
         runs = {"--jobs 1": ["--jobs", "1"], "--jobs 2": ["--jobs", "2"],
                 "--executor ray --jobs 2": ["--executor", "ray", "--jobs", "2"]}
+        if args.no_ray:
+            del runs["--executor ray --jobs 2"]
         times: dict[str, list[float]] = {k: [] for k in runs}
         outputs: dict[str, Path] = {}
         for r in range(args.repeat):
@@ -100,7 +142,7 @@ def main() -> None:
                 out = scratch / f"out_{r}_{len(outputs)}"
                 outputs.setdefault(label, out)
                 if args.command == "reconstruct":
-                    argv = [exe, "reconstruct", str(demos), "-o", str(out), "--robot",
+                    argv = [exe, "reconstruct", *given, "-o", str(out), "--robot",
                             "xarm7", *extra]
                 else:
                     argv = [exe, "check", str(demos), "--robot", "xarm7",
@@ -120,14 +162,15 @@ def main() -> None:
             same = same_files(outputs["--jobs 1"], outputs[label])
             print(f"{label:<26}{t:>10.2f}{args.episodes / t:>12.2f}{serial / t:>9.2f}×"
                   f"{'yes' if same else 'NO':>12}")
-        ray_t = statistics.median(times["--executor ray --jobs 2"])
         speed = serial / pool
-        overhead = ray_t / pool - 1
         print(f"\n--jobs 2 against --jobs 1: {speed:.2f}× [goal ≥ 1.7×: "
               f"{'met' if speed >= 1.7 else 'NOT met'}]")
-        print(f"Ray against --jobs 2: {100 * overhead:+.0f} % ({ray_t - pool:+.2f} s: Ray's "
-              f"start, its workers' imports and models, its stop) [goal within 25 %: "
-              f"{'met' if overhead <= 0.25 else 'NOT met'}]")
+        if not args.no_ray:
+            ray_t = statistics.median(times["--executor ray --jobs 2"])
+            overhead = ray_t / pool - 1
+            print(f"Ray against --jobs 2: {100 * overhead:+.0f} % ({ray_t - pool:+.2f} s: "
+                  f"Ray's start, its workers' imports and models, its stop) [goal within "
+                  f"25 %: {'met' if overhead <= 0.25 else 'NOT met'}]")
         print(f"per episode, serial: {serial / args.episodes:.3f} s "
               f"({samples / serial:,.0f} samples/s on one core)")
     finally:

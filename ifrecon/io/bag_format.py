@@ -31,6 +31,7 @@ a non-finite value, a stream with no message in an episode — raise
 
 from __future__ import annotations
 
+import contextlib
 import struct
 import warnings
 from array import array
@@ -209,20 +210,25 @@ def _check_topics(source: str, reader: Any, topics: TopicMap, wanted: _Wanted) -
 
 
 def _decoded(source: str, reader: Any, errors: tuple[type[Exception], ...],
-             topics: Sequence[str], start: int | None = None, stop: int | None = None,
-             first: int = 0, raw: Collection[str] = ()
-             ) -> Iterator[tuple[str, Any, int, int]]:
-    """The messages of ``topics`` recorded in [``start``, ``stop``) [ns], decoded, in order.
+             topics: Sequence[str], *, spans: dict[str, TopicSpan] | None = None,
+             raw: Collection[str] = ()) -> Iterator[tuple[str, Any, int, int]]:
+    """The messages of ``topics`` (each within its span, if given), decoded, in order.
 
     Yields each message's topic, the message, its recording time [ns] and its position on
-    its topic (counted from ``first``: the position of the span's first message). Messages
-    of the topics in ``raw`` come as their serialized bytes, not decoded.
+    its topic (counted from its span's ``first``). One read covers the spans together (the
+    bag's chunks hold every topic: a read a topic would go through them once a topic);
+    messages outside their topic's span are skipped undecoded. Messages of the topics in
+    ``raw`` come as their serialized bytes, not decoded.
     """
     conns = [c for c in reader.connections if c.topic in topics]
-    counts = dict.fromkeys(topics, first)
+    counts = {t: spans[t].first if spans else 0 for t in topics}
+    start = min(s.start for s in spans.values()) if spans else None
+    stop = max(s.stop for s in spans.values()) if spans else None
     try:
         for conn, received, data in reader.messages(connections=conns, start=start,
                                                     stop=stop):
+            if spans and not spans[conn.topic].start <= received < spans[conn.topic].stop:
+                continue
             k = counts[conn.topic]
             counts[conn.topic] += 1
             if conn.topic in raw:
@@ -458,19 +464,21 @@ class BagEpisode:
         if self.topics.pose is None and forward is None:
             raise BadBag(f"{source}: the topic map gives joints but no pose; the pose is the "
                          "robot's forward kinematics of the joints: give the robot (--robot)")
-        reader, errors = _open(Path(self.path))
+        reader, errors = _kept_open(Path(self.path))
         streams = {s.topic: _Stream(s.topic) for s in self.spans}
         try:
-            for span in self.spans:
-                for topic, msg, received, k in _decoded(source, reader, errors, [span.topic],
-                                                        span.start, span.stop, span.first):
-                    kind = next(c.msgtype for c in reader.connections if c.topic == topic)
+            kinds = {c.topic: c.msgtype for c in reader.connections}
+            for group in _near(self.spans):
+                for topic, msg, received, k in _decoded(
+                        source, reader, errors, [g.topic for g in group],
+                        spans={g.topic: g for g in group}):
                     s = streams[topic]
-                    s.stamps.append(_received_stamp(kind, msg, received))
+                    s.stamps.append(_received_stamp(kinds[topic], msg, received))
                     s.values.append(msg)
                     s.index.append(k)
-        finally:
-            _close(reader, errors)
+        except BaseException:
+            _forget(errors)  # a reader that failed is not reused
+            raise
         series = _series_of(source, self.topics, streams, self.joint_names, self.interface)
         a, b = self.window
         demo = _episode(self.source, series, a, b, self.topics, self.interface, forward,
@@ -479,6 +487,50 @@ class BagEpisode:
             raise BadBag(f"{source}: the messages of {self.source} changed since the bag "
                          "was listed; read it again")
         return demo
+
+
+_OPEN: dict[tuple[str, int, int], tuple[Any, tuple[type[Exception], ...]]] = {}
+"""The bag reader opened last (one entry, by path, size and modification time): the next
+episode a worker reads is most often of the same bag, and opening a large MCAP file reads
+its summary (0.45 s for a 186 MB file)."""
+
+
+def _kept_open(path: Path) -> tuple[Any, tuple[type[Exception], ...]]:
+    """An open reader of ``path``, the one opened last if it is of the same file."""
+    try:
+        st = path.stat()
+        key = (str(path.resolve()), st.st_size, st.st_mtime_ns)
+    except OSError:
+        key = (str(path), -1, -1)
+    if key not in _OPEN:
+        _forget(())
+        _OPEN[key] = _open(path)
+    return _OPEN[key]
+
+
+def _forget(errors: tuple[type[Exception], ...]) -> None:
+    """Close the kept reader."""
+    for reader, its_errors in _OPEN.values():
+        with contextlib.suppress(*(errors or its_errors)):
+            reader.close()
+    _OPEN.clear()
+
+
+def _near(spans: Sequence[TopicSpan]) -> list[list[TopicSpan]]:
+    """Spans read together: those apart by less than their own length.
+
+    A span far before the others (the mode message held into an episode from long before)
+    is read on its own, not with everything between.
+    """
+    groups: list[list[TopicSpan]] = []
+    for span in sorted(spans, key=lambda s: s.start):
+        if groups:
+            lo, hi = groups[-1][0].start, max(g.stop for g in groups[-1])
+            if span.start <= hi + (hi - lo):
+                groups[-1].append(span)
+                continue
+        groups.append([span])
+    return groups
 
 
 def _close(reader: Any, errors: tuple[type[Exception], ...]) -> None:

@@ -334,6 +334,10 @@ class DatasetEpisode:
         cols = {k: element_columns(info, root, e, k) for k, e in entries.items()}
         names = list(dict.fromkeys(e.feature for e in entries.values()))
         frames = _episode_frames(root, self.rows, [*names, "frame_index"])
+        # rows come file by file; an episode whose frames alternate between files is put back
+        # in frame order
+        order = np.argsort(frames["frame_index"][:, 0], kind="stable")
+        frames = {k: v[order] for k, v in frames.items()}
         for e in entries.values():
             width = feature_width(info, root, e.feature)
             if frames[e.feature].shape[1] != width:

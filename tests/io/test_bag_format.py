@@ -456,7 +456,7 @@ def test_a_bags_episodes_are_read_one_at_a_time_as_they_are_taken(tmp_path, layo
 
     def spy(*args, **kwargs):
         for item in real(*args, **kwargs):
-            decoded.append((len(args) > 4 or "start" in kwargs, item[2]))
+            decoded.append((kwargs.get("spans") is not None, item[2]))
             yield item
     monkeypatch.setattr(bag_format, "_decoded", spy)
     seen = []
