@@ -344,3 +344,20 @@ def test_a_datasets_episodes_are_read_one_at_a_time_as_they_are_taken(tmp_path,
         index = [cols for cols, _ in read_rows if "observation.state" not in cols]
         assert all(set(cols) <= {"episode_index", "frame_index", "timestamp"}
                    for cols in index)
+
+
+def test_an_episode_whose_frames_alternate_between_files_reads_in_frame_order(tmp_path):
+    from tests.io.lerobot_datasets import MAP, write_dataset
+
+    root = write_dataset(tmp_path / "one", _demos(3))
+    fmap = feature_map(__import__("tomllib").loads(MAP) | {"interface": "sip-puff"})
+    whole = read_lerobot(root, fmap)
+    data = root / "data" / "chunk-000"
+    table = pq.read_table(data / "file-000.parquet")
+    (data / "file-000.parquet").unlink()
+    rows = np.arange(table.num_rows)
+    for k in (0, 1):  # even rows in one file, odd rows in the other
+        pq.write_table(table.take(pa.array(rows[rows % 2 == k])), data / f"file-00{k}.parquet")
+    for a, b in zip(whole, read_lerobot(root, fmap), strict=True):
+        np.testing.assert_array_equal(a.time, b.time)
+        np.testing.assert_array_equal(a.position, b.position)
