@@ -136,7 +136,7 @@ def main() -> None:
                                      str(where / "features.toml")],
                  sum(f.stat().st_size for f in (where / "long_dataset").rglob("*.parquet"))
                  / 1e6)]
-        print(f"{'command':<9}{'recording':<18}{'size MB':>9}{'parent peak RSS MB':>20}"
+        print(f"{'command':<11}{'recording':<18}{'size MB':>9}{'parent peak RSS MB':>20}"
               f"{'wall s':>9}")
         for command in args.commands:
             for label, given, size in runs:
@@ -146,7 +146,7 @@ def main() -> None:
                               "--json", "-q"])
                 rss, seconds, _ = measure(argv)
                 what = command if command == "convert" else f"check -j{args.jobs}"
-                print(f"{what:<9}{label:<18}{size:>9.1f}{rss:>20.0f}{seconds:>9.1f}",
+                print(f"{what:<11}{label:<18}{size:>9.1f}{rss:>20.0f}{seconds:>9.1f}",
                       flush=True)
 
 if __name__ == "__main__":

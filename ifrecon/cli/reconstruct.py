@@ -111,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
     if many and Path(name_of(out)).suffix.lower() in (".csv", ".npz"):
         raise BadInput(f"{out}: IN is a directory, so OUT must be a directory, not a file")
     if not many:
-        file_format(Path(name_of(out)))
+        file_format(Path(name_of(out)) if is_url(out) else out)
     claim(out, args, [args.input, args.interface, args.scene], folder=many)
     batch = Batch(files, "reconstruct", args.fail_fast, args.debug)
     summaries: list[dict[str, Any]] = []

@@ -32,6 +32,7 @@ a non-finite value, a stream with no message in an episode — raise
 from __future__ import annotations
 
 import contextlib
+import os
 import struct
 import warnings
 from array import array
@@ -489,20 +490,23 @@ class BagEpisode:
         return demo
 
 
-_OPEN: dict[tuple[str, int, int], tuple[Any, tuple[type[Exception], ...]]] = {}
-"""The bag reader opened last (one entry, by path, size and modification time): the next
-episode a worker reads is most often of the same bag, and opening a large MCAP file reads
-its summary (0.45 s for a 186 MB file)."""
+_OPEN: dict[tuple[int, str, int, int], tuple[Any, tuple[type[Exception], ...]]] = {}
+"""The bag reader opened last (one entry, by process, path, size and modification time): the
+next episode a worker reads is most often of the same bag, and opening a large MCAP file
+reads its summary (0.45 s for a 186 MB file). A forked worker never uses its parent's: the
+open file would be shared with it, offset and all."""
 
 
 def _kept_open(path: Path) -> tuple[Any, tuple[type[Exception], ...]]:
     """An open reader of ``path``, the one opened last if it is of the same file."""
     try:
         st = path.stat()
-        key = (str(path.resolve()), st.st_size, st.st_mtime_ns)
+        key = (os.getpid(), str(path.resolve()), st.st_size, st.st_mtime_ns)
     except OSError:
-        key = (str(path), -1, -1)
+        key = (os.getpid(), str(path), -1, -1)
     if key not in _OPEN:
+        if any(k[0] != os.getpid() for k in _OPEN):
+            _OPEN.clear()  # the parent's (a fork): left to it, not closed here
         _forget(())
         _OPEN[key] = _open(path)
     return _OPEN[key]
