@@ -12,7 +12,7 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install -q --upgrade pip
 	# torch first, pinned to the CPU wheel on disk: an open range would pull a CUDA build
 	$(BIN)/python -m pip install -q torch==2.13.0
-	$(BIN)/python -m pip install -q -e '.[dev,robots,solvers,plots,viz,learn,bags,service,cluster]'
+	$(BIN)/python -m pip install -q -e '.[dev,robots,solvers,plots,viz,learn,bags,service,cluster,remote]'
 	touch $(STAMP)
 
 install: $(STAMP)
