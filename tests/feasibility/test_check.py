@@ -85,6 +85,7 @@ def _ramp(robot, joint, accel, top, n, dt=0.01, rest=10):
     return path
 
 
+@pytest.mark.slow  # out of the default run (issue 14: under 4 minutes); make test runs it
 def test_too_fast_a_path_fails_on_velocity(xarm):
     # joint1 speeds up at 15 rad/s² (within 20) to 12 rad/s, beyond its 3.14 rad/s from row
     # 31; at home joint3 turns about the same vertical axis and takes up to half the motion
@@ -392,6 +393,7 @@ def test_a_recorded_path_on_the_table_is_a_collision_but_its_poses_have_a_free_p
     assert moved.acceleration_ratio.max() <= 1 + 1e-6
 
 
+@pytest.mark.slow  # out of the default run (issue 14: under 4 minutes); make test runs it
 def test_winding_past_the_base_joints_range_needs_reconfiguration_naming_the_break(xarm):
     # the tool circles the base 2.5 times at the home pose's radius and height, turning with
     # it: every pose is reachable on its own, but joint1 (±360°) and the joints that can

@@ -250,6 +250,7 @@ def test_an_export_reads_back_through_a_feature_map_as_the_frames_it_wrote(tmp_p
         assert quat.angle_between(e.orientation, d.orientation).max() < 1e-6  # float32
 
 
+@pytest.mark.slow  # out of the default run (issue 14: under 4 minutes); make test runs it
 def test_a_simulated_export_has_the_objects_poses_as_its_environment_state(
         tmp_path, simulated_folder):
     # simulate → export: observation.environment_state (what ACT and Diffusion Policy take

@@ -111,6 +111,7 @@ def test_an_earlier_export_is_replaced_only_with_overwrite(checked, tmp_path):
     assert to_robomimic(checked, out, overwrite=True) == out
 
 
+@pytest.mark.slow  # out of the default run (issue 14: under 4 minutes); make test runs it
 def test_a_simulated_export_has_the_simulators_state_after_the_arms(tmp_path, simulated_folder):
     # the objects' poses (the simulator's state) follow the 8 low-dimensional numbers in
     # `states`, and stand alone as obs/environment_state, as the LeRobot export writes them

@@ -200,6 +200,7 @@ def test_a_feasible_lift_carries_joints_whose_poses_are_the_written_ones(name, r
         assert angle <= tol.orientation
 
 
+@pytest.mark.slow  # out of the default run (issue 14: under 4 minutes); make test runs it
 def test_a_merge_too_fast_for_the_arm_is_retimed_rather_than_split(jaco):
     # on the Jaco2 (4 rad/s²) tilting while lowering needs joint 5 beyond its acceleration
     # limit at the lift's timing; slowed down, the same merged path executes
