@@ -6,22 +6,31 @@ on the others, score the held-out one (Table 4's MSE) and roll the policy out on
 arm with the sub-goal checks, so that no policy is rolled out on the task it learned the very
 demonstration of (every simulated demonstration starts at the robot's home pose, as the
 rollout does). A pair with a single demonstration trains on it and says so (``held_out``).
+
+The data a policy learns from are judged by the rollout's own checks
+(:func:`~ifrecon.learn.rollout.outcome`: the same sub-goals, the scene's collisions with coal,
+the joint limits), so that a policy's failure can be told from its data's. The
+kinematics-aware lift is given the task's scene (:func:`~ifrecon.sim.simulate.scene_of`).
 """
 
 from __future__ import annotations
 
 import os
+import re
+from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from ifrecon.core.demonstration import Demonstration
 from ifrecon.core.parallel import run_jobs
 from ifrecon.core.table import format_table
 from ifrecon.learn.bc import heldout_mse, train_dataset
 from ifrecon.learn.dataset import prepare_dataset
-from ifrecon.learn.rollout import rollout
-from ifrecon.sim.simulate import run_protocol
+from ifrecon.learn.rollout import outcome, rollout
+from ifrecon.sim.simulate import run_protocol, scene_of
+from ifrecon.sim.tasks import task as task_of
 
 LIFTS = ("raw", "paper", "kinematic")
 INTERFACES = ("joystick", "sip-puff")
@@ -42,7 +51,23 @@ PAPER_SUCCESS: dict[str, tuple[bool, ...]] = {
 
 @dataclass
 class LearnResult:
-    """One task, interface and lift."""
+    """One task, interface and lift.
+
+    Attributes:
+        task: Task name.
+        interface: Interface name.
+        lift: ``raw``, ``paper`` or ``kinematic``.
+        demos: Demonstrations.
+        mse: Held-out MSE of each left-out demonstration's policy.
+        checks: Each question passed by at least half of the rollouts.
+        limit_row: The first rollout's step whose command needed a joint beyond its limit.
+        feasible: Demonstrations (as lifted) feasible on the arm.
+        rollouts: Each held-out policy's rollout checks.
+        held_out: Every policy was rolled out without its demonstration.
+        failures: Per rollout, why each failed check failed (question → reason).
+        data: Per demonstration (as lifted), the same checks as the rollouts'.
+        data_failures: Per demonstration, why each failed check failed.
+    """
 
     task: str
     interface: str
@@ -54,6 +79,9 @@ class LearnResult:
     feasible: int = 0
     rollouts: list[dict[str, bool]] = field(default_factory=list)
     held_out: bool = True
+    failures: list[dict[str, str]] = field(default_factory=list)
+    data: list[dict[str, bool]] = field(default_factory=list)
+    data_failures: list[dict[str, str]] = field(default_factory=list)
 
     def passed(self, question: str) -> str:
         """``"k/n"``: the held-out rollouts that passed ``question``."""
@@ -61,6 +89,33 @@ class LearnResult:
             return "yes" if self.checks.get(question) else "no"
         k = sum(1 for r in self.rollouts if r.get(question))
         return f"{k}/{len(self.rollouts)}"
+
+    def why_failed(self) -> Counter[str]:
+        """Each failed rollout's first failed check and why, counted (:func:`first_failure`)."""
+        return Counter(first_failure(c, w) for c, w in zip(self.rollouts, self.failures)
+                       if not c.get("Overall success?"))
+
+
+FIRST = ("Within joint limits?", "Collision free?")
+"""The checks a failure is told by first: a stopped arm or a collision ends what follows."""
+
+
+def first_failure(checks: dict[str, bool], why: dict[str, str]) -> str:
+    """A failed trajectory's first failed check and its reason, without rows and depths.
+
+    ``"Within joint limits?: needs joint2 beyond its limit"``, ``"Collision free?: link5
+    inside 'table'"``, ``"Food cut?: not met"``: the limits first, then the collision, then
+    the first sub-goal not met, so that failures of one cause count together.
+    """
+    failed = [q for q in (*FIRST, *checks) if q != "Overall success?" and not checks.get(q, True)]
+    if not failed:
+        return "Overall success?: not met"
+    q = failed[0]
+    text = why.get(q, "not met")
+    text = re.sub(r"^the command at step \d+ ", "", text)
+    text = re.sub(r"^collision: | at row \d+| \(-?[\d.]+ mm\)|: the controller stopped the arm"
+                  r"| \(or an earlier sub-goal not\)", "", text)
+    return f"{q}: {text}"
 
 
 def _summary(rollouts: list[dict[str, bool]]) -> dict[str, bool]:
@@ -72,29 +127,56 @@ def _summary(rollouts: list[dict[str, bool]]) -> dict[str, bool]:
 def evaluate_pair(task: str, interface: str, robot: str, seed: int, epochs: int
                   ) -> list[LearnResult]:
     """All three lifts of one task and interface."""
-    demos = [a.demo for a in run_protocol(task, interface, robot, seed).successes]
-    deepest = [float(np.min(d.clearance)) if d.clearance is not None else np.inf
-               for d in demos]
+    from ifrecon.robot.model import load_robot
+
+    arm = load_robot(robot)
+    t = task_of(task, interface)
+    demos = [a.demo for a in run_protocol(t, interface, arm, seed).successes]
     out = []
     for lift in LIFTS:
-        ds = prepare_dataset(demos, robot=robot, lift=lift, task=task)  # type: ignore[arg-type]
+        ds = prepare_dataset(demos, robot=arm, lift=lift, task=task,  # type: ignore[arg-type]
+                             scene=scene_of(t, arm))
         res = LearnResult(task, interface, lift, len(demos),
                           feasible=sum(1 for e in ds.episodes if e.feasible),
                           held_out=len(ds.episodes) >= 2)
+        for e in ds.episodes:
+            checks, why = _data_checks(t, arm, e.demo)
+            res.data.append(checks)
+            res.data_failures.append(why)
         held = range(len(ds.episodes)) if res.held_out else [None]
         for k in held:
             policy = train_dataset(ds, exclude=k, epochs=epochs, seed=seed)
             if k is not None:
                 res.mse.append(heldout_mse(policy, ds.episode(k)[0]))
-            # the training demos' own deepest penetration: those the policy learned from
-            seen = [c for j, c in enumerate(deepest) if j != k] or deepest
-            r = rollout(policy, task, robot, min_clearance=min(seen))
+            r = rollout(policy, t, arm)
             res.rollouts.append(r.checks)
+            res.failures.append(r.why)
             if res.limit_row is None:
                 res.limit_row = r.limit_row
         res.checks = _summary(res.rollouts)
         out.append(res)
     return out
+
+
+def _data_checks(t: Any, robot: Any, demo: Any) -> tuple[dict[str, bool], dict[str, str]]:
+    """A demonstration's (raw or lifted) checks, as a rollout's, on the joints that execute it.
+
+    Its own joints where it records them, else those the feasibility check tracks; a pose the
+    arm cannot execute within its limits fails "Within joint limits?" with the check's reason.
+    """
+    from ifrecon.feasibility.check import check_feasibility
+
+    report = check_feasibility(demo, robot)
+    stopped = "" if report.feasible or report.failure is None or \
+        report.failure.kind not in ("limit", "outside", "unreachable") else report.reason
+    n = len(report.joints)
+    tracked = demo
+    if n < len(demo):  # tracked up to its failure: judged on what the arm executes
+        tracked = Demonstration(
+            time=demo.time[:n], position=demo.position[:n], orientation=demo.orientation[:n],
+            gripper=demo.gripper[:n], mode=demo.mode[:n], interface=demo.interface,
+            robot=demo.robot, source=demo.source, task=demo.task)
+    return outcome(t, robot, tracked.with_(joints=report.joints), stopped)
 
 
 def run_all(robot: str, tasks: list[str], seed: int = 0, epochs: int = 20,
@@ -163,4 +245,18 @@ def report(results: list[LearnResult], robot: str) -> str:
         text.append(format_table(["sub-goal", *names], rows,
                                  title=f"{t} on {robot} - policy rollouts (held-out policies "
                                        "that passed / rolled out)"))
+    rows = []
+    for r in results:
+        why = r.why_failed()
+        if not why:
+            continue
+        data = sum(1 for c in r.data if c.get("Overall success?"))
+        rows.append([r.task, r.interface, r.lift, f"{sum(why.values())}/{len(r.rollouts)}",
+                     f"{data}/{len(r.data)}" if r.data else "",
+                     "; ".join(f"{n}x {reason}" for reason, n in why.most_common())])
+    if rows:
+        text.append(format_table(
+            ["task", "interface", "lift", "failed", "data passed", "why (first failed check)"],
+            rows, title=f"Why policies fail on {robot} - per failed rollout, its first failed "
+                        "check (the data it learned from, judged by the same checks)"))
     return "\n".join(text)

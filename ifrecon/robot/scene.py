@@ -399,13 +399,18 @@ class ClearanceModel:
         robot: The robot (its URDF's collision geometry, or visual where it has none).
         scene: The obstacles.
         frame: The tool frame (default: the robot's); the tool capsule spans flange → frame.
+        tool: Include the tool capsule; False measures the moving links only (obstacles the
+            tool is meant to touch, as a simulated task's objects it works on).
+        hand: Include the bodies on the flange's joint (the last link and what moves rigidly
+            with it: the hand that holds the tool); False leaves them out with the tool.
 
     Raises:
         BadInput: ``scene`` is not a :class:`Scene`.
         BadRobotConfig: the robot's ``tool_radius`` is negative or not finite.
     """
 
-    def __init__(self, robot: Robot, scene: Scene, frame: str | None = None) -> None:
+    def __init__(self, robot: Robot, scene: Scene, frame: str | None = None,
+                 tool: bool = True, hand: bool = True) -> None:
         import coal
 
         if not isinstance(scene, Scene):
@@ -428,8 +433,11 @@ class ClearanceModel:
         self._joint: list[int] = []
         self._local: list[Any] = []
         model = robot.model
+        last = model.frames[robot.frame_id(robot.flange_frame)].parentJoint
         for obj in self._robot_geometry():
             if obj.parentJoint < 2:  # the base and first link stand still relative to the table
+                continue
+            if not hand and obj.parentJoint == last:
                 continue
             g = obj.geometry
             if hasattr(g, "buildConvexRepresentation"):
@@ -441,7 +449,7 @@ class ClearanceModel:
             self._local.append(obj.placement)
         self._tool_frame = robot.frame_id(frame)
         self._flange = robot.frame_id(robot.flange_frame)
-        self._radius = robot.config.tool_radius
+        self._radius = robot.config.tool_radius if tool else 0.0
         world = robot.to_world(pin.SE3.Identity())
         self._obst = [(o.name, o.geometry(), self._tf(world * o.placement()))
                       for o in scene.obstacles]

@@ -23,6 +23,7 @@ from ifrecon.feasibility.check import self_model
 from ifrecon.ik.differential_ik import DifferentialIK, IKSettings
 from ifrecon.robot.model import Robot, load_robot, pin
 from ifrecon.robot.scene import Obstacle, Scene
+from ifrecon.sim.contact import TOUCH, describe, first_collision, task_contact
 from ifrecon.sim.geometry import TaskFrame, point_clearance
 from ifrecon.sim.operator import Operator, OperatorModel
 from ifrecon.sim.tasks import Task, rotation_matrix, task
@@ -60,15 +61,24 @@ def waypoint_targets(t: Task, tf: TaskFrame) -> list[Targets]:
 SIM_IK = IKSettings(gamma=1e-3, posture_weight=1e-6, damping=1e-8)
 
 STOP_GAP = 0.003
-"""Gap [m] between two bodies of the arm (its links, tool, the table plane) that the controller
-keeps, as the arms' collision protection does: a motion that closes a gap is stopped when the
-gap, less the distance the motion needs to stop (closing speed² / (2 × the ramp of
-:data:`SLEW`) plus one sample), would fall below it. So the simulated operator cannot drive the
-tool into the table or the arm into itself (the recorder would otherwise write a demonstration
-no arm could have made). Commands along the stopped directions are refused until the gap
-opens again, the others pass. It stops what the commands close, not all drift: an elbow
-lowered slowly by commands along other directions can still reach the table (measured: one
-pick-and-place attempt of four, joystick, seed 2; `make demo`'s 60 raw demos are all free)."""
+"""Gap [m] that the controller keeps between two bodies of the arm (its links, tool, the table
+plane), and between the arm, its tool or what it carries and the task's scene
+(:mod:`ifrecon.sim.contact`: the obstacles it must keep clear of, and the links against the
+objects the tool works on), as a careful operator under an arm's collision protection does: a
+motion that closes a gap is stopped when the gap, less the distance the motion needs to stop
+(closing speed² / (2 × the ramp of :data:`SLEW`) plus one sample), would fall below it. So the
+simulated operator cannot drive the tool into the table, a carried box into the shelf or the
+arm into itself (the recorder would otherwise write a demonstration no arm could have made).
+Commands along the stopped directions are refused until the gap opens again, the others pass.
+It stops what the commands close, not all drift: an attempt that still ends up inside the
+scene fails as a collision (:func:`run_protocol`)."""
+
+SCENE_MARGIN = 0.027
+"""The scene's gap is measured again where the bound on it (the last measured gap less how
+far the arm may have moved since, :meth:`~ifrecon.sim.contact.TaskContact.travel`) falls
+within this [m] of :data:`STOP_GAP`; in between, the bound stands for it. Wider than the
+distance a motion at the operators' speeds needs to stop (≤ 1.5 cm at 0.1 m/s), so the
+bound's own fall never stops one."""
 
 NEAR_GAP = 0.08
 """Below this gap [m] the gaps are computed every sample, above it every fifth (no body of the
@@ -166,6 +176,16 @@ def _accelerated(qdot: F64, previous: F64, step: F64, s: float) -> float:
     return hi if lo <= hi else s
 
 
+def _closing(was: float, now: float, dt: float, touch: float = 0.0) -> float:
+    """How fast [m/s] a gap closed over a step dt [s], from ``was`` to ``now`` [m] (0: opened).
+
+    A change within ``touch`` [m] closes nothing (coal's rounding of a contact,
+    :data:`~ifrecon.sim.contact.TOUCH`), nor does one from an unmeasured gap (``was``
+    infinite).
+    """
+    return max(0.0, (was - now - touch) / dt) if np.isfinite(was) else 0.0
+
+
 def pose_error(target: Targets, position: F64, rotation: F64) -> F64:
     """Base-frame error (dx, dy, dz [m], rotation vector [rad]) from a pose to a target."""
     return np.r_[target.position - position, pin.log3(target.rotation @ rotation.T)]
@@ -201,9 +221,10 @@ def check_success(t: Task, robot: Robot, demo: Demonstration, route: bool = True
         robot: The arm the demonstration ran on.
         demo: The demonstration (base frame).
         route: Also require the operator's route via-points (the protocol's check of a
-            recorded attempt). ``False`` checks outcomes only, as for lifted demonstrations
-            and learned policies: route waypoints are skipped, and a waypoint that keeps the
-            position of a route waypoint is checked for orientation and gripper only.
+            recorded attempt). ``False`` checks outcomes only, the same for raw and lifted
+            demonstrations and learned policies: route waypoints are skipped; every other
+            waypoint is checked whole, position, orientation and gripper, a position it keeps
+            from a route waypoint included (the cup is flipped where it was carried to).
 
     Returns:
         Overall success and, per reported sub-goal, whether it was met (after all before it).
@@ -215,13 +236,10 @@ def check_success(t: Task, robot: Robot, demo: Demonstration, route: bool = True
     start = 0
     met: list[bool] = []
     grip_before = t.gripper
-    position_from_route = False
     labels: dict[str, bool] = {}
     for w, tg in zip(t.waypoints, targets):
         changes = abs(tg.gripper - grip_before) > 0.5
         grip_before = tg.gripper
-        if w.position is not None:
-            position_from_route = w.route
         if w.route and not route:
             continue
         if start >= len(demo) or (met and not met[-1]):
@@ -229,8 +247,6 @@ def check_success(t: Task, robot: Robot, demo: Demonstration, route: bool = True
             labels.setdefault(w.label, False)
             continue
         dp = np.linalg.norm(demo.position[start:] - tg.position, axis=1)
-        if position_from_route and not route:
-            dp = np.zeros(len(dp))
         rel = np.einsum("ij,njk->nik", tg.rotation, np.transpose(R[start:], (0, 2, 1)))
         ang = np.arccos(np.clip((np.trace(rel, axis1=1, axis2=2) - 1.0) / 2.0, -1.0, 1.0))
         grip_ok = np.abs(demo.gripper[start:] - tg.gripper) <= 0.1
@@ -294,8 +310,16 @@ def simulate(t: Task | str, interface: str | Interface, robot: str | Robot,
     executed = np.zeros(6)  # the controller's current twist (see SLEW)
 
     reach_of = [np.array([d in m for d in DIMENSIONS[:6]]) for m in iface.modes]
+    contact = self_model(robot, True, 0.0)
+    scene = task_contact(t, robot) if protect else None
+    if scene is not None:
+        scene.reset(g)
+    regrip = False  # the gripper picked up or let go since the scene's gap was measured
 
     def record(k: int) -> None:
+        nonlocal regrip
+        if scene is not None and scene.follow(current, g):  # picks up, lets go
+            regrip = True
         joints.append(ik.angles.copy())
         poses.append(pin.SE3ToXYZQUAT(current))
         grip.append(g)
@@ -308,9 +332,9 @@ def simulate(t: Task | str, interface: str | Interface, robot: str | Robot,
             modes.append(op.mode)
         wp_index.append(k)
 
+    scene_gap, scene_travel, scene_angles = -np.inf, 0.0, ik.angles.copy()
     record(0)
-    contact = self_model(robot, True, 0.0)
-    gap_was = np.inf
+    gap_was = scene_was = np.inf  # the last gaps [m]: the arm's own, the scene's (inf: far)
     refused = np.zeros(6)  # per dimension: the sign of motion the controller refuses, or 0
     which = -1
     if fumble:
@@ -370,15 +394,29 @@ def simulate(t: Task | str, interface: str | Interface, robot: str | Robot,
                 current = base_inv * ik.pose
                 if np.linalg.norm(current.translation - command.translation) > 1e-3:
                     command = current.copy()  # the arm could not follow: no wind-up
-                if protect and (gap_was < NEAR_GAP or len(modes) % 5 == 0):
+                guards: list[tuple[float, float]] = []  # (gap [m], closing speed [m/s])
+                if scene is not None:  # the scene's gap: measured where it may have closed
+                    scene_travel += scene.travel(ik.angles - scene_angles)
+                    scene_angles = ik.angles.copy()
+                    if regrip or scene.lifting or \
+                            scene_travel >= scene_gap - STOP_GAP - SCENE_MARGIN:
+                        scene_gap, scene_travel = scene.at(ik.angles, current).distance, 0.0
+                        regrip = False
+                        guards.append((scene_gap, _closing(scene_was, scene_gap, dt, TOUCH)))
+                        scene_was = scene_gap
+                    else:  # proven farther than the stop needs: nothing to guard
+                        scene_was = np.inf
+                if scene is not None and (gap_was < NEAR_GAP or len(modes) % 5 == 0):
                     gap = contact.at(ik.angles).gap
-                    closing = max(0.0, (gap_was - gap) / dt) if np.isfinite(gap_was) else 0.0
-                    stop = closing ** 2 / (2 * SLEW[0]) + closing * dt
-                    if closing > 0 and gap - stop < STOP_GAP:  # stop the motion closing it
-                        refused = np.where(executed != 0, np.sign(executed), refused)
-                    elif closing == 0 and gap > STOP_GAP + 0.005:
-                        refused[:] = 0.0
+                    guards.append((gap, _closing(gap_was, gap, dt)))
                     gap_was = gap
+                if guards:
+                    if any(c > 0 and g - c ** 2 / (2 * SLEW[0]) - c * dt < STOP_GAP
+                           for g, c in guards):  # stop the motion closing it
+                        refused = np.where(executed != 0, np.sign(executed), refused)
+                    elif all(c == 0 for _, c in guards) and \
+                            min(gap_was, scene_was) > STOP_GAP + 0.005:
+                        refused[:] = 0.0
                 record(k)
             op.progress(err, pose_error(goal, current.translation, current.rotation) + seen)
         else:
@@ -410,10 +448,16 @@ SCENE_FILE = "scene.toml"
 
 
 def scene_of(t: Task | str, robot: str | Robot) -> Scene:
-    """The task's obstacles in the robot's base frame (for ``reconstruct(scene=)``)."""
+    """The task's obstacles in the robot's base frame (for ``reconstruct(scene=)``).
+
+    The objects nothing may touch (:mod:`ifrecon.sim.contact`): not those the tool works on
+    (a pipe, tofu, a head) nor the movable ones (a cup, a cereal box), which a scene of fixed
+    obstacles checked against the tool cannot hold.
+    """
     t = task(t) if isinstance(t, str) else t
     tf = TaskFrame(load_robot(robot))
-    obstacles: list[Obstacle] = [tf.obstacle(o.obstacle) for o in t.objects]
+    obstacles: list[Obstacle] = [tf.obstacle(o.obstacle) for o in t.objects
+                                 if not o.worked and not o.movable]
     return Scene(tuple(obstacles), f"task {t.name}")
 
 
@@ -447,8 +491,9 @@ def run_protocol(t: Task | str, interface: str | Interface, robot: str | Robot, 
 
     No mistake is injected: an attempt fails where the simulated operator's own errors make
     it fail (a pose misjudged beyond the check's tolerance, an arm driven against its limits
-    until the operator gives up on a waypoint). Seeded: the same arguments give the same
-    attempts. ``progress`` is called with 1 after each attempt.
+    until the operator gives up on a waypoint, the arm, tool or a carried object inside the
+    scene: :func:`~ifrecon.sim.contact.first_collision`). Seeded: the same arguments give
+    the same attempts. ``progress`` is called with 1 after each attempt.
     """
     iface = load_interface(interface)
     t = task(t, iface.name) if isinstance(t, str) else t
@@ -481,4 +526,7 @@ def run_attempt(t: Task, iface: Interface, robot: Robot, seed: np.random.SeedSeq
     missed = [q for q, v in subgoals.items() if not v]
     why = "" if ok else ("timed out at a waypoint" if timed_out else
                          f"missed {missed[0]!r}" if missed else "missed a route waypoint")
+    hit = first_collision(t, robot, demo)
+    if hit is not None:
+        ok, why = False, describe(*hit)
     return Attempt(demo, ok, subgoals, why, timed_out)

@@ -72,6 +72,12 @@ class SceneObject:
             holds it (:mod:`ifrecon.sim.objects`).
         state: One of the task's objects in the environment state; False for the table and
             a bowl's walls (the bowl's base stands for the bowl).
+        worked: The tool works on it and so may touch it (a marker in the pipe, a knife
+            through the tofu onto the board, a brush on the head): the arm's links must keep
+            clear of it, the tool and the hand holding it (the last link) need not. Every
+            other object is kept clear of by the links, the tool and what the gripper carries
+            (:mod:`ifrecon.sim.contact`); a movable one is worked on until it is grasped (the
+            fingers close around it).
     """
 
     obstacle: Obstacle
@@ -79,6 +85,7 @@ class SceneObject:
     until: int = 10**6
     movable: bool = False
     state: bool = True
+    worked: bool = False
 
 
 @dataclass(frozen=True)
@@ -188,7 +195,9 @@ _task(Task(
         Waypoint("lift", (0.085, CUP_Y, 0.24), route=True),
         Waypoint("carry", (0.085, PLACE_Y, 0.24), route=True),
         Waypoint("flip", rotation=FLIP, label="Cup flipped?"),
-        Waypoint("lower", (0.085, PLACE_Y, 0.09)),
+        # the flipped cup reaches 13.4 cm below the tool point: lowered until it stands 6 mm
+        # above the table (the controller keeps carried objects clear of it)
+        Waypoint("lower", (0.085, PLACE_Y, 0.14)),
         Waypoint("release", gripper=OPEN, label="Cup placed down?"),
         Waypoint("retreat", (0.000, PLACE_Y, 0.12), route=True),
     ),
@@ -227,8 +236,11 @@ _task(Task(
     "peg-in-hole",
     "Insert a marker held in the gripper into a pipe on an elevated surface, with a few "
     "millimetres of clearance.",
+    # the marker goes into the pipe (worked on); the stand's top is 5 cm below the inserted
+    # tool point, where the tool's capsule ends (ifrecon.robot.scene)
     (TABLE, SceneObject(Obstacle("stand", "box", (0.20, 0.20, 0.08), (HOLE_X, HOLE_Y, 0.04))),
-     SceneObject(Obstacle("pipe", "cylinder", (0.02, 0.06), (HOLE_X, HOLE_Y, 0.11)))),
+     SceneObject(Obstacle("pipe", "cylinder", (0.02, 0.06), (HOLE_X, HOLE_Y, 0.11)),
+                 worked=True)),
     (
         Waypoint("clear of the pipe", (0.0, 0.0, 0.24), route=True),
         Waypoint("above the hole", (HOLE_X, HOLE_Y, 0.20), tolerance=PRECISE,
@@ -240,21 +252,29 @@ _task(Task(
 ))
 
 STIR_C, STIR_R = (0.05, 0.20), 0.05
+BOWL_R, STIR_Z = 0.115, 0.07
+"""The stir's bowl: inner radius [m], and the height [m] the tool point circles at, 1 cm below
+the rim. The tool's capsule (the hand holding the whisk: radius 4.5 cm on the xArm7, 5 cm on
+the Jaco2, ending at the tool point, :class:`~ifrecon.robot.scene.ClearanceModel`) then circles
+at least 2 cm inside the wall, so that an arm can stir without touching the bowl. A bowl of
+7.5 cm with the tool point at 6 cm (as before) is touched: the hand reaches 1.2 cm past its
+wall's inner face below the rim, a true collision of the modelled hand, which a real whisk's
+length would keep above the rim."""
 
 
 def _stir(turns: int) -> Task:
     return Task(
         "stir",
         f"Move the whisk held in the gripper into a bowl and stir ({turns} turns).",
-        # the whisk circles 2.5 cm inside the bowl's wall, beyond δ = 2 cm: the lift may compose
-        # the stir's moves, as the paper's did (stir -21 % / -35 % time, Tables 2-3)
-        (TABLE, *_bowl("bowl", STIR_C, 0.075, 0.08)),
+        # the whisk's point circles 6.5 cm inside the bowl's wall, beyond δ = 2 cm: the lift
+        # may compose the stir's moves, as the paper's did (stir -21 % / -35 % time, Tables 2-3)
+        (TABLE, *_bowl("bowl", STIR_C, BOWL_R, 0.08)),
         (
             Waypoint("above the bowl", (STIR_C[0], STIR_C[1], 0.16), route=True),
-            Waypoint("in the bowl", (STIR_C[0] + STIR_R, STIR_C[1], 0.06)),
+            Waypoint("in the bowl", (STIR_C[0] + STIR_R, STIR_C[1], STIR_Z)),
             *[Waypoint(f"stir {k}", p) for k, p in enumerate(
-                _circle((STIR_C[0], STIR_C[1], 0.06), STIR_R, 6 * turns, turns)[1:])],
-            Waypoint("stirred", (STIR_C[0] + STIR_R, STIR_C[1], 0.06),
+                _circle((STIR_C[0], STIR_C[1], STIR_Z), STIR_R, 6 * turns, turns)[1:])],
+            Waypoint("stirred", (STIR_C[0] + STIR_R, STIR_C[1], STIR_Z),
                      label="Robot whisked?"),
             Waypoint("out of the bowl", (STIR_C[0], STIR_C[1], 0.16), route=True),
         ),
@@ -276,8 +296,12 @@ _task(Task(
     "cut-food",
     "Cut the tofu on a cutting board twice with the knife held in the gripper, sawing as it "
     "goes down.",
-    (TABLE, SceneObject(Obstacle("board", "box", (0.25, 0.20, 0.02), (0.05, BOARD_Y, 0.01))),
-     SceneObject(Obstacle("tofu", "box", (0.08, 0.12, 0.04), (0.05, BOARD_Y, 0.04)))),
+    # the knife cuts through the tofu toward the board: the tool works on both (the links
+    # keep clear of them); the table is kept clear of by the tool's capsule too
+    (TABLE, SceneObject(Obstacle("board", "box", (0.25, 0.20, 0.02), (0.05, BOARD_Y, 0.01)),
+                        worked=True),
+     SceneObject(Obstacle("tofu", "box", (0.08, 0.12, 0.04), (0.05, BOARD_Y, 0.04)),
+                 worked=True)),
     (
         *[w for k, x in enumerate((0.03, 0.07), start=1) for w in (
             Waypoint(f"above cut {k}", (x, BOARD_Y, 0.12), route=True),
@@ -296,7 +320,8 @@ _task(Task(
     "brush-hair",
     "Brush one stroke with the brush held in the gripper, from the top of a head to the ends "
     "of the hair.",
-    (TABLE, SceneObject(Obstacle("head", "sphere", (0.09,), (HEAD_X, HEAD_Y, 0.16)))),
+    (TABLE, SceneObject(Obstacle("head", "sphere", (0.09,), (HEAD_X, HEAD_Y, 0.16)),
+                        worked=True)),
     (
         Waypoint("up, clear of the head", (0.0, 0.0, 0.30), route=True),
         Waypoint("above the head", (HEAD_X, HEAD_Y, 0.29), route=True),

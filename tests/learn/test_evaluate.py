@@ -49,48 +49,69 @@ def test_the_report_has_a_column_for_each_lift_and_interface_present_only():
     assert row.split()[:2] == ["pour", "0.1"]
 
 
-def test_each_rollout_is_of_a_policy_that_never_saw_the_demo_left_out(monkeypatch, pick_place):
-    """Leave-one-out rollouts: demo k's policy is trained without demo k, scored on it, and
-    rolled out; the collision slack is the training demos' own deepest penetration."""
+def test_the_report_says_why_each_failed_rollout_failed_by_its_first_failed_check():
+    from ifrecon.learn.evaluate import LearnResult, report
+
+    stopped = {"Overall success?": False, "Collision free?": False,
+               "Within joint limits?": False, "Food cut?": False}
+    hit = {**stopped, "Within joint limits?": True}
+    res = LearnResult(
+        "cut-food", "joystick", "kinematic", 3, checks={"Overall success?": False},
+        rollouts=[stopped, hit, {**hit, "Collision free?": True, "Overall success?": True}],
+        failures=[{"Within joint limits?": "the command at step 567 needs joint2 beyond its "
+                                           "limit: the controller stopped the arm",
+                   "Collision free?": "collision: tool inside 'table' at row 116 (-0.7 mm)"},
+                  {"Collision free?": "collision: link5 inside 'table' at row 9 (-3.1 mm)"},
+                  {}],
+        data=[{"Overall success?": True}] * 3)
+    table = report([res], "xarm7").split("Why policies fail on xarm7")[1]
+    row = next(line for line in table.splitlines() if line.startswith("cut-food"))
+    assert row.split()[:5] == ["cut-food", "joystick", "kinematic", "2/3", "3/3"]
+    # the stopped arm is told by its limit, not by the collision that came before it
+    assert "1x Within joint limits?: needs joint2 beyond its limit;" in row
+    assert row.endswith("1x Collision free?: link5 inside 'table'")
+
+
+def test_each_rollout_is_of_a_policy_that_never_saw_the_demo_left_out(monkeypatch, demos):
+    """Leave-one-out, asserted on the data: the policy rolled out in demo k's place (from demo
+    k's start, the arm's home) was trained on every other demo's pairs and on none of k's
+    (a state and its action; the idle start at home, the same in every demo, is no demo's
+    own)."""
     import numpy as np
 
+    from ifrecon.learn import bc
     from ifrecon.learn import evaluate as ev
-    from ifrecon.learn.dataset import prepare_dataset
+    from ifrecon.robot.model import load_robot
     from ifrecon.sim.simulate import Attempt, ProtocolResult
 
-    demos = [pick_place.with_(clearance=np.full(len(pick_place), c), source=f"d{k}")
-             for k, c in enumerate((0.05, -0.002, 0.03))]
-    protocol = ProtocolResult("stir", "joystick", "xarm7",
+    arm = load_robot("xarm7")
+    protocol = ProtocolResult("cut-food", "sip-puff", "xarm7",
                               [Attempt(d, True, {}) for d in demos])
-    trained, scored, rolled = [], [], []
+    learned, rolled = {}, []
+    real_train = bc.train
 
-    class Policy:
-        def __init__(self, exclude):
-            self.exclude = exclude
+    def train(states, actions, **kwargs):  # the trainer itself, on the pairs it is given
+        policy = real_train(states, actions, **{**kwargs, "epochs": 1})
+        learned[id(policy)] = np.c_[states, actions]
+        return policy
 
-    def train(ds, exclude=None, **kwargs):
-        trained.append(exclude)
-        return Policy(exclude)
+    def roll(policy, t, robot):
+        rolled.append(id(policy))
+        return type("R", (), {"checks": {"Overall success?": True}, "limit_row": None,
+                              "why": {}})()
 
-    def mse(policy, states):
-        scored.append((policy.exclude, len(states)))
-        return 0.1
-
-    def roll(policy, task, robot, min_clearance):
-        rolled.append((policy.exclude, min_clearance))
-        return type("R", (), {"checks": {"Overall success?": policy.exclude != 0},
-                              "limit_row": None})()
-
+    monkeypatch.setattr(ev, "LIFTS", ("raw",))
     monkeypatch.setattr(ev, "run_protocol", lambda *a, **k: protocol)
-    monkeypatch.setattr(ev, "prepare_dataset",
-                        lambda d, robot, lift, task: prepare_dataset(d, lift="raw"))
-    monkeypatch.setattr(ev, "train_dataset", train)
-    monkeypatch.setattr(ev, "heldout_mse", mse)
+    monkeypatch.setattr(bc, "train", train)
     monkeypatch.setattr(ev, "rollout", roll)
-    (res, *_) = ev.evaluate_pair("stir", "joystick", "xarm7", 0, 1)
-    assert trained[:3] == [0, 1, 2] and res.held_out
-    assert [e for e, _ in scored[:3]] == [0, 1, 2] and all(n == len(pick_place)
-                                                        for _, n in scored[:3])
-    # the policy without demo 1 never learned its -2 mm: its slack is from demos 0 and 2
-    assert rolled[:3] == [(0, -0.002), (1, 0.03), (2, -0.002)]
-    assert res.passed("Overall success?") == "2/3" and res.checks["Overall success?"]
+    (res,) = ev.evaluate_pair("cut-food", "sip-puff", "xarm7", 0, 1)
+    assert res.held_out and len(rolled) == len(demos) == 3
+    ds = ev.prepare_dataset(demos, robot=arm, lift="raw", task="cut-food")
+    pairs = [{row.tobytes() for row in np.c_[ds.episode(j)]} for j in range(len(demos))]
+    for k, policy in enumerate(rolled):
+        seen = {row.tobytes() for row in learned[policy]}
+        others = set().union(*(p for j, p in enumerate(pairs) if j != k))
+        assert others <= seen  # every other demo's pairs were learned
+        assert len(pairs[k] - others) > 1000  # demo k's own pairs (all but the idle start)
+        assert not (pairs[k] - others) & seen  # and none of them was
+        np.testing.assert_allclose(demos[k].joints[0], arm.home, atol=1e-12)

@@ -37,7 +37,8 @@ def test_every_task_succeeds_under_both_interfaces_on_both_arms(task, interface,
     result = run_protocol(task, interface, arm, 0, successes=1, max_attempts=4)
     assert result.successes, [a.fumble for a in result.attempts]
     for a in result.attempts[:-1]:
-        assert not a.success and a.fumble and (a.timed_out or "missed" in a.fumble)
+        assert not a.success and a.fumble and (a.timed_out or "missed" in a.fumble
+                                               or a.fumble.startswith("collision: "))
     demo = result.successes[0].demo
     ok, subgoals = check_success(task_of(task, interface), arm, demo)
     assert ok and all(subgoals.values()), subgoals
@@ -116,7 +117,11 @@ def test_the_scene_of_a_task_is_its_obstacles_in_the_base_frame():
     scene = scene_of("peg-in-hole", arm)
     tf = TaskFrame(arm)
     assert scene.source == "task peg-in-hole"
-    assert scene.obstacles == tuple(tf.obstacle(o.obstacle) for o in TASKS["peg-in-hole"].objects)
+    # what nothing may touch: the table and the stand, not the pipe the marker goes into
+    assert scene.obstacles == tuple(tf.obstacle(o.obstacle) for o in TASKS["peg-in-hole"].objects
+                                    if o.obstacle.name != "pipe")
+    assert [o.name for o in scene.obstacles] == ["table", "stand"]
+    assert [o.name for o in scene_of("pick-and-place", arm).obstacles] == ["table"]  # no cup
 
 
 def test_a_twist_the_joints_can_follow_is_commanded_unchanged():
@@ -141,3 +146,83 @@ def test_a_twist_too_fast_for_a_joint_is_slowed_along_its_direction(twist):
     v = np.r_[R_world @ out[:3] / ik.settings.length_scale, R_world @ out[3:]]
     rates = np.linalg.lstsq(ik._J, v, rcond=1e-6)[0]
     assert np.max(np.abs(rates) / arm.velocity) == pytest.approx(0.95)
+
+
+def _through(t, arm, targets, samples=10):
+    """A demonstration that drives straight to each target in turn, as a lifted one would.
+
+    Each move is ``samples`` rows (position linear, rotation along its geodesic); a change of
+    the gripper is made at rest, ramped over as many rows.
+    """
+    from ifrecon.core.demonstration import Demonstration
+    from ifrecon.core.interface import JOYSTICK
+
+    tf = TaskFrame(arm)
+    p, R, g = tf.home_position, tf.home_rotation, t.gripper
+    rows = [(p, R, g)]
+    for tg in targets:
+        for s in np.linspace(0.0, 1.0, samples + 1)[1:]:
+            if abs(tg.gripper - g) > 1e-9:
+                rows.append((p, R, g + s * (tg.gripper - g)))
+            else:
+                rows.append((p + s * (tg.position - p),
+                             pin.exp3(s * pin.log3(tg.rotation @ R.T)) @ R, g))
+        if abs(tg.gripper - g) > 1e-9:  # then the move, if the waypoint also asks one
+            rows += [(p + s * (tg.position - p), pin.exp3(s * pin.log3(tg.rotation @ R.T)) @ R,
+                      tg.gripper) for s in np.linspace(0.0, 1.0, samples + 1)[1:]]
+        p, R, g = tg.position, tg.rotation, tg.gripper
+    n = len(rows)
+    return Demonstration(
+        time=np.arange(n) * 0.01, position=np.array([r[0] for r in rows]),
+        orientation=np.array([pin.Quaternion(r[1]).coeffs() for r in rows]),
+        gripper=np.array([r[2] for r in rows]), mode=np.ones(n, dtype=int),
+        interface=JOYSTICK, robot=arm.name, task=t.name)
+
+
+def _wrong(t, tf, how):
+    """The task's waypoint targets with one mistake (see the parametrisation below)."""
+    targets = waypoint_targets(t, tf)
+    names = [w.name for w in t.waypoints]
+    at = dict(zip(names, targets))
+    out = []
+    for name, tg in zip(names, targets):
+        if how == "not flipped" and names.index(name) >= names.index("flip"):
+            tg = Targets(tg.position, at["carry"].rotation, tg.gripper)
+        elif how == "flipped where picked" and name == "flip":
+            tg = Targets(at["lift"].position, tg.rotation, tg.gripper)
+        elif how == "poured over the shelf" and name in ("over the bowl", "pour"):
+            tg = Targets(at["lift off the shelf"].position, tg.rotation, tg.gripper)
+        elif how == "beside the hole" and name == "inserted":
+            tg = Targets(tg.position + tf.R @ np.array([0.0, 0.01, 0.0]), tg.rotation,
+                         tg.gripper)
+        elif how == "not stirred" and name.startswith("stir "):
+            continue
+        elif how == "cut short" and name.startswith("cut "):
+            tg = Targets(tg.position + np.array([0.0, 0.0, 0.02]), tg.rotation, tg.gripper)
+        elif how == "off the head" and names.index(name) > names.index("above the head"):
+            tg = at["above the head"]
+        out.append(tg)
+    return out
+
+
+@pytest.mark.parametrize(("task", "how", "question"), [
+    ("pick-and-place", "not flipped", "Cup flipped?"),
+    ("pick-and-place", "flipped where picked", "Cup flipped?"),
+    ("pour", "poured over the shelf", "Cereal in bowl?"),
+    ("peg-in-hole", "beside the hole", "Peg inserted in hole?"),
+    ("stir", "not stirred", "Robot whisked?"),
+    ("cut-food", "cut short", "Food cut?"),
+    ("brush-hair", "off the head", "Brush contacted head?"),
+])
+@pytest.mark.parametrize("route", [True, False])
+def test_each_tasks_success_check_fails_on_a_deliberately_wrong_trajectory(task, how, question,
+                                                                          route):
+    # route=False is the check of lifted demonstrations and policies: it skips the route's
+    # via-points but judges every other waypoint whole, so a cup flipped back where it was
+    # picked up is not flipped where it was to be placed
+    arm = ROBOTS["xarm7"]
+    t, tf = TASKS[task], TaskFrame(arm)
+    ok, subgoals = check_success(t, arm, _through(t, arm, waypoint_targets(t, tf)), route)
+    assert ok and all(subgoals.values()), subgoals  # the right trajectory passes
+    ok, subgoals = check_success(t, arm, _through(t, arm, _wrong(t, tf, how)), route)
+    assert not ok and not subgoals[question], subgoals

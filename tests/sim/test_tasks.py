@@ -11,7 +11,18 @@ from ifrecon.exceptions import BadParameter
 from ifrecon.robot.model import pin
 from ifrecon.sim.geometry import point_clearance
 from ifrecon.sim.paper import TASK_ORDER
-from ifrecon.sim.tasks import FLIP, SIDE, STIR_C, STIR_R, STIR_TURNS, TASKS, rotation_matrix, task
+from ifrecon.sim.tasks import (
+    BOWL_R,
+    FLIP,
+    SIDE,
+    STIR_C,
+    STIR_R,
+    STIR_TURNS,
+    STIR_Z,
+    TASKS,
+    rotation_matrix,
+    task,
+)
 
 
 def test_the_six_tasks_are_the_papers():
@@ -63,9 +74,9 @@ def test_the_stir_goes_round_its_turns_and_ends_where_it_began(interface):
     circle = [waypoints[f"stir {k}"].position for k in range(6 * turns)]
     assert circle[-1] == pytest.approx(waypoints["in the bowl"].position)
     cx, cy = STIR_C
-    for p in circle:  # 5 cm from the bowl's centre, 2.5 cm inside its wall
+    for p in circle:  # 5 cm from the bowl's centre, 6.5 cm inside its wall, 1 cm below its rim
         assert math.hypot(p[0] - cx, p[1] - cy) == pytest.approx(STIR_R) and STIR_R == 0.05
-        assert p[2] == 0.06
+        assert p[2] == STIR_Z == 0.07 and BOWL_R - STIR_R == pytest.approx(0.065)
     # the paper's joystick users stirred further than its sip/puff users (Tables 2-3)
     assert STIR_TURNS["joystick"] > STIR_TURNS["sip-puff"]
     assert task("stir") is TASKS["stir"] and task("stir", "sip-puff") is TASKS["stir"]
@@ -74,9 +85,9 @@ def test_the_stir_goes_round_its_turns_and_ends_where_it_began(interface):
 def test_the_bowl_walls_stand_at_its_inner_radius():
     walls = [o.obstacle for o in TASKS["stir"].objects if "wall" in o.obstacle.name]
     assert len(walls) == 12
-    # from the bowl's centre, at wall height, the nearest wall face is 7.5 cm away
+    # from the bowl's centre, at wall height, the nearest wall face is 11.5 cm away
     d = point_clearance(walls, np.array([[*STIR_C, 0.04]]))
-    assert d[0] == pytest.approx(0.075, abs=1e-12)
+    assert d[0] == pytest.approx(BOWL_R, abs=1e-12) and BOWL_R == 0.115
 
 
 def test_the_brush_strokes_follow_the_head_at_ten_centimetres():
