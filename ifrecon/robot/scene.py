@@ -392,6 +392,21 @@ def robot_geometry(robot: Robot, prefer: tuple[str, ...] = ("collision", "visual
     return []
 
 
+def _frame_along(z: F64) -> F64:
+    """A rotation whose third column is the unit vector ``z`` (the tool capsule's axis).
+
+    Its first column is z × x̂ (z × ŷ where z is near x̂), normalised: written out, as
+    ``np.cross`` costs ~25 µs a call (measured), and the clearance is measured every sample.
+    """
+    e = (1.0, 0.0, 0.0) if abs(z[0]) < 0.9 else (0.0, 1.0, 0.0)
+    x = np.array([z[1] * e[2] - z[2] * e[1], z[2] * e[0] - z[0] * e[2],
+                  z[0] * e[1] - z[1] * e[0]])
+    x /= math.sqrt(x @ x)
+    y = np.array([z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2],
+                  z[0] * x[1] - z[1] * x[0]])
+    return np.column_stack((x, y, z))
+
+
 class ClearanceModel:
     """Distances between a scene and a robot's tool and moving links.
 
@@ -444,6 +459,7 @@ class ClearanceModel:
                 g.buildConvexRepresentation(False)
                 g = g.convex
             self.names.append(obj.name.rsplit("_", 1)[0])
+            g.computeLocalAABB()
             self._geoms.append(g)
             self._joint.append(int(obj.parentJoint))
             self._local.append(obj.placement)
@@ -453,6 +469,21 @@ class ClearanceModel:
         world = robot.to_world(pin.SE3.Identity())
         self._obst = [(o.name, o.geometry(), self._tf(world * o.placement()))
                       for o in scene.obstacles]
+        # bounding spheres, to compute only the pairs that may be the nearest (broad phase)
+        self._part_c = np.array([np.asarray(g.aabb_center, dtype=float) for g in self._geoms]
+                                ).reshape(-1, 3)  # in the geometry's own frame
+        self._part_r = np.array([float(g.aabb_radius) for g in self._geoms])
+        boxes = []  # each obstacle's axis-aligned bounding box in the base frame
+        for _, og, oT in self._obst:
+            og.computeLocalAABB()
+            box = og.aabb_local
+            corners = np.array([[x, y, z] for x in (box.min_[0], box.max_[0])
+                                for y in (box.min_[1], box.max_[1])
+                                for z in (box.min_[2], box.max_[2])])
+            world_corners = corners @ oT.getRotation().T + oT.getTranslation()
+            boxes.append((world_corners.min(axis=0), world_corners.max(axis=0)))
+        self._obst_lo = np.array([b[0] for b in boxes]).reshape(-1, 3)
+        self._obst_hi = np.array([b[1] for b in boxes]).reshape(-1, 3)
         self._data = model.createData()
 
     def _robot_geometry(self) -> list[Any]:
@@ -480,28 +511,50 @@ class ClearanceModel:
         r.q_into(angles, q)
         pin.framesForwardKinematics(model, data, q)
         best = (math.inf, "", "")
-        parts: list[tuple[str, Any, Any]] = []
-        for name, g, j, local in zip(self.names, self._geoms, self._joint, self._local):
-            parts.append((name, g, self._tf(data.oMi[j] * local)))
+        parts: list[tuple[str, Any, Any]] = []  # name, geometry, pose (pin.SE3)
+        centres = []
+        radii = list(self._part_r)
+        for name, g, j, local, c in zip(self.names, self._geoms, self._joint, self._local,
+                                        self._part_c):
+            T = data.oMi[j] * local
+            parts.append((name, g, T))
+            centres.append(T.rotation @ c + T.translation)
         if self._radius > 0:
             a = data.oMf[self._flange].translation
             b = data.oMf[self._tool_frame].translation
             axis = b - a
             length = float(np.linalg.norm(axis))
             if length > 1e-9:
-                z = axis / length
-                x = np.cross(z, [1.0, 0.0, 0.0] if abs(z[0]) < 0.9 else [0.0, 1.0, 0.0])
-                x /= np.linalg.norm(x)
-                R = np.column_stack((x, np.cross(z, x), z))
+                R = _frame_along(axis / length)
                 # its rounded ends inside flange..tool frame, as the self-collision model's
                 # (ifrecon.robot.self_collision): not past the tool centre point
-                cap = self._coal.Capsule(self._radius, max(length - 2 * self._radius, 0.0))
-                parts.append(("tool", cap, self._coal.Transform3s(R, 0.5 * (a + b))))
-        for oname, og, oT in self._obst:
-            for name, g, T in parts:
-                d = self._distance(g, T, og, oT)
-                if d < best[0]:
-                    best = (d, name, oname)
+                span = max(length - 2 * self._radius, 0.0)
+                cap = self._coal.Capsule(self._radius, span)
+                parts.append(("tool", cap, pin.SE3(R, 0.5 * (a + b))))
+                centres.append(0.5 * (a + b))
+                radii.append(self._radius + 0.5 * span)
+        if not parts or not self._obst:
+            return best
+        # a part and an obstacle are no nearer than the part's bounding sphere and the
+        # obstacle's bounding box; the pairs are measured nearest bound first, until the next
+        # bound is no nearer than the nearest pair measured. Where the sphere and the box
+        # overlap the pair is always measured (its depth has no bound): the result is the
+        # all-pairs minimum, at a fraction of the pairs (one bowl of 13 bodies)
+        c = np.array(centres)[:, None, :]
+        outside = np.maximum(np.maximum(self._obst_lo[None] - c, c - self._obst_hi[None]), 0.0)
+        bound = np.linalg.norm(outside, axis=2) - np.array(radii)[:, None]
+        bound[bound <= 0.0] = -math.inf
+        order = np.argsort(bound, axis=None, kind="stable")
+        n_obst = len(self._obst)
+        for k in order.tolist():
+            i, o = divmod(k, n_obst)
+            if bound[i, o] >= best[0]:
+                break
+            name, g, T = parts[i]
+            oname, og, oT = self._obst[o]
+            d = self._distance(g, self._tf(T), og, oT)
+            if d < best[0]:
+                best = (d, name, oname)
         return best
 
     def along(self, joints: F64) -> tuple[F64, list[tuple[str, str]]]:

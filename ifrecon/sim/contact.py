@@ -47,10 +47,11 @@ F64 = NDArray[np.float64]
 TOUCH = 2e-5
 """Depth [m] within which a contact is touching, not penetration: coal's estimate for an object
 standing on a surface (measured down to -8 µm for the cup standing on the table)."""
-LIFT_OFF = 0.005
+LIFT_OFF = 0.01
 """Gap [m] to the surface a grasped object stood on at which it has lifted off, and from which
-that surface is kept clear of again: above the simulated controller's stop gap (3 mm,
-:data:`~ifrecon.sim.simulate.STOP_GAP`), so the gap it then keeps is already open."""
+that surface is kept clear of again: beyond the band where the simulated controller stops a
+closing motion (within 3 mm, :data:`~ifrecon.sim.simulate.STOP_GAP`) and holds the stop until
+the gap opens past 8 mm, so a lift is never held in that band by its own start."""
 CARRIED_REACH = 0.15
 """Bound [m] on how far a carried object reaches from the tool point (the cereal box: 9 cm
 half-diagonal, held 3 cm from its centre)."""
@@ -117,7 +118,7 @@ class TaskContact:
         self._kept_coal = [(o.name, o.geometry(), self._tf(o.placement())) for o in self.kept]
         self._req, self._res = coal.DistanceRequest(), coal.DistanceResult()
         self._closed = False
-        self.reach = _reach(robot)
+        self.reach = _reach(robot, carries=bool(self._movables))
 
     def travel(self, step: F64) -> float:
         """Bound [m] on how far any point of the arm's side moves for a joint step (nv,) [rad]."""
@@ -259,12 +260,12 @@ def first_collision(t: Task, robot: Robot, demo: Any) -> tuple[int, Gap] | None:
     return r, gaps[r]
 
 
-def _reach(robot: Robot) -> F64:
+def _reach(robot: Robot, carries: bool) -> F64:
     """Per joint, a bound [m] on the distance of the arm's side from its axis (nv,).
 
     The chain from the joint's origin to the tool point (lengths between joint origins do
-    not change with the configuration), plus the links' thickness, the tool's radius and a
-    carried object's reach.
+    not change with the configuration), plus the links' thickness, the tool's radius and,
+    where the task ``carries`` an object, its reach.
     """
     model = robot.model
     data = model.createData()
@@ -275,7 +276,7 @@ def _reach(robot: Robot) -> F64:
     points.append(np.array(data.oMf[robot.frame_id()].translation))
     links = [float(np.linalg.norm(b - a)) for a, b in itertools.pairwise(points)]
     chain = np.cumsum(links[::-1])[::-1]  # from each joint's origin to the tool point
-    extra = LINK_THICKNESS + robot.config.tool_radius + CARRIED_REACH
+    extra = LINK_THICKNESS + robot.config.tool_radius + (CARRIED_REACH if carries else 0.0)
     out: F64 = chain[:robot.nv] + extra
     return out
 
