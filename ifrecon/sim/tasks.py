@@ -195,9 +195,7 @@ _task(Task(
         Waypoint("lift", (0.085, CUP_Y, 0.24), route=True),
         Waypoint("carry", (0.085, PLACE_Y, 0.24), route=True),
         Waypoint("flip", rotation=FLIP, label="Cup flipped?"),
-        # the flipped cup reaches 13.4 cm below the tool point: lowered until it stands 6 mm
-        # above the table (the controller keeps carried objects clear of it)
-        Waypoint("lower", (0.085, PLACE_Y, 0.14)),
+        Waypoint("lower", (0.085, PLACE_Y, 0.09)),
         Waypoint("release", gripper=OPEN, label="Cup placed down?"),
         Waypoint("retreat", (0.000, PLACE_Y, 0.12), route=True),
     ),
