@@ -400,9 +400,13 @@ def simulate(t: Task | str, interface: str | Interface, robot: str | Robot,
                     scene_angles = ik.angles.copy()
                     if regrip or scene.lifting or \
                             scene_travel >= scene_gap - STOP_GAP - SCENE_MARGIN:
+                        lifting = scene.lifting
                         scene_gap, scene_travel = scene.at(ik.angles, current).distance, 0.0
+                        # where the pairs measured changed (picked up, let go, lifted off),
+                        # the gap jumps: that closes nothing (a lift stopped as it lifted off)
+                        was = np.inf if regrip or lifting != scene.lifting else scene_was
                         regrip = False
-                        guards.append((scene_gap, _closing(scene_was, scene_gap, dt, TOUCH)))
+                        guards.append((scene_gap, _closing(was, scene_gap, dt, TOUCH)))
                         scene_was = scene_gap
                     else:  # proven farther than the stop needs: nothing to guard
                         scene_was = np.inf
