@@ -130,7 +130,22 @@ def test_the_demos_name_their_scene_and_reconstruct_uses_it(simulated, tmp_path,
     given = main(["reconstruct", str(simulated / "demo_0.csv"), "-o", str(tmp_path / "g.csv"),
                   "--robot", "xarm7", "--scene", str(simulated / "scene.toml")])
     assert auto == given and said.split("wrote")[0] == capsys.readouterr().out.split("wrote")[0]
-    assert "bowl wall" in said  # the task's bowl is an obstacle of the check
+    # the task's bowl is an obstacle of the check: its clearance is the bowl's, not the
+    # table's (the stir is feasible in the 11.5 cm bowl, so no verdict names it)
+    import json
+
+    from ifrecon.robot.scene import Scene, format_scene
+
+    def clearance(*scene):
+        capsys.readouterr()
+        main(["reconstruct", str(simulated / "demo_0.csv"), "-o", str(tmp_path / "j.csv"),
+              "--robot", "xarm7", "--force", "--json", *scene])
+        return json.loads(capsys.readouterr().out)["robot"]["lifted"]["min_clearance_m"]
+
+    table = tmp_path / "table.toml"
+    table.write_text(format_scene(Scene(tuple(
+        o for o in load_scene(simulated / "scene.toml").obstacles if o.name == "table"))))
+    assert clearance() < 0.02 < clearance("--scene", str(table))
     # the lifted file names the same scene, relative to its own folder
     assert recorded_scene(load(out)).resolve() == (simulated / "scene.toml").resolve()
 
