@@ -44,7 +44,8 @@ def test_json_prints_the_results_with_the_settings(fakes, capsys):
     assert data["results"] == [{"task": "stir", "interface": "joystick", "lift": "raw",
                                 "demos": 5, "mse": [0.5, 0.25], "checks": {},
                                 "limit_row": None, "feasible": 5, "rollouts": [],
-                                "held_out": True}]
+                                "held_out": True, "failures": [], "data": [],
+                                "data_failures": []}]
 
 
 def test_output_writes_the_same_json_to_a_file(tmp_path, fakes, capsys):

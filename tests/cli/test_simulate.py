@@ -114,6 +114,7 @@ def test_the_scene_file_holds_the_tasks_obstacles_in_the_robots_base_frame(tmp_p
     assert load(out / "demo_0.csv").scene == "scene.toml"
 
 
+@pytest.mark.slow  # out of the default run (issue 14: under 4 minutes); make test runs it
 def test_the_demos_name_their_scene_and_reconstruct_uses_it(simulated, tmp_path, capsys):
     from ifrecon.robot.scene import load_scene, recorded_scene
 

@@ -187,6 +187,7 @@ def test_an_episode_off_the_grid_is_resampled_onto_it(tmp_path):
     np.testing.assert_array_equal(commanded, d.mask[held])
 
 
+@pytest.mark.slow  # out of the default run (issue 14: under 4 minutes); make test runs it
 def test_exports_of_simulated_pours_have_continuous_rotations_on_a_fixed_grid(tmp_path, xarm):
     # the pour turns the tool by more than half a radian: the exported rotation vectors must
     # not jump by 2π, the quaternions not flip, and every frame must sit on the fps grid

@@ -147,7 +147,8 @@ def scripts():
     return one_axis_scripts(0.15, 1.2, 0.08)
 
 
-@pytest.mark.parametrize("name", ["xarm7", "jaco2"])
+# the Jaco2 case is slow (out of the default run, issue 14: under 4 minutes; make test runs it)
+@pytest.mark.parametrize("name", ["xarm7", pytest.param("jaco2", marks=pytest.mark.slow)])
 def test_property_every_robot_aware_output_passes_check(name):
     robot = load_robot(name)
 

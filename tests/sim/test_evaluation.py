@@ -65,6 +65,7 @@ def test_results_are_written_as_json_and_csv(tmp_path, results):
     assert {m["feasible"] for m in metrics if m["dataset"] == "smoothed"} == {""}
 
 
+@pytest.mark.slow  # out of the default run (issue 14: under 4 minutes); make test runs it
 def test_demo_cli_prints_the_tables_and_writes_results(tmp_path, capsys):
     pytest.importorskip("matplotlib")
     out = tmp_path / "res"

@@ -27,7 +27,9 @@ from ifrecon.sim.tasks import task as task_of
 ROBOTS = {name: load_robot(name) for name in ("xarm7", "jaco2")}
 
 
-@pytest.mark.parametrize("robot", sorted(ROBOTS))
+# the Jaco2 half is slow (out of the default run, issue 14: under 4 minutes; make test runs it)
+@pytest.mark.parametrize("robot", [pytest.param(r, marks=pytest.mark.slow) if r == "jaco2" else r
+                                   for r in sorted(ROBOTS)])
 @pytest.mark.parametrize("interface", ["sip-puff", "joystick"])
 @pytest.mark.parametrize("task", sorted(TASKS))
 def test_every_task_succeeds_under_both_interfaces_on_both_arms(task, interface, robot):
@@ -63,6 +65,7 @@ def test_every_task_succeeds_under_both_interfaces_on_both_arms(task, interface,
     assert demo.clearance is not None and np.isfinite(demo.clearance).all()
 
 
+@pytest.mark.slow  # out of the default run (issue 14: under 4 minutes); make test runs it
 def test_the_success_check_fails_on_fumbled_attempts():
     arm = ROBOTS["xarm7"]
     for fumble in ("offset", "drop", "abort"):
@@ -73,6 +76,7 @@ def test_the_success_check_fails_on_fumbled_attempts():
         assert not ok and not all(subgoals.values()), (fumble, made)
 
 
+@pytest.mark.slow  # out of the default run (issue 14: under 4 minutes); make test runs it
 def test_protocol_counts_successes_and_is_seeded():
     a = run_protocol("peg-in-hole", "sip-puff", "xarm7", seed=1)
     b = run_protocol("peg-in-hole", "sip-puff", "xarm7", seed=1)
