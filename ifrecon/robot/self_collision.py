@@ -637,7 +637,7 @@ class _Travel:
     """Each pair's travel [m] at the rows of a path (``rate @ turned``), a block at a time.
 
     An hour of rows for some 30 pairs would take 90 MB at once; a block takes 1 MB (half the
-    8,192 rows it had: `reconstruct --robot` of that hour peaked 2.8 MB lower, 214 MB).
+    8,192 rows it had: `reconstruct --robot` of that hour peaked 2.8 MiB lower, 214 MiB).
     """
 
     BLOCK = 1 << 12
