@@ -304,8 +304,9 @@ def _brown(img: np.ndarray) -> np.ndarray:
 def pages(tmp_path_factory):
     """Two pages of a simulated stir demo lifted on the xArm7, rendered at 1280×800.
 
-    Judged with the task's scene, the lifted demo is infeasible (the tool capsule inside
-    the bowl's wall); without it, feasible.
+    Judged with the task's scene and a 4 cm block put on its path, the lifted demo is
+    infeasible (the tool inside the block); without them, feasible. (The task's own scene
+    alone is no collision since its bowl was made to fit the whisk.)
     """
     if CHROMIUM is None:
         pytest.skip("Chromium is not installed (apt-get install chromium); CI installs it")
@@ -314,7 +315,12 @@ def pages(tmp_path_factory):
 
     robot = load_robot("xarm7")
     demo, _, _ = simulate("stir", "sip-puff", robot, np.random.default_rng(0))
-    scene = scene_of("stir", robot)
+    from ifrecon.robot.scene import Obstacle, Scene
+
+    task = scene_of("stir", robot)
+    on_path = tuple(float(v) for v in demo.position[len(demo) * 3 // 5])
+    scene = Scene((*task.obstacles, Obstacle("block", "box", (0.04, 0.04, 0.04), on_path)),
+                  task.source)
     out = tmp_path_factory.mktemp("pixels")
     shots = {}
     for name, kw in (("infeasible", {"scene": scene}), ("feasible", {})):
