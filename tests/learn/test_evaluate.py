@@ -92,7 +92,10 @@ def test_each_rollout_is_of_a_policy_that_never_saw_the_demo_left_out(monkeypatc
 
     def train(states, actions, **kwargs):  # the trainer itself, on the pairs it is given
         policy = real_train(states, actions, **{**kwargs, "epochs": 1})
-        learned[id(policy)] = np.c_[states, actions]
+        # the policy is kept with its pairs: a freed policy's id could be reused by the next
+        # one, which would then overwrite its pairs (a failure that came and went with the
+        # garbage collector's timing)
+        learned[id(policy)] = (policy, np.c_[states, actions])
         return policy
 
     def roll(policy, t, robot):
@@ -109,7 +112,7 @@ def test_each_rollout_is_of_a_policy_that_never_saw_the_demo_left_out(monkeypatc
     ds = ev.prepare_dataset(demos, robot=arm, lift="raw", task="cut-food")
     pairs = [{row.tobytes() for row in np.c_[ds.episode(j)]} for j in range(len(demos))]
     for k, policy in enumerate(rolled):
-        seen = {row.tobytes() for row in learned[policy]}
+        seen = {row.tobytes() for row in learned[policy][1]}
         others = set().union(*(p for j, p in enumerate(pairs) if j != k))
         assert others <= seen  # every other demo's pairs were learned
         assert len(pairs[k] - others) > 1000  # demo k's own pairs (all but the idle start)
