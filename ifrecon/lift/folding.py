@@ -73,10 +73,14 @@ class Stretches:
 class FoldedStretch:
     """A stretch of the demonstration without its path arrays: its samples, taken again.
 
+    Its raw and path indices are kept as runs of consecutive integers (:func:`runs_of`): a
+    raw segment's rows skip only at cycling samples, so a few pairs stand for hundreds of
+    indices (for the hour of ``tools/bench_e2e.py``, 5.8 MB of indices in 2,513 segments).
+
     Attributes:
         source: The demonstration it is a stretch of, and its raw joints.
-        path_rows: The raw sample of every path point (n+1,).
-        rows: The segment's raw sample indices.
+        path_runs: The raw sample of every path point (n+1,), as runs (:func:`runs_of`).
+        row_runs: The segment's raw sample indices, as runs.
         modes: Its raw modes.
         dims: Its control dimensions, (7,) bool.
         short: Its short flag.
@@ -87,8 +91,8 @@ class FoldedStretch:
     """
 
     source: Stretches
-    path_rows: NDArray[np.int64]
-    rows: NDArray[np.int64]
+    path_runs: NDArray[np.int64]
+    row_runs: NDArray[np.int64]
     modes: tuple[int, ...]
     dims: NDArray[np.bool_]
     short: bool
@@ -102,9 +106,9 @@ class FoldedStretch:
         alive = self.kept()
         if alive is not None:
             return alive
-        src, idx = self.source.demo, self.path_rows
+        src, idx = self.source.demo, indices_of(self.path_runs)
         return Segment(
-            rows=self.rows, modes=self.modes, dims=self.dims, short=self.short,
+            rows=indices_of(self.row_runs), modes=self.modes, dims=self.dims, short=self.short,
             t=np.take(src.time, idx), p=np.take(src.position, idx, axis=0),
             q=np.take(src.orientation, idx, axis=0), g=np.take(src.gripper, idx),
             c=None if src.clearance is None else np.take(src.clearance, idx), first=self.first,
@@ -159,7 +163,35 @@ def fold(part: Part, source: Stretches, frame: str) -> Part:
         return FoldedMerge((first, second), frame, part.joints, weakref.ref(part))
     if not part.parts and part.path_rows is not None:
         raw = source.is_raw(part) and part.joints is not None
-        return FoldedStretch(source, part.path_rows, part.rows, part.modes, part.dims,
-                             part.short, part.first, None if raw else part.joints, raw,
-                             weakref.ref(part))
+        return FoldedStretch(source, runs_of(part.path_rows), runs_of(part.rows), part.modes,
+                             part.dims, part.short, part.first,
+                             None if raw else part.joints, raw, weakref.ref(part))
     return part
+
+
+def runs_of(index: NDArray[np.int64]) -> NDArray[np.int64]:
+    """``index`` (n,) as its runs of consecutive integers: rows [start, stop) (runs, 2).
+
+    Any integer sequence: a run is a stretch where each entry is the one before plus 1.
+    :func:`indices_of` gives ``index`` back, the same int64 values.
+    """
+    index = np.asarray(index, dtype=np.int64)
+    if len(index) == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    breaks = np.flatnonzero(np.diff(index) != 1) + 1
+    out = np.empty((len(breaks) + 1, 2), dtype=np.int64)
+    out[:, 0] = index[np.r_[0, breaks]]
+    out[:, 1] = index[np.r_[breaks - 1, len(index) - 1]] + 1
+    return out
+
+
+def indices_of(runs: NDArray[np.int64]) -> NDArray[np.int64]:
+    """The integers of ``runs`` (runs, 2) [start, stop), in order (:func:`runs_of`'s inverse).
+
+    Read-only, as the segments' indices are.
+    """
+    lengths = runs[:, 1] - runs[:, 0]
+    out = np.arange(int(lengths.sum()), dtype=np.int64)
+    out += np.repeat(runs[:, 0] - (np.cumsum(lengths) - lengths), lengths)
+    out.flags.writeable = False
+    return out

@@ -334,7 +334,11 @@ def _lift(demo: Demonstration, params: ReconstructionParams, checks: tuple[Const
         layout = layout_by_mode(demo, params)
         initial, cycling, dropped = len(layout), layout.cycling, tuple(layout.dropped)
         # A list nothing here keeps: Algorithm 2 lets each raw segment go as it merges it.
-        result = apply_constraints(stage.segments(layout), checks, merger)
+        # The layout goes first: the segments have indices of their own, and its are 5.8 MB
+        # an hour (held in a list only to be popped off it into the call).
+        held = [stage.segments(layout)]
+        del layout
+        result = apply_constraints(held.pop(), checks, merger)
     segments, log, vetoed = result.segments, list(result.log), dict(result.vetoed)
     if stage is not None:
         final = stage.finalize(segments, repair=repair)

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -106,10 +106,20 @@ class Segment:
         """The segment itself (see :class:`Part`)."""
         return self
 
+    if not TYPE_CHECKING:  # mypy would take any attribute of a Segment for this one
+        def __getattr__(self, name: str) -> Any:
+            # Reached only for an attribute the instance lacks: a path field of a segment
+            # that takes its samples from the demonstration when read (gather_segments).
+            source = self.__dict__.get("_taken_from")
+            if source is not None and name in _TAKEN:
+                return _take(source[0], _TAKEN[name], source[1])
+            raise AttributeError(f"'Segment' object has no attribute {name!r}")
+
     @property
     def steps(self) -> int:
         """Number of output samples n (path length minus the entry)."""
-        return len(self.t) - 1
+        taken = self.__dict__.get("_taken_from")  # its path, not its time taken for this
+        return len(self.t if taken is None else taken[1]) - 1
 
     @property
     def raw_length(self) -> int:
@@ -363,11 +373,16 @@ def gather_segments(demo: Demonstration, layout: SegmentLayout,
         joints: Each segment's joint angles [rad] along its path ((n+1, nv) each, in order),
             or None to take ``demo.joints`` at the path rows (views of one array gathered for
             all; the segments have none if the demonstration has none).
-        separate: Let no two segments share an array (time, poses, gripper, clearance): each
-            has views of ``demo``'s where its path is a run of consecutive samples, else
-            copies of its own, rather than views of one gathered array per field. A stage that
-            lets a segment go then frees what it held (:mod:`ifrecon.lift.folding`). The
-            same values either way.
+        separate: Let no two segments share an array: each has views of ``demo``'s samples
+            (time, poses, gripper, clearance) where its path is a run of consecutive samples,
+            else takes them from ``demo`` each time they are read (new read-only arrays, the
+            values :func:`numpy.take` gives), rather than views of one gathered array per
+            field; and copies of its own raw and path indices rather than views of
+            ``layout``'s. A stage that lets a segment go then frees what it held
+            (:mod:`ifrecon.lift.folding`), and once it lets ``layout`` go too, nothing holds
+            its indices. For the hour of ``tools/bench_e2e.py`` that is 5.8 MB of indices,
+            and 18 MB of samples that 1,615 of its 2,513 segments would otherwise hold as
+            copies (their paths skip cycling samples). The same values either way.
 
     Gathering is a fixed number of numpy calls per field (``separate``: per segment and
     field); the rest costs Python per segment.
@@ -391,21 +406,27 @@ def gather_segments(demo: Demonstration, layout: SegmentLayout,
     segments = []
     for i, (a, b, r0, r1) in enumerate(zip(path_start.tolist(), path_stop.tolist(),
                                            off[:-1].tolist(), off[1:].tolist())):
-        path = idx[a:b]
+        path, own_rows = idx[a:b], rows[r0:r1]
         if not separate:
             t, p, q, g = (x[a:b] for x in fields)
             c = None if clear is None else clear[a:b]
-        elif path[-1] - path[0] == b - a - 1:  # consecutive samples: the demo's own, as views
-            run = slice(int(path[0]), int(path[-1]) + 1)
-            t, p, q, g = (x[run] for x in fields)
-            c = None if clear is None else clear[run]
         else:
-            t, p, q, g = (np.take(x, path, axis=0) for x in fields)
-            c = None if clear is None else np.take(clear, path)
+            path, own_rows = _own(path), _own(own_rows)
+            if path[-1] - path[0] == b - a - 1:  # consecutive samples: the demo's, as views
+                run = slice(int(path[0]), int(path[-1]) + 1)
+                t, p, q, g = (x[run] for x in fields)
+                c = None if clear is None else clear[run]
+            else:  # taken from the demo when read (stand-ins until then)
+                t = p = q = g = c = _LATER
         segments.append(Segment(
-            rows=rows[r0:r1], modes=(modes[i],), dims=dims[i], short=layout.short[i],
+            rows=own_rows, modes=(modes[i],), dims=dims[i], short=layout.short[i],
             t=t, p=p, q=q, g=g, c=c, first=i == 0,
             joints=None if joints is None else joints[i], path_rows=path, source_rows=path))
+        if t is _LATER:
+            later = segments[-1].__dict__
+            for name in _TAKEN:
+                del later[name]
+            later["_taken_from"] = (demo, path)
     # Raw ranges: breaks where the rows skip (cycling or dropped samples) or a segment starts.
     span_start = np.union1d(np.flatnonzero(np.diff(rows) != 1) + 1, off[:-1])
     span_stop = np.append(span_start[1:], len(rows))
@@ -417,3 +438,27 @@ def gather_segments(demo: Demonstration, layout: SegmentLayout,
     for seg, ranges in zip(segments, spans):
         known_ranges(seg, tuple(ranges))
     return segments
+
+
+def _own(index: NDArray[np.int64]) -> NDArray[np.int64]:
+    """A read-only copy of ``index`` (a segment's own, not a view of the layout's)."""
+    out = np.array(index)
+    out.flags.writeable = False
+    return out
+
+
+_TAKEN = {"t": "time", "p": "position", "q": "orientation", "g": "gripper", "c": "clearance"}
+"""The path fields of a :class:`Segment`, by the demonstration field they are taken from."""
+
+_LATER = np.zeros(0)
+"""Stand-in for the path fields of a segment that takes them from the demonstration."""
+
+
+def _take(demo: Demonstration, field: str, path: NDArray[np.int64]) -> F64 | None:
+    """``demo``'s ``field`` at the samples ``path`` (a new read-only array), or None."""
+    values = getattr(demo, field)
+    if values is None:
+        return None
+    out: F64 = np.take(values, path, axis=0)
+    out.flags.writeable = False
+    return out

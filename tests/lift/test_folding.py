@@ -10,7 +10,7 @@ import pytest
 from ifrecon import reconstruct, save
 from ifrecon.lift.apply_constraints import MergeOutcome
 from ifrecon.lift.compose import head, merge_segments, tail
-from ifrecon.lift.folding import FoldedMerge, FoldedStretch, Stretches, fold
+from ifrecon.lift.folding import FoldedMerge, FoldedStretch, Stretches, fold, indices_of, runs_of
 from ifrecon.lift.segment import Segment, gather_segments, layout_by_mode
 from tests.helpers import runs
 
@@ -67,6 +67,24 @@ def test_a_raw_segment_unfolds_to_the_arrays_it_had_with_its_raw_joints_taken_ag
     for f, want in zip(folded, expected):
         _same(f.unfold(), want)
     assert calls == [1]  # the raw joints are taken again once, not per segment
+
+
+@pytest.mark.parametrize("index", [[], [5], [3, 4, 5, 9, 10, 2, 2, 3], list(range(-3, 40)),
+                                   [7, 6, 5]])
+def test_indices_kept_as_runs_come_back_as_they_were(index):
+    index = np.array(index, dtype=np.int64)
+    runs = runs_of(index)
+    back = indices_of(runs)
+    assert back.dtype == np.int64 and back.tolist() == index.tolist()
+    assert len(runs) == (1 + int(np.count_nonzero(np.diff(index) != 1)) if len(index) else 0)
+
+
+def test_a_folded_raw_segment_keeps_its_indices_as_a_few_runs():
+    segments, stretches, _ = _raw(_demo())
+    for s in segments:
+        f = fold(s, stretches, "base")
+        assert len(f.row_runs) == len(s.ranges)  # its raw ranges, not its rows
+        assert len(f.path_runs) <= len(s.ranges) + 1
 
 
 def test_a_merge_unfolds_to_the_path_it_had_and_keeps_its_parts_folded():

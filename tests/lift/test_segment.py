@@ -141,6 +141,32 @@ def test_a_separate_segment_over_consecutive_samples_is_a_view_of_the_demonstrat
         assert np.shares_memory(s.p, d.position) == run
 
 
+def test_a_separate_segment_whose_path_skips_holds_no_samples_and_takes_them_when_read():
+    d = _gaps_demo()
+    layout = layout_by_mode(d)
+    skipping = [s for s in gather_segments(d, layout, separate=True)
+                if not np.all(np.diff(s.path_rows) == 1)]
+    assert skipping
+    for s in skipping:
+        assert not {"t", "p", "q", "g", "c"} & set(vars(s))  # nothing held
+        first, again = s.p, s.p
+        assert first is not again and not first.flags.writeable
+        np.testing.assert_array_equal(first, d.position[s.path_rows])
+        assert s.steps == len(s.path_rows) - 1 == len(s.t) - 1
+        with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+            _ = s.nothing
+
+
+def test_separate_segments_own_their_indices_and_the_shared_ones_are_the_layouts_views():
+    d = _gaps_demo()
+    layout = layout_by_mode(d)
+    for s in gather_segments(d, layout, separate=True):
+        assert not np.shares_memory(s.rows, layout.rows)
+        assert not np.shares_memory(s.path_rows, layout.path_index)
+        assert not (s.rows.flags.writeable or s.path_rows.flags.writeable)
+    assert all(np.shares_memory(s.rows, layout.rows) for s in gather_segments(d, layout))
+
+
 def test_given_joints_go_to_their_segments():
     d = _gaps_demo()
     layout = layout_by_mode(d)
