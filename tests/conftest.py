@@ -29,6 +29,18 @@ def pick_place() -> Demonstration:
 
 
 @pytest.fixture(scope="session")
+def lifted_stir():
+    """A simulated stir demo (sip/puff, seed 0) lifted on the xArm7, once for the session
+    (needs the robots extra); tests read it."""
+    pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
+    from ifrecon import reconstruct
+    from ifrecon.robot.model import load_robot
+    from tests.helpers import simulated
+
+    return reconstruct(simulated("stir", "sip-puff", "xarm7", 0)[0], robot=load_robot("xarm7"))
+
+
+@pytest.fixture(scope="session")
 def xarm():
     """The shipped xArm7 (needs the robots extra)."""
     pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")

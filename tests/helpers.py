@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 
 import numpy as np
@@ -55,3 +56,16 @@ def runs(spec: Sequence[tuple[int, int, dict[str, float]]], interface: str = "si
         steps += [row] * count
     modes = modes[:-1] if len(modes) > len(steps) + 1 else modes
     return from_steps(modes, np.array(steps[: len(modes) - 1]), interface, **kw)  # type: ignore[arg-type]
+
+
+@functools.cache
+def simulated(task: str, interface: str, robot: str, seed: int) -> tuple[Demonstration, str, bool]:
+    """``simulate(task, interface, robot, np.random.default_rng(seed))``, once per test process.
+
+    Seeded, so every test would simulate the same attempt; what it gives (a demonstration, a
+    name, a flag) is immutable, so the tests that use the same attempt share it.
+    """
+    from ifrecon.robot.model import load_robot
+    from ifrecon.sim.simulate import simulate
+
+    return simulate(task, interface, load_robot(robot), np.random.default_rng(seed))

@@ -4,8 +4,6 @@ real MCAP bag (rosbags' writer, tests/io/bags.py) and in a LeRobot v3 dataset
 
 from pathlib import Path
 
-import numpy as np
-
 SECONDS = 3.0  # [s] of each simulated demonstration, so that the lifts stay quick
 TOPICS = {"pose": "/tool_pose", "gripper": "/gripper", "mode": "/control_mode",
           "episode": "/episode", "rate": 100, "interface": "sip-puff"}
@@ -18,13 +16,13 @@ def topics_toml() -> str:
 
 def short_demos(robot, tasks=("pour", "stir", "peg-in-hole", "cut-food")):
     """The first :data:`SECONDS` of a simulated demonstration of each task (no joints)."""
-    from ifrecon.sim.simulate import simulate
+    from tests.helpers import simulated
 
     out = []
     n = round(SECONDS * 100)
     fields = ("time", "position", "orientation", "gripper", "mode", "mask", "clearance")
     for k, task in enumerate(tasks):
-        demo, _, _ = simulate(task, "sip-puff", robot, np.random.default_rng(k))
+        demo, _, _ = simulated(task, "sip-puff", robot.name, k)
         out.append(demo.with_(joints=None, **{f: getattr(demo, f)[:n] for f in fields
                                               if getattr(demo, f) is not None}))
     return out

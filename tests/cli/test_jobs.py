@@ -3,22 +3,20 @@ a bad file among them is reported and the rest are done."""
 
 import json
 
-import numpy as np
 import pytest
 
 from ifrecon import save
 from ifrecon.cli import main
 from ifrecon.cli.common import SMALL_BATCH_BYTES, jobs_for, usable_cores
 from ifrecon.io.atomic import MARKER
+from tests.helpers import simulated
 
 
 @pytest.fixture(scope="module")
 def folder(tmp_path_factory, xarm):
-    from ifrecon.sim.simulate import simulate
-
     root = tmp_path_factory.mktemp("demos")
     for k, task in enumerate(("pour", "stir", "peg-in-hole", "cut-food")):
-        demo, _, _ = simulate(task, "sip-puff", xarm, np.random.default_rng(k))
+        demo, _, _ = simulated(task, "sip-puff", xarm.name, k)
         save(demo.with_(joints=None), root / f"{k}_{task}.csv")
     return root
 

@@ -6,25 +6,19 @@ command's own logic is tested (serving, closing, which boundaries it asks for).
 
 import importlib
 
-import numpy as np
 import pytest
 
 from ifrecon import reconstruct, save
 from ifrecon.cli import main
-from ifrecon.robot.model import load_robot
-from ifrecon.sim.simulate import simulate
 from tests.conftest import simple_demo
 
 viz_show = importlib.import_module("ifrecon.viz.show")  # ifrecon.viz.show is also the function
 
 
 @pytest.fixture(scope="module")
-def reconstruction():
-    pytest.importorskip("pinocchio", reason="the robots extra (pin) is not installed")
+def reconstruction(lifted_stir):
     pytest.importorskip("meshcat", reason="the viz extra (meshcat) is not installed")
-    robot = load_robot("xarm7")
-    demo, _, _ = simulate("stir", "sip-puff", robot, np.random.default_rng(0))
-    return reconstruct(demo, robot=robot)
+    return lifted_stir
 
 
 def test_view_cli_html_and_bad_input(tmp_path, reconstruction, capsys):

@@ -13,17 +13,15 @@ pytest.importorskip("meshcat", reason="the viz extra (meshcat) is not installed"
 
 from ifrecon import reconstruct
 from ifrecon.robot.model import load_robot
-from ifrecon.sim.simulate import simulate
 from ifrecon.viz import show
+from tests.helpers import simulated
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 
 @pytest.fixture(scope="module")
-def reconstruction():
-    robot = load_robot("xarm7")
-    demo, _, _ = simulate("stir", "sip-puff", robot, np.random.default_rng(0))
-    return reconstruct(demo, robot=robot)
+def reconstruction(lifted_stir):
+    return lifted_stir
 
 
 @pytest.fixture(scope="module")
@@ -314,7 +312,7 @@ def pages(tmp_path_factory):
     from ifrecon.sim.simulate import scene_of
 
     robot = load_robot("xarm7")
-    demo, _, _ = simulate("stir", "sip-puff", robot, np.random.default_rng(0))
+    demo = simulated("stir", "sip-puff", "xarm7", 0)[0]
     from ifrecon.robot.scene import Obstacle, Scene
 
     task = scene_of("stir", robot)
