@@ -27,11 +27,17 @@ from ifrecon.sim.tasks import task as task_of
 ROBOTS = {name: load_robot(name) for name in ("xarm7", "jaco2")}
 
 
-# the Jaco2 half is slow (out of the default run, issue 14: under 4 minutes; make test runs it)
-@pytest.mark.parametrize("robot", [pytest.param(r, marks=pytest.mark.slow) if r == "jaco2" else r
-                                   for r in sorted(ROBOTS)])
-@pytest.mark.parametrize("interface", ["sip-puff", "joystick"])
-@pytest.mark.parametrize("task", sorted(TASKS))
+DEFAULT_RUN = {("brush-hair", "joystick"), ("cut-food", "joystick"), ("peg-in-hole", "joystick"),
+               ("pick-and-place", "sip-puff"), ("pour", "sip-puff"), ("stir", "sip-puff")}
+"""The cases of the matrix below in the default run (issue 14: it stays under 4 minutes):
+every task once, on the xArm7, under the interface whose attempts take less time; the rest
+are slow, and ``make test`` runs all 24."""
+
+
+@pytest.mark.parametrize(("task", "interface", "robot"), [
+    pytest.param(t, i, r, marks=() if r == "xarm7" and (t, i) in DEFAULT_RUN else
+                 pytest.mark.slow)
+    for t in sorted(TASKS) for i in ("sip-puff", "joystick") for r in sorted(ROBOTS)])
 def test_every_task_succeeds_under_both_interfaces_on_both_arms(task, interface, robot):
     # the operator's own errors fail an attempt now and then (a pose misjudged, an arm
     # driven against its limits): the protocol tries again, as the paper's did
