@@ -29,6 +29,25 @@
 
 /* ------------------------------------------------------------------ small helpers */
 static double dmax(double a, double b) { return a > b ? a : b; }
+
+/* Clear the upper halves of the vector registers (x86 `vzeroupper`) on a CPU with AVX.
+ * A QP solver built for AVX-512 may return with them dirty (proxsuite's avx512 module uses
+ * zmm registers and never issues vzeroupper); every SSE instruction after that, in this
+ * module, in Pinocchio and in NumPy, then carries a false dependency on the register's upper
+ * half, and the rest of the IK step ran 1.3x as long on this machine's Xeon (a step with
+ * ProxQP 23.3 us against 19.2 us, tools/bench_ik.py's singular path). The phases that
+ * follow a solver call it first; it costs a cycle, and nothing where there is no AVX. */
+static void settle_vector_state(void)
+{
+#if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__))
+    static int avx = -1;
+    if (avx < 0) {
+        __builtin_cpu_init();
+        avx = __builtin_cpu_supports("avx") ? 1 : 0;
+    }
+    if (avx) __asm__ volatile("vzeroupper" ::: "memory");
+#endif
+}
 static double dmin(double a, double b) { return a < b ? a : b; }
 
 static void matmul(const double *A, int ar, int ac, const double *B, int bc, double *out)
@@ -1010,6 +1029,7 @@ static PyObject *py_prepare_step(PyObject *self, PyObject *args)
 
 static PyObject *py_integrate_exact(PyObject *self, PyObject *args)
 {
+    settle_vector_state();
     PyObject *w, *layout, *iwo, *indexo, *qo, *qmo;
     int n;
     if (!PyArg_ParseTuple(args, "OOiOOOO", &w, &layout, &n, &iwo, &indexo, &qo, &qmo))
@@ -1028,6 +1048,7 @@ static PyObject *py_integrate_exact(PyObject *self, PyObject *args)
 
 static PyObject *py_integrate_answer(PyObject *self, PyObject *args)
 {
+    settle_vector_state();
     PyObject *w, *layout, *xo, *iwo, *indexo, *qo, *qmo;
     int n;
     if (!PyArg_ParseTuple(args, "OOiOOOOO", &w, &layout, &n, &xo, &iwo, &indexo, &qo, &qmo))
@@ -1336,6 +1357,7 @@ static PyObject *py_box_qp(PyObject *self, PyObject *args)
 
 static PyObject *py_polish(PyObject *self, PyObject *args)
 {
+    settle_vector_state();
     PyObject *Ho, *go, *loo, *hio, *xo, *outo;
     double band, room, ktol;
     if (!PyArg_ParseTuple(args, "OOOOOOddd", &Ho, &go, &loo, &hio, &xo, &outo, &band, &room,
