@@ -659,6 +659,35 @@ static int integrate_exact(WS *ws, int64_t *iw, const int64_t *index, double *q,
     return ok;
 }
 
+/* Take a solver's answer x as the step if it lies within the bounds (to 1e-9 rad), else
+ * solve exactly: 0 when x was taken, 1 when the exact solution replaced it, 2 when that
+ * failed too (the step is then 0). */
+static int integrate_answer(WS *ws, const double *x, int64_t *iw, const int64_t *index,
+                            double *q, double *q_mid)
+{
+    int n = ws->n, inside = 1, status = 0;
+    double *lo = ws->a[LO], *hi = ws->a[HI], *dq = ws->a[DQ];
+    for (int i = 0; i < n; i++)
+        if (!(x[i] >= lo[i] - 1e-9 && x[i] <= hi[i] + 1e-9)) inside = 0; /* NaN: not inside */
+    if (inside) memcpy(dq, x, sizeof(double) * n);
+    else if (solve_exact(ws, iw)) status = 1;
+    else { memset(dq, 0, sizeof(double) * n); status = 2; }
+    take_step(ws, index, q, q_mid);
+    return status;
+}
+
+/* Polish an iterative solver's answer x on the buffer's QP (see polish()) and take it as
+ * integrate_answer does (0, 1 or 2); when the polish refuses it, solve exactly: 3, or 2 when
+ * that fails too. */
+static int integrate_polished(WS *ws, const double *x, double band, double room, double ktol,
+                              int64_t *iw, const int64_t *index, double *q, double *q_mid)
+{
+    double **v = ws->a, out[MAXN];
+    if (polish(v[H], ws->n, v[G], v[LO], v[HI], x, out, band, room, ktol) == SOLVED)
+        return integrate_answer(ws, out, iw, index, q, q_mid);
+    return integrate_exact(ws, iw, index, q, q_mid) ? 3 : 2;
+}
+
 static void measure_ws(WS *ws, const double *J_raw, const double *p, const double *R,
                        const double *tp, const double *tR)
 {
@@ -872,8 +901,29 @@ static int check_chain(const Chain *c, Py_ssize_t nq, int nv)
     return 1;
 }
 
-/* A float64 matrix of `rows` x `cols` in any strides (e.g. Pinocchio's column-major views),
- * copied into `out` in C order. */
+/* Copy a float64 matrix of `rows` x `cols` in any strides (e.g. Pinocchio's column-major
+ * views) from buffer `b` into `out` in C order; -1 with an exception if it is not one. */
+static int copy_matrix(const Py_buffer *b, int rows, int cols, double *out, const char *what)
+{
+    const char *f = b->format ? b->format : "B";
+    if (*f == '<' || *f == '=' || *f == '@') f++;
+    Py_ssize_t total = (Py_ssize_t)rows * cols;
+    int shape_ok = (b->ndim == 2 && b->shape[0] == rows && b->shape[1] == cols)
+                   || (b->ndim == 1 && b->shape[0] == total && rows * cols == total);
+    if (b->itemsize != 8 || *f != 'd' || !shape_ok) {
+        PyErr_Format(PyExc_ValueError, "%s: expected a %d x %d float64 array", what, rows, cols);
+        return -1;
+    }
+    for (int i = 0; i < rows; i++)
+        for (int j = 0; j < cols; j++) {
+            Py_ssize_t off = b->ndim == 2 ? i * b->strides[0] + j * b->strides[1]
+                                          : (i * cols + j) * b->strides[0];
+            out[i * cols + j] = *(const double *)((const char *)b->buf + off);
+        }
+    return 0;
+}
+
+/* A float64 matrix of `rows` x `cols` in any strides, copied into `out` in C order. */
 static int read_matrix(PyObject *o, int rows, int cols, double *out, const char *what)
 {
     Py_buffer b;
@@ -881,24 +931,9 @@ static int read_matrix(PyObject *o, int rows, int cols, double *out, const char 
         PyErr_Format(PyExc_TypeError, "%s: expected a float64 array", what);
         return -1;
     }
-    const char *f = b.format ? b.format : "B";
-    if (*f == '<' || *f == '=' || *f == '@') f++;
-    Py_ssize_t total = (Py_ssize_t)rows * cols;
-    int shape_ok = (b.ndim == 2 && b.shape[0] == rows && b.shape[1] == cols)
-                   || (b.ndim == 1 && b.shape[0] == total && rows * cols == total);
-    if (b.itemsize != 8 || *f != 'd' || !shape_ok) {
-        PyErr_Format(PyExc_ValueError, "%s: expected a %d x %d float64 array", what, rows, cols);
-        PyBuffer_Release(&b);
-        return -1;
-    }
-    for (int i = 0; i < rows; i++)
-        for (int j = 0; j < cols; j++) {
-            Py_ssize_t off = b.ndim == 2 ? i * b.strides[0] + j * b.strides[1]
-                                         : (i * cols + j) * b.strides[0];
-            out[i * cols + j] = *(const double *)((const char *)b.buf + off);
-        }
+    int status = copy_matrix(&b, rows, cols, out, what);
     PyBuffer_Release(&b);
-    return 0;
+    return status;
 }
 
 #define NEED(x) do { if (!(x)) { release(&B); return NULL; } } while (0)
@@ -1062,14 +1097,7 @@ static PyObject *py_integrate_answer(PyObject *self, PyObject *args)
     double *q, *qm;
     Py_ssize_t nq;
     NEED(get_step(&B, iwo, indexo, qo, qmo, n, &iw, &index, &q, &qm, &nq));
-    double *lo = ws.a[LO], *hi = ws.a[HI], *dq = ws.a[DQ];
-    int inside = 1, status = 0;
-    for (int i = 0; i < n; i++)
-        if (!(x[i] >= lo[i] - 1e-9 && x[i] <= hi[i] + 1e-9)) inside = 0; /* NaN: not inside */
-    if (inside) memcpy(dq, x, sizeof(double) * n);
-    else if (solve_exact(&ws, iw)) status = 1;
-    else { memset(dq, 0, sizeof(double) * n); status = 2; }
-    take_step(&ws, index, q, qm);
+    int status = integrate_answer(&ws, x, iw, index, q, qm);
     release(&B);
     return PyLong_FromLong(status);
 }
@@ -1412,6 +1440,169 @@ static PyObject *py_log_jacobian(PyObject *self, PyObject *args)
     Py_RETURN_NONE;
 }
 
+/* ------------------------------------------------------------------ the Step type */
+/* One IK stage's step, its arrays taken once: the buffer w and its layout, the int scratch,
+ * the configuration index, q and q_mid, and the frame's pose (p, R: Pinocchio's live views
+ * of its placement, read through their strides). The phases then read only what changes per
+ * step (a Jacobian, the target, an answer): every array argument costs a buffer request,
+ * and the module functions' 19 a step were a tenth of a step's instructions. The object
+ * keeps the arrays alive and holds their buffers until it is freed. */
+typedef struct {
+    PyObject_HEAD
+    Bufs B;
+    WS ws;
+    int64_t *iw, *index;
+    double *q, *qm;
+    Py_buffer *p, *R;
+    double tp[3], tR[9]; /* the target of the last prepare or measure given one */
+} StepObject;
+
+static void step_dealloc(StepObject *s)
+{
+    release(&s->B);
+    Py_TYPE(s)->tp_free((PyObject *)s);
+}
+
+/* a pose view held for the object's life, checked as a `rows` x `cols` float64 array */
+static Py_buffer *hold_pose(Bufs *B, PyObject *o, int rows, int cols, const char *what)
+{
+    Py_buffer *b = &B->b[B->n];
+    double probe[9];
+    if (PyObject_GetBuffer(o, b, PyBUF_RECORDS_RO) < 0) {
+        PyErr_Format(PyExc_TypeError, "%s: expected a float64 array", what);
+        return NULL;
+    }
+    B->n++;
+    return copy_matrix(b, rows, cols, probe, what) == 0 ? b : NULL;
+}
+
+static PyObject *step_new(PyTypeObject *type, PyObject *args, PyObject *kwds)
+{
+    PyObject *w, *layout, *iwo, *indexo, *qo, *qmo, *po, *Ro;
+    int n;
+    static char *kw[] = {"w", "layout", "n", "iw", "index", "q", "q_mid", "p", "R", NULL};
+    if (!PyArg_ParseTupleAndKeywords(args, kwds, "OOiOOOOOO", kw, &w, &layout, &n, &iwo,
+                                     &indexo, &qo, &qmo, &po, &Ro))
+        return NULL;
+    StepObject *s = (StepObject *)type->tp_alloc(type, 0);
+    if (!s) return NULL;
+    s->B.n = 0;
+    Py_ssize_t nq;
+    if (!get_ws(&s->B, w, layout, n, &s->ws)
+        || !get_step(&s->B, iwo, indexo, qo, qmo, n, &s->iw, &s->index, &s->q, &s->qm, &nq)
+        || !(s->p = hold_pose(&s->B, po, 3, 1, "p"))
+        || !(s->R = hold_pose(&s->B, Ro, 3, 3, "R"))) {
+        Py_DECREF(s);
+        return NULL;
+    }
+    /* until a prepare names one, the target is the frame's pose itself */
+    copy_matrix(s->p, 3, 1, s->tp, "p");
+    copy_matrix(s->R, 3, 3, s->tR, "R");
+    return (PyObject *)s;
+}
+
+static int nargs_ok(const char *name, Py_ssize_t nargs, Py_ssize_t lo, Py_ssize_t hi)
+{
+    if (nargs >= lo && nargs <= hi) return 1;
+    PyErr_Format(PyExc_TypeError, "Step.%s: expected %zd to %zd arguments, got %zd", name, lo,
+                 hi, nargs);
+    return 0;
+}
+
+/* a float argument (a Python float or int) into *out */
+static int float_arg(PyObject *o, double *out)
+{
+    *out = PyFloat_AsDouble(o);
+    return !(*out == -1.0 && PyErr_Occurred());
+}
+
+static PyObject *step_prepare(StepObject *s, PyObject *const *args, Py_ssize_t nargs)
+{
+    double Jb[6 * MAXN], tp[3], tR[9], dt;
+    if (!nargs_ok("prepare", nargs, 4, 4) || read_matrix(args[0], 6, s->ws.n, Jb, "J_body") < 0
+        || read_matrix(args[1], 3, 1, tp, "tp") < 0 || read_matrix(args[2], 3, 3, tR, "tR") < 0
+        || !float_arg(args[3], &dt))
+        return NULL;
+    memcpy(s->tp, tp, sizeof(tp));
+    memcpy(s->tR, tR, sizeof(tR));
+    return PyBool_FromLong(prepare(&s->ws, Jb, s->tp, s->tR, dt));
+}
+
+static PyObject *step_integrate_exact(StepObject *s, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (!nargs_ok("integrate_exact", nargs, 0, 0)) return NULL;
+    settle_vector_state();
+    return PyBool_FromLong(integrate_exact(&s->ws, s->iw, s->index, s->q, s->qm));
+}
+
+static PyObject *step_integrate_answer(StepObject *s, PyObject *const *args, Py_ssize_t nargs)
+{
+    double x[MAXN];
+    settle_vector_state();
+    if (!nargs_ok("integrate_answer", nargs, 1, 1) || read_matrix(args[0], s->ws.n, 1, x, "x") < 0)
+        return NULL;
+    return PyLong_FromLong(integrate_answer(&s->ws, x, s->iw, s->index, s->q, s->qm));
+}
+
+static PyObject *step_integrate_polished(StepObject *s, PyObject *const *args,
+                                         Py_ssize_t nargs)
+{
+    double x[MAXN], band, room, ktol;
+    settle_vector_state();
+    if (!nargs_ok("integrate_polished", nargs, 4, 4)
+        || read_matrix(args[0], s->ws.n, 1, x, "x") < 0 || !float_arg(args[1], &band)
+        || !float_arg(args[2], &room) || !float_arg(args[3], &ktol))
+        return NULL;
+    return PyLong_FromLong(integrate_polished(&s->ws, x, band, room, ktol, s->iw, s->index, s->q,
+                                              s->qm));
+}
+
+static PyObject *step_measure(StepObject *s, PyObject *const *args, Py_ssize_t nargs)
+{
+    double J[6 * MAXN], p[3], R[9], tp[3], tR[9];
+    if (nargs != 1 && nargs != 3) {
+        PyErr_Format(PyExc_TypeError, "Step.measure: expected J_raw, or J_raw, tp and tR; got "
+                     "%zd arguments", nargs);
+        return NULL;
+    }
+    if (read_matrix(args[0], 6, s->ws.n, J, "J_raw") < 0) return NULL;
+    if (nargs == 3) {
+        if (read_matrix(args[1], 3, 1, tp, "tp") < 0 || read_matrix(args[2], 3, 3, tR, "tR") < 0)
+            return NULL;
+        memcpy(s->tp, tp, sizeof(tp));
+        memcpy(s->tR, tR, sizeof(tR));
+    }
+    if (copy_matrix(s->p, 3, 1, p, "p") < 0 || copy_matrix(s->R, 3, 3, R, "R") < 0) return NULL;
+    measure_ws(&s->ws, J, p, R, s->tp, s->tR);
+    Py_RETURN_NONE;
+}
+
+static PyMethodDef step_methods[] = {
+    {"prepare", (PyCFunction)(void (*)(void))step_prepare, METH_FASTCALL,
+     "prepare(J_body, tp, tR, dt) -> bool: the step's QP toward the target (prepare_step)."},
+    {"integrate_exact", (PyCFunction)(void (*)(void))step_integrate_exact, METH_FASTCALL,
+     "integrate_exact() -> bool: solve exactly and take the step (integrate_exact)."},
+    {"integrate_answer", (PyCFunction)(void (*)(void))step_integrate_answer, METH_FASTCALL,
+     "integrate_answer(x) -> int: take a solver's answer (integrate_answer)."},
+    {"integrate_polished", (PyCFunction)(void (*)(void))step_integrate_polished, METH_FASTCALL,
+     "integrate_polished(x, band, room, ktol) -> int: polish an answer, then take it."},
+    {"measure", (PyCFunction)(void (*)(void))step_measure, METH_FASTCALL,
+     "measure(J_raw[, tp, tR]): the pose's measures against the step's target (measure_step)."},
+    {NULL, NULL, 0, NULL},
+};
+
+static PyTypeObject StepType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "ifrecon.ik._ik.Step",
+    .tp_basicsize = sizeof(StepObject),
+    .tp_dealloc = (destructor)step_dealloc,
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_doc = "Step(w, layout, n, iw, index, q, q_mid, p, R): one IK stage's phases on its "
+              "arrays, taken once.",
+    .tp_methods = step_methods,
+    .tp_new = step_new,
+};
+
 static PyMethodDef methods[] = {
     {"prepare_step", py_prepare_step, METH_VARARGS, "Build a step's QP; True when JParse applied."},
     {"integrate_exact", py_integrate_exact, METH_VARARGS, "Solve the QP exactly, take the step."},
@@ -1440,8 +1631,15 @@ static struct PyModuleDef module = {
 
 PyMODINIT_FUNC PyInit__ik(void)
 {
+    if (PyType_Ready(&StepType) < 0) return NULL;
     PyObject *m = PyModule_Create(&module);
     if (m == NULL) return NULL;
+    Py_INCREF(&StepType);
+    if (PyModule_AddObject(m, "Step", (PyObject *)&StepType) < 0) {
+        Py_DECREF(&StepType);
+        Py_DECREF(m);
+        return NULL;
+    }
     if (PyModule_AddIntConstant(m, "SOLVED", SOLVED) < 0
         || PyModule_AddIntConstant(m, "NOT_POSITIVE_DEFINITE", NOT_POSITIVE_DEFINITE) < 0
         || PyModule_AddIntConstant(m, "NOT_OPTIMAL", NOT_OPTIMAL) < 0

@@ -48,6 +48,7 @@ from ifrecon.ik import kernels as K
 from ifrecon.ik import workspace as W
 from ifrecon.ik.chain import SerialChain
 from ifrecon.ik.solvers import DEFAULT_SOLVER, make_qp
+from ifrecon.ik.solvers.polish import BAND, KKT_TOLERANCE, ROOM
 from ifrecon.robot.model import Robot, pin
 
 F64 = NDArray[np.float64]
@@ -203,13 +204,16 @@ class DifferentialIK:
                                      rf.LOCAL)
         self._jacobian = partial(jac, model, self.data, self.q, self.fid,
                                  rf.LOCAL_WORLD_ALIGNED)
-        self._prepare = partial(W.prepare_step, self._w, self._layout, n)
-        self._integrate_exact = partial(W.integrate_exact, self._w, self._layout, n, self._iw,
-                                        self._index,
-                                        self.q, self._q_mid)
-        self._integrate_answer = partial(W.integrate_answer, self._w, self._layout, n)
-        self._answer_args = (self._iw, self._index, self.q, self._q_mid)
-        self._measure_step = partial(W.measure_step, self._w, self._layout, n)
+        # the phases on this stage's arrays, which the Step takes once (workspace.Step)
+        steps = W.Step(self._w, self._layout, n, self._iw, self._index, self.q, self._q_mid,
+                       self._p, self._R)
+        self._steps = steps
+        self._prepare, self._integrate_exact = steps.prepare, steps.integrate_exact
+        self._integrate_answer, self._measure_step = steps.integrate_answer, steps.measure
+        self._integrate_polished = steps.integrate_polished
+        # an iterative backend's raw answer, polished in the same compiled call that takes it
+        # (None: the backend's answers are exact, or it polishes them itself)
+        self._unpolished = getattr(self.qp, "unpolished", None)
         self._qp_args = (self._H, self._g, self._qlo, self._qhi)
         self.reset(robot.home)
 
@@ -279,7 +283,7 @@ class DifferentialIK:
 
     def _measure(self, tp: F64, tR: F64) -> None:
         """Jacobian and placement at ``self.q``; singular values, error to (tp [m], tR)."""
-        self._measure_step(self._jacobian(), self._p, self._R, tp, tR)
+        self._measure_step(self._jacobian(), tp, tR)
 
     def error(self, target: object) -> F64:
         """Scaled 6-D error from the current pose to ``target`` (a world-frame SE3).
@@ -309,14 +313,23 @@ class DifferentialIK:
         st.singular = self._prepare(self._mid_jacobian(), tp, tR, dt)
         if self._exact:
             st.solved = self._integrate_exact()
+        elif self._unpolished is not None:
+            # the same as qp.solve (the polish of :mod:`.solvers.polish`, then the answer)
+            # in one call: 3 when the polish refused the answer (the exact fallback took it)
+            x = self._unpolished(*self._qp_args)
+            if x is None:
+                self._integrate_exact()
+                st.solved = False
+            else:
+                st.solved = self._integrate_polished(x, BAND, ROOM, KKT_TOLERANCE) < 2
         else:
             x = self.qp.solve(*self._qp_args)
             if x is None:
                 self._integrate_exact()
                 st.solved = False
             else:
-                st.solved = self._integrate_answer(x, *self._answer_args) < 2
-        self._measure_step(self._jacobian(), self._p, self._R, tp, tR)
+                st.solved = self._integrate_answer(x) < 2
+        self._measure_step(self._jacobian())
         return self._dq
 
     def solve(self, target: object, *, max_steps: int = 500, dt: float = 0.05,

@@ -73,6 +73,22 @@ def views(w: F64, n: int) -> tuple[F64, ...]:
     return tuple(out)
 
 
+Step = _ik.Step
+"""``Step(w, layout, n, iw, index, q, q_mid, p, R)``: the phases below on one stage's arrays.
+
+It takes the buffer, its layout, the int scratch, the index, q and q_mid (as below) and the
+frame's pose (p [m], R: Pinocchio's live views of its placement) once, checks them once and
+holds them, so that a step's calls pass only what changes: ``prepare(J_body, tp, tR, dt)``,
+``integrate_exact()``, ``integrate_answer(x)`` and ``measure(J_raw)`` (against the target of
+the last ``prepare``; ``measure(J_raw, tp, tR)`` names another) do what the functions of
+the same names do; ``integrate_polished(x, band, room, ktol)`` polishes an iterative
+solver's answer on the buffer's QP (:func:`ifrecon.ik.solvers.polish.polished`, with its
+constants) and takes it as ``integrate_answer`` does (0, 1 or 2), or, when the polish
+refuses it, solves exactly (3; 2 when that fails too). Each call after a solver first
+clears the vector registers' upper halves, which an AVX-512 solver may leave dirty (a
+slower rest of the step otherwise; ``ifrecon/ik/_ik.c``).
+"""
+
 prepare_step = _ik.prepare_step
 """``prepare_step(w, layout, n, J_body, tp, tR, dt) -> bool``: the QP of a step.
 

@@ -6,7 +6,9 @@ runs in one compiled loop, :mod:`ifrecon.ik.path_tracking`); ``osqp`` set up onc
 updated and warm-started; ``daqp``; ``quadprog``; ``proxqp`` set up once and warm-started.
 Any other name is a qpsolvers backend. To add a backend: a file here with a class that has
 ``name`` and ``solve(H, g, lo, hi) -> x | None`` and a constructor taking the problem size,
-and one line in :data:`SOLVERS`.
+and one line in :data:`SOLVERS`. An iterative backend, whose ``solve`` polishes its answer
+(:mod:`.polish`), also offers ``unpolished(H, g, lo, hi) -> x | None``, the answer before the
+polish, which the IK stage polishes in the compiled call that takes the step.
 """
 
 from __future__ import annotations

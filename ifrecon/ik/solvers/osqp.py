@@ -35,10 +35,16 @@ class OsqpBoxQP:
         )
         self._ok = ("solved",)  # an inaccurate answer goes to the exact fallback instead
 
-    def solve(self, H: F64, g: F64, lo: F64, hi: F64) -> F64 | None:
-        """Update the problem's numbers and solve it."""
+    def unpolished(self, H: F64, g: F64, lo: F64, hi: F64) -> F64 | None:
+        """Update the problem's numbers and solve it: OSQP's own answer, or None.
+
+        :meth:`solve` polishes it (the IK stage does so in the call that takes the step).
+        """
         self._solver.update(Px=H[self._rows, self._cols], q=g, l=lo, u=hi)
         res = self._solver.solve(raise_error=False)
-        if res.info.status not in self._ok:
-            return None
-        return polished(H, g, lo, hi, res.x)
+        return res.x if res.info.status in self._ok else None
+
+    def solve(self, H: F64, g: F64, lo: F64, hi: F64) -> F64 | None:
+        """Update the problem's numbers, solve it and polish the answer (:mod:`.polish`)."""
+        x = self.unpolished(H, g, lo, hi)
+        return None if x is None else polished(H, g, lo, hi, x)

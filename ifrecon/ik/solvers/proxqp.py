@@ -36,10 +36,11 @@ class ProxqpBoxQP:
         self._info, self._x = self._qp.results.info, self._qp.results.x
         self._update, self._solve = self._qp.update, self._qp.solve
 
-    def solve(self, H: F64, g: F64, lo: F64, hi: F64) -> F64 | None:
-        """Update the problem's numbers, solve it and polish the answer (:mod:`.polish`).
+    def unpolished(self, H: F64, g: F64, lo: F64, hi: F64) -> F64 | None:
+        """Update the problem's numbers and solve it: ProxQP's own answer, or None.
 
-        ProxQP's answer stays the solver's next warm start; the polished one is a new array.
+        A live view of the solver's result (its next warm start), valid until the next call;
+        :meth:`solve` polishes it (the IK stage does so in the call that takes the step).
         """
         # The preconditioner is kept from the first problem: proxqp then reports "solved" for
         # answers up to 0.09 off, which the polish refuses (to the exact fallback), as it
@@ -47,6 +48,12 @@ class ProxqpBoxQP:
         # back about as often (26 against 19 of 300 IK-shaped problems).
         self._update(H=H, g=g, l_box=lo, u_box=hi, update_preconditioner=False)
         self._solve()
-        if self._info.status != self._ok:
-            return None
-        return polished(H, g, lo, hi, self._x)
+        return self._x if self._info.status == self._ok else None
+
+    def solve(self, H: F64, g: F64, lo: F64, hi: F64) -> F64 | None:
+        """Update the problem's numbers, solve it and polish the answer (:mod:`.polish`).
+
+        ProxQP's answer stays the solver's next warm start; the polished one is a new array.
+        """
+        x = self.unpolished(H, g, lo, hi)
+        return None if x is None else polished(H, g, lo, hi, x)

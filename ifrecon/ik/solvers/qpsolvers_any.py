@@ -25,7 +25,15 @@ class QpsolversBoxQP:
         self.name = name
         self._solve = qpsolvers.solve_qp
 
+    def unpolished(self, H: F64, g: F64, lo: F64, hi: F64) -> F64 | None:
+        """Solve with qpsolvers: the backend's own answer, or None.
+
+        :meth:`solve` polishes it (the IK stage does so in the call that takes the step).
+        """
+        x = self._solve(H, g, lb=lo, ub=hi, solver=self.name)
+        return None if x is None else np.asarray(x, dtype=float)
+
     def solve(self, H: F64, g: F64, lo: F64, hi: F64) -> F64 | None:
         """Solve with qpsolvers and polish the answer (:mod:`.polish`: many are iterative)."""
-        x = self._solve(H, g, lb=lo, ub=hi, solver=self.name)
-        return None if x is None else polished(H, g, lo, hi, np.asarray(x, dtype=float))
+        x = self.unpolished(H, g, lo, hi)
+        return None if x is None else polished(H, g, lo, hi, x)
