@@ -1440,6 +1440,37 @@ static PyObject *py_log_jacobian(PyObject *self, PyObject *args)
     Py_RETURN_NONE;
 }
 
+/* quadprog's form of a box QP's linear terms (it solves min 1/2 x'Hx - a'x, C'x >= b, the
+ * box as C = [I, -I]): a = -g and b = [lo, -hi], for n = len(a) variables. */
+static PyObject *py_quadprog_terms(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 5) {
+        PyErr_Format(PyExc_TypeError, "quadprog_terms: expected g, lo, hi, a, b; got %zd "
+                     "arguments", nargs);
+        return NULL;
+    }
+    Bufs B = {.n = 0};
+    double *a, *b, g[MAXN], lo[MAXN], hi[MAXN];
+    NEED(a = arr(&B, args[3], 'd', 1, 1, "a"));
+    Py_ssize_t n = last_count(&B);
+    if (n > MAXN) {
+        release(&B);
+        PyErr_Format(PyExc_ValueError, "a: expected at most %d items, got %zd", MAXN, n);
+        return NULL;
+    }
+    NEED(b = arr(&B, args[4], 'd', 2 * n, 1, "b"));
+    NEED(read_matrix(args[0], (int)n, 1, g, "g") == 0);
+    NEED(read_matrix(args[1], (int)n, 1, lo, "lo") == 0);
+    NEED(read_matrix(args[2], (int)n, 1, hi, "hi") == 0);
+    for (Py_ssize_t i = 0; i < n; i++) {
+        a[i] = -g[i];
+        b[i] = lo[i];
+        b[n + i] = -hi[i];
+    }
+    release(&B);
+    Py_RETURN_NONE;
+}
+
 /* ------------------------------------------------------------------ the Step type */
 /* One IK stage's step, its arrays taken once: the buffer w and its layout, the int scratch,
  * the configuration index, q and q_mid, and the frame's pose (p, R: Pinocchio's live views
@@ -1620,6 +1651,8 @@ static PyMethodDef methods[] = {
     {"polish", py_polish, METH_VARARGS, "Polish an approximate box-QP minimiser (KKT-checked)."},
     {"log6_body", py_log6_body, METH_VARARGS, "Body twist log(T^-1 T_target)."},
     {"log_jacobian", py_log_jacobian, METH_VARARGS, "Left Jacobian inverse of SE(3)."},
+    {"quadprog_terms", (PyCFunction)(void (*)(void))py_quadprog_terms, METH_FASTCALL,
+     "quadprog_terms(g, lo, hi, a, b): a = -g, b = [lo, -hi]."},
     {NULL, NULL, 0, NULL},
 };
 
