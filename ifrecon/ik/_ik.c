@@ -34,9 +34,9 @@ static double dmax(double a, double b) { return a > b ? a : b; }
  * A QP solver built for AVX-512 may return with them dirty (proxsuite's avx512 module uses
  * zmm registers and never issues vzeroupper); every SSE instruction after that, in this
  * module, in Pinocchio and in NumPy, then carries a false dependency on the register's upper
- * half, and the rest of the IK step ran 1.3x as long on this machine's Xeon (a step with
- * ProxQP 23.3 us against 19.2 us, tools/bench_ik.py's singular path). The phases that
- * follow a solver call it first; it costs a cycle, and nothing where there is no AVX. */
+ * half, and the rest of the IK step (all but ProxQP's own calls) ran 1.4x as long on this
+ * machine's Xeon: a whole step 23.3 us against 19.2 us on tools/bench_ik.py's singular path.
+ * The phases that follow a solver call it first; it costs a cycle, and nothing without AVX. */
 static void settle_vector_state(void)
 {
 #if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__))
