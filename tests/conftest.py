@@ -71,3 +71,17 @@ def two_demos_folder(tmp_path):
     save(simple_demo(300), folder / "a.csv")
     save(simple_demo(200), folder / "b.csv")
     return folder
+
+
+@pytest.fixture
+def reachable(tmp_path, xarm):
+    """Two feasible demonstrations, a.csv and b.csv (a joint-0 sweep and back)."""
+    from ifrecon import save
+    from tests.kinematics_helpers import demo_from_joints
+
+    path = np.tile(xarm.home, (50, 1))
+    path[:, 0] = np.linspace(0, 0.2, 50)
+    folder = tmp_path / "in"
+    save(demo_from_joints(xarm, path), folder / "a.csv")
+    save(demo_from_joints(xarm, path[::-1].copy()), folder / "b.csv")
+    return folder

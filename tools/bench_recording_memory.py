@@ -4,16 +4,18 @@ Writes one long recording of simulated episodes (the paper's tasks on the xArm7,
 100 Hz) in the real formats — an MCAP bag with rosbags' writer (``tests/io/bags.py``: pose,
 gripper, mode and episode topics) and a LeRobot v3 dataset with pyarrow
 (``tests/io/lerobot_datasets.py``) — then runs ``ifrecon convert REC -o DIR`` (reading and
-writing every episode) and ``ifrecon check REC --robot xarm7 --jobs N`` on each in a fresh
+writing every episode) and ``ifrecon check REC --robot xarm7 --jobs N`` on each, and
+``ifrecon reconstruct DATASET -o OUT --features MAP --jobs N`` (the dataset lifted into a
+LeRobot dataset: every episode read, lifted and written), in a fresh
 process and prints the peak resident memory of that process alone (``VmHWM`` of
 ``/proc/self/status``: the parent, not its workers; ``ru_maxrss`` would carry this tool's
 own peak over the fork and exec) and its wall time.
 
 Run it against two checkouts to compare them (``PYTHONPATH`` chooses the ifrecon measured):
 ``PYTHONPATH=. python tools/bench_recording_memory.py [--episodes 60] [--seconds S]
-[--jobs 2] [--commands convert check] [--keep DIR]``; ``--reuse DIR`` measures recordings
-an earlier ``--keep`` wrote. ``--seconds`` keeps each episode's first S seconds (the check
-of a whole simulated demonstration, 13 s of work an episode, makes a long run).
+[--jobs 2] [--commands convert check reconstruct] [--keep DIR]``; ``--reuse DIR`` measures
+recordings an earlier ``--keep`` wrote. ``--seconds`` keeps each episode's first S seconds
+(the check of a whole simulated demonstration, 13 s of work an episode, makes a long run).
 """
 
 from __future__ import annotations
@@ -117,7 +119,7 @@ def main() -> None:
     ap.add_argument("--episodes", type=int, default=60)
     ap.add_argument("--seconds", type=float, default=None)
     ap.add_argument("--jobs", type=int, default=2)
-    ap.add_argument("--commands", nargs="+", choices=("convert", "check"),
+    ap.add_argument("--commands", nargs="+", choices=("convert", "check", "reconstruct"),
                     default=["convert", "check"])
     ap.add_argument("--keep", type=Path, help="write the recordings here (kept)")
     ap.add_argument("--reuse", type=Path, help="measure the recordings --keep wrote here")
@@ -140,12 +142,17 @@ def main() -> None:
               f"{'wall s':>9}")
         for command in args.commands:
             for label, given, size in runs:
+                if command == "reconstruct" and "--features" not in given:
+                    continue  # a bag's episodes go to a folder of files, one at a time
                 out = Path(scratch) / "converted"
-                argv = (["convert", *given, "-o", str(out), "--force"] if command == "convert"
-                        else ["check", *given, "--robot", "xarm7", "--jobs", str(args.jobs),
-                              "--json", "-q"])
+                argv = {"convert": ["convert", *given, "-o", str(out), "--force"],
+                        "check": ["check", *given, "--robot", "xarm7", "--jobs",
+                                  str(args.jobs), "--json", "-q"],
+                        "reconstruct": ["reconstruct", *given, "-o", str(out / "lifted"),
+                                        "--force", "--jobs", str(args.jobs), "--json",
+                                        "-q"]}[command]
                 rss, seconds, _ = measure(argv)
-                what = command if command == "convert" else f"check -j{args.jobs}"
+                what = command if command == "convert" else f"{command[:5]} -j{args.jobs}"
                 print(f"{what:<11}{label:<18}{size:>9.1f}{rss:>20.0f}{seconds:>9.1f}",
                       flush=True)
 

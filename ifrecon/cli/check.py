@@ -25,8 +25,8 @@ from ifrecon.cli.convert import INPUTS_HELP, add_recording_args
 from ifrecon.cli.workers import built, run_episodes, run_in_workers
 from ifrecon.core.table import format_table
 from ifrecon.exceptions import BadInput
-from ifrecon.io import file_format, load_trajectory, save
-from ifrecon.io.atomic import atomic_directory
+from ifrecon.io import file_format, load_trajectory
+from ifrecon.io.remote import is_url, join, name_of, output_directory, save_output
 
 
 def add_parser(sub: Any) -> None:
@@ -66,7 +66,7 @@ def add_parser(sub: Any) -> None:
     add_solver_arg(p)
     p.add_argument("--write-joints", "-o", "--output", dest="write_joints", metavar="OUT",
                    help="write each demonstration with its tracked joints (a file for one "
-                   "input, else a directory)")
+                   "input, else a directory; a path or an fsspec URL, the remote extra)")
     add_json_arg(p, "the reports")
     add_jobs_arg(p)
     add_force_arg(p)
@@ -120,18 +120,20 @@ def run(args: argparse.Namespace) -> int:
         scene = ClearanceModel(robot, load_scene(args.scene), args.frame)
     episodic = bool(args.topics or args.features)
     files = [Path(p) for p in args.inputs] if episodic else input_files(args.inputs)
-    out = Path(args.write_joints) if args.write_joints else None
+    out: Any = None  # a local path, or an fsspec URL as given
+    if args.write_joints:
+        out = args.write_joints if is_url(args.write_joints) else Path(args.write_joints)
     if episodic and out is not None:
         raise BadInput("--write-joints with --topics or --features: convert the recording "
                        "first (ifrecon convert IN -o OUT …), then check OUT --write-joints")
     many = len(files) > 1
     if out is not None:
-        if many and out.suffix.lower() in (".csv", ".npz"):
+        if many and Path(name_of(out)).suffix.lower() in (".csv", ".npz"):
             raise BadInput(f"{out}: several inputs, so --write-joints must name a directory")
         if many:
             require_distinct_names(files, "--write-joints DIR")
         if not many:
-            file_format(out)
+            file_format(Path(name_of(out)))
         claim(out, args, [*args.inputs, args.interface, args.scene], folder=many)
     batch = Batch([] if episodic else files, "check", args.fail_fast, args.debug,
                   unit="episode" if episodic else "file", many=many or None)
@@ -159,10 +161,10 @@ def run(args: argparse.Namespace) -> int:
         run_episodes(batch, episodes, _check_episode, [(d, options) for d in episodes], args,
                      lambda _, checked: reports.append(checked), shared=(robot, scene))
 
-    def check_all(folder: Path | None) -> None:
+    def check_all(folder: str | None) -> None:
         if not episodic and in_workers(args, files):
             tasks = [(str(p), options, None if out is None else str(
-                folder / p.name if folder is not None else out)) for p in files]
+                join(folder, p.name) if folder is not None else out)) for p in files]
             run_in_workers(batch, files, _check_in_worker, tasks, jobs_for(args, files),
                            lambda path, checked: reports.append(checked),
                            shared=(robot, scene), executor=args.executor,
@@ -176,13 +178,13 @@ def run(args: argparse.Namespace) -> int:
             with batch.each(path):
                 checked, written = check_one(path)
                 if out is not None:
-                    save_joints(written, folder / path.name if folder is not None else out,
-                                args.force)
+                    save_joints(written, join(folder, path.name) if folder is not None
+                                else out, args.force)
                 del written
                 reports.append(checked)
 
     if out is not None and many:
-        with atomic_directory(out, "demonstrations with tracked joints",
+        with output_directory(out, "demonstrations with tracked joints",
                               overwrite=args.force) as stage:
             check_all(stage)
             batch.require_some()
@@ -255,7 +257,7 @@ def _check_in_worker(shared: tuple[Any, Any] | None, path: str, o: Options,
         ("check", o.robot, o.scene, o.frame), lambda: _models(o))
     checked, written = check_file(Path(path), robot, scene, o)
     if target is not None:
-        save_joints(written, Path(target), o.force)
+        save_joints(written, target, o.force)
     return checked
 
 
@@ -308,8 +310,8 @@ class Checked(NamedTuple):
         return cls(report.feasible, row, report.to_dict() if as_json else {})
 
 
-def save_joints(demo: Any, target: Path, force: bool) -> None:
-    """Write the demonstration with its tracked joints.
+def save_joints(demo: Any, target: str | Path, force: bool) -> None:
+    """Write the demonstration with its tracked joints (to a path, or an fsspec URL).
 
     What the report freed goes back to the system first: the writer's threads allocate in
     arenas of their own and cannot reuse it. An hour's write then stays about 8 MB below the
@@ -319,4 +321,4 @@ def save_joints(demo: Any, target: Path, force: bool) -> None:
     from ifrecon.core.heap import release_freed_memory
 
     release_freed_memory()
-    save(demo, target, overwrite=force)
+    save_output(demo, target, overwrite=force)

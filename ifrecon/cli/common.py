@@ -266,7 +266,8 @@ def claim(out: str | Path, args: argparse.Namespace, inputs: Iterable[str | None
     files = [str(f) for p in input_folders(given) for f in _listed_files(p)]
     force = bool(getattr(args, "force", False))
     if is_url(out):
-        claim_url(str(out), folder=folder, overwrite=force, inputs=[*given, *files], kind=kind)
+        claim_url(str(out), folder=folder, overwrite=force, inputs=[*given, *files], kind=kind,
+                  read_folders=input_folders(given))
         return out  # type: ignore[return-value]
     return claim_output(out, inputs=[*given, *files], read_folders=input_folders(given),
                         folder=folder, overwrite=force, kind=kind)

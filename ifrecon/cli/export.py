@@ -36,7 +36,8 @@ def add_parser(sub: Any) -> None:
 
     p.add_argument("--format", required=True, choices=tuple(EXPORTERS),
                    help="; ".join(f"{k}: {e.description}" for k, e in EXPORTERS.items()))
-    add_output_arg(p, "the dataset folder (lerobot) or HDF5 file (robomimic)")
+    add_output_arg(p, "the dataset folder (lerobot) or HDF5 file (robomimic): a path, or "
+                   "for these two an fsspec URL (s3://…, file://…; the remote extra)")
     p.add_argument("--lift", choices=("raw", "paper", "kinematic"), default=None,
                    help="default: kinematic with --robot, else paper")
     p.add_argument("--robot", metavar="xarm7|jaco2|NAME|FILE.toml",
@@ -62,6 +63,12 @@ def run(args: argparse.Namespace) -> int:
     files = input_files(args.inputs)
     inputs = [*args.inputs, args.interface]
     exporter = EXPORTERS[args.format]
+    from ifrecon.io.remote import is_url
+
+    if is_url(args.output) and not exporter.urls:
+        raise BadInput(f"{args.output}: --format {args.format} is written to a local path; "
+                       "a URL takes --format "
+                       f"{' or '.join(k for k, e in EXPORTERS.items() if e.urls)}")
     claim(args.output, args, inputs, folder=exporter.folder, kind=exporter.kind)
     batch = Batch(files, "load", args.fail_fast, args.debug)
     demos = batch.collect(lambda path: load(path, args.interface))

@@ -19,7 +19,6 @@ from ifrecon.cli.common import (
     add_reconstruction_args,
     add_solver_arg,
     claim,
-    existing,
     in_workers,
     input_files,
     jobs_for,
@@ -37,7 +36,14 @@ from ifrecon.core.demonstration import Demonstration
 from ifrecon.exceptions import BadInput
 from ifrecon.io import file_format, load
 from ifrecon.io.feature_map import load_feature_map
-from ifrecon.io.lerobot_lifted import LiftedEpisode, check_liftable, write_lifted_lerobot
+from ifrecon.io.lerobot_lifted import (
+    LiftedEpisode,
+    LiftedPart,
+    check_liftable,
+    finish_lifted_dataset,
+    part_path,
+    write_lifted_part,
+)
 from ifrecon.io.remote import is_url, join, name_of, output_directory, save_output
 from ifrecon.lift.reconstruction import reconstruct
 
@@ -252,16 +258,14 @@ def _run_recording(args: argparse.Namespace, params: Any, robot: Any, scene: Any
     Into a folder (``episode_000.csv``, …) each worker writes its episode, and one that
     fails is reported while the rest are written (the batch rules). One file, or a LeRobot
     dataset with the input's features (:mod:`ifrecon.io.lerobot_lifted`), needs every
-    episode: one that fails stops the command with nothing written.
+    episode: one that fails stops the command with nothing written. A dataset's workers
+    write each episode as a part of its stage (a folder beside OUT, or at OUT's URL), which
+    this process merges at the end one episode at a time: no process holds the dataset.
     """
     out: Any = args.output if is_url(args.output) else Path(args.output)  # a URL: fsspec's
     inputs = [args.input, args.topics, args.features, args.interface, args.scene]
     single = episode_output(out, args, inputs)
     as_dataset = bool(args.features) and not single
-    if as_dataset and is_url(out):
-        raise BadInput(f"{out}: a LeRobot dataset is written to a local folder (or a file "
-                       "system mounted as one); a URL takes one file or a folder of "
-                       "episode files (--topics)")
     if as_dataset:  # refused now, not after the lift
         check_liftable(args.input, load_feature_map(args.features), robot is not None)
     episodes = recording_episodes(args.input, args.topics, robot, args.frame, args.interface,
@@ -272,39 +276,48 @@ def _run_recording(args: argparse.Namespace, params: Any, robot: Any, scene: Any
     if single and len(episodes) > 1:
         raise BadInput(f"{args.input}: holds {len(episodes)} episodes; -o {out} names one "
                        "file: give a folder instead")
-    whole = single or as_dataset  # every episode is needed before anything is written
+    whole = single or as_dataset  # a file or a dataset: one episode failed, none written
     options = LiftOptions(args.robot, args.scene, args.interface, args.frame, args.solver,
                           params, args.json, args.force)
     batch = Batch([], "reconstruct", args.fail_fast or whole, args.debug, unit="episode")
     summaries: list[Any] = []
-    back: list[LiftedEpisode] = []  # the raw and lifted episodes, for one file or a dataset
+    back: list[Demonstration] = []  # the one file's lifted episode
+    parts: list[LiftedPart] = []  # a dataset's episodes, written by the workers
     infeasible = 0
 
     def record(episode: Any, target: str, r: EpisodeLift) -> None:
         nonlocal infeasible
         infeasible += r.infeasible
-        if r.lifted is not None and r.raw is not None:
-            back.append(LiftedEpisode(r.raw, r.lifted, r.source_rows, r.feasible))
+        if r.lifted is not None:
+            back.append(r.lifted)
+        if r.part is not None:
+            parts.append(r.part)
         summaries.append({"input": episode.source} | r.summary | {"output": target}
                          if isinstance(r.summary, dict) else r.summary)
 
     def lift_all(stage: str | None) -> None:
         targets = [str(out) if whole else join(out, f"episode_{k:03d}.csv")
                    for k in range(len(episodes))]
-        tasks = [(d, options, None if stage is None else join(stage, name_of(t)))
-                 for d, t in zip(episodes, targets, strict=True)]
+        tasks: list[tuple[Any, ...]]
+        if as_dataset:  # each worker writes its episode's part of the dataset's stage
+            assert stage is not None
+            tasks = [(d, options, None, (k, part_path(stage, k)))
+                     for k, d in enumerate(episodes)]
+        else:
+            tasks = [(d, options, None if stage is None else join(stage, name_of(t)), None)
+                     for d, t in zip(episodes, targets, strict=True)]
         by_name = {str(d.source): (d, t) for d, t in zip(episodes, targets, strict=True)}
         run_episodes(batch, episodes, _lift_episode, tasks, args,
                      lambda name, r: record(*by_name[str(name)], r), shared=(robot, scene))
 
-    if whole:
+    if as_dataset:
+        with output_directory(out, "lifted lerobot dataset", overwrite=args.force) as stage:
+            lift_all(stage)
+            finish_lifted_dataset(args.input, load_feature_map(args.features), parts, stage,
+                                  lift="paper" if robot is None else "kinematic")
+    elif single:
         lift_all(None)
-        if as_dataset:
-            write_lifted_lerobot(args.input, load_feature_map(args.features), back, out,
-                                 lift="paper" if robot is None else "kinematic",
-                                 overwrite=args.force, inputs=existing(inputs))
-        else:
-            save_output(back[0].lifted, out, overwrite=args.force)
+        save_output(back[0], out, overwrite=args.force)
     else:
         with output_directory(out, "lifted demonstrations of a recording",
                               overwrite=args.force) as stage:
@@ -332,27 +345,27 @@ class EpisodeLift(NamedTuple):
         summary: ``Reconstruction.to_dict()`` with ``--json``, else its text.
         infeasible: With a robot: the arm cannot execute the raw or the lifted episode.
         feasible: With a robot: whether it executes the lifted one; else None.
-        lifted: The lifted demonstration when the parent writes it (one file, a dataset);
-            None when the worker wrote it.
-        source_rows: With ``lifted``: the raw sample of every lifted sample (N_lifted,).
-        raw: With ``lifted``: the episode as read.
+        lifted: The lifted demonstration when the parent writes it (one file); None when the
+            worker wrote it.
+        part: Of a dataset's episode: the part the worker wrote of it; else None.
     """
 
     summary: dict[str, Any] | str
     infeasible: bool
     feasible: bool | None
     lifted: Demonstration | None
-    source_rows: Any
-    raw: Demonstration | None
+    part: LiftedPart | None
 
 
 def _lift_episode(shared: tuple[Any, Any] | None, episode: Any, o: LiftOptions,
-                  target: str | None) -> EpisodeLift:
+                  target: str | None, part: tuple[int, str] | None) -> EpisodeLift:
     """One episode of a recording read and lifted in a worker; written to ``target`` if given.
 
     ``episode`` is one of :func:`~ifrecon.cli.convert.recording_episodes` (the worker reads
-    it). ``shared`` is the parent's robot and scene (a forked worker), or None (a Ray worker
-    builds its own, once: :func:`~ifrecon.cli.workers.built`).
+    it). ``part``: of a LeRobot dataset written lifted, the episode's index in the output and
+    where its part goes (:func:`~ifrecon.io.lerobot_lifted.write_lifted_part`). ``shared`` is
+    the parent's robot and scene (a forked worker), or None (a Ray worker builds its own,
+    once: :func:`~ifrecon.cli.workers.built`).
     """
     robot, scene = shared if shared is not None else built(
         ("reconstruct", o.robot, o.scene), lambda: _models(o))
@@ -363,7 +376,12 @@ def _lift_episode(shared: tuple[Any, Any] | None, episode: Any, o: LiftOptions,
                                                and rec.raw_feasibility.feasible)
     feasible = None if rec.feasibility is None else rec.feasibility.feasible
     summary = rec.to_dict() if o.json else str(rec)
+    if part is not None:
+        k, where = part
+        written = write_lifted_part(episode, LiftedEpisode(demo, rec.demo, rec.source_rows,
+                                                           feasible), k, where, robot is not None)
+        return EpisodeLift(summary, bad, feasible, None, written)
     if target is not None:
         save_output(rec.demo, target, overwrite=o.force)
-        return EpisodeLift(summary, bad, feasible, None, None, None)
-    return EpisodeLift(summary, bad, feasible, rec.demo, rec.source_rows, demo)
+        return EpisodeLift(summary, bad, feasible, None, None)
+    return EpisodeLift(summary, bad, feasible, rec.demo, None)

@@ -1,7 +1,8 @@
 """The registry of dataset exports: one name, one writer, what it writes.
 
 To add a format: a module in ``ifrecon/io/`` with a writer ``(dataset, out, *, overwrite,
-inputs, robot_type, joint_names) -> Path`` and one entry here; ``ifrecon export --format``
+inputs, robot_type, joint_names) -> Path`` (a URL as given, when it takes URLs) and one entry
+here; ``ifrecon export --format``
 reads its choices from :data:`EXPORTERS`.
 """
 
@@ -26,12 +27,14 @@ class Exporter:
         folder: True when the output is a folder (else a file).
         kind: The file format an existing output must be ifrecon's of (files only).
         description: One line for ``--help``.
+        urls: Whether ``out`` may be an fsspec URL (:mod:`ifrecon.io.remote`).
     """
 
     write: Callable[..., Path]
     folder: bool
     kind: str | None
     description: str
+    urls: bool = False
 
 
 def _lerobot(ds: Dataset, out: str | Path, *, overwrite: bool, inputs: Iterable[str | Path],
@@ -58,8 +61,8 @@ def _joint_csv(ds: Dataset, out: str | Path, *, overwrite: bool, inputs: Iterabl
 
 
 EXPORTERS: dict[str, Exporter] = {
-    "lerobot": Exporter(_lerobot, True, None, "a LeRobot v3 dataset folder"),
-    "robomimic": Exporter(_robomimic, False, ".hdf5", "a robomimic HDF5 file"),
+    "lerobot": Exporter(_lerobot, True, None, "a LeRobot v3 dataset folder", urls=True),
+    "robomimic": Exporter(_robomimic, False, ".hdf5", "a robomimic HDF5 file", urls=True),
     "joint-trajectory": Exporter(_trajectory_bag, True, None, "a ROS 2 bag folder of "
                                  "trajectory_msgs/JointTrajectory, one an episode (needs the "
                                  "joints: --robot)"),

@@ -44,8 +44,7 @@ from numpy.typing import NDArray
 from ifrecon.core.dataset import ACTION_NAMES, ROTATION, STATE_NAMES, Dataset, Episode
 from ifrecon.core.environment_state import OBJECT_POSE
 from ifrecon.exceptions import BadInput, MissingDependency
-from ifrecon.io.atomic import atomic_directory
-from ifrecon.io.ownership import claim_output
+from ifrecon.io.remote import claim_target, local_folder
 from ifrecon.version import GENERATOR
 
 F64 = NDArray[np.float64]
@@ -64,7 +63,8 @@ def to_lerobot(ds: Dataset, out: str | Path, robot_type: str = "", *, overwrite:
 
     Args:
         ds: The dataset.
-        out: The folder to write.
+        out: The folder to write: a path, or an fsspec URL (:mod:`ifrecon.io.remote`;
+            returned as given).
         robot_type: LeRobot's ``robot_type``.
         overwrite: Replace ``out`` if it is a folder ifrecon wrote.
         inputs: Further inputs ``out`` must not be, hold or lie in (the episodes' source
@@ -75,11 +75,11 @@ def to_lerobot(ds: Dataset, out: str | Path, robot_type: str = "", *, overwrite:
         import pyarrow.parquet as pq
     except ImportError as err:
         raise MissingDependency("LeRobot export", "learn") from err
-    out = claim_output(out, inputs=[*episode_sources(ds), *inputs], folder=True,
+    out = claim_target(out, inputs=[*episode_sources(ds), *inputs], folder=True,
                        overwrite=overwrite, flag="overwrite=True")
-    with atomic_directory(out, "lerobot dataset", overwrite=overwrite) as tmp:
+    with local_folder(out, "lerobot dataset", overwrite=overwrite) as tmp:
         _write_lerobot(ds, tmp, robot_type, pa, pq)
-    return out
+    return out  # type: ignore[return-value]
 
 
 QUANTILES = (0.01, 0.10, 0.50, 0.90, 0.99)

@@ -39,10 +39,18 @@ frame's, so they stay free of 2π jumps where the input is), the gripper, and th
 lifted sample, ifrecon's mark for a merged mode: the mask is in ``observation.commanded``).
 ``frame_index``, ``timestamp``, ``index`` and ``episode_index`` are the output's own
 (episodes renumbered 0, 1, … in input order; one-frame episodes, which the reader skips, are
-left out). ``meta/tasks.parquet`` is the input's, and ``meta/stats.json`` and the episodes'
-``stats/…`` columns are recomputed for every numeric feature; an image feature's are the
-input's (``meta/stats.json``, its source episode's ``stats/…``: its frames are among the
-input's), where it has them.
+left out). ``meta/tasks.parquet`` is the input's, and the episodes' ``stats/…`` columns are
+recomputed for every numeric feature, and ``meta/stats.json`` aggregated from them as
+lerobot aggregates them (:func:`aggregate_stats`: exact but for the quantiles, the
+count-weighted mean of the episodes'); an image feature's are the input's
+(``meta/stats.json``, its source episode's ``stats/…``: its frames are among the input's),
+where it has them.
+
+The episodes are written as they are lifted: each (in its worker) as a part of the output's
+stage (:func:`write_lifted_part`), merged in output order into the data file at the end
+(:func:`finish_lifted_dataset`), so that no process holds more than one episode's frames;
+the stage is a folder built beside the output, or at an fsspec URL
+(:func:`~ifrecon.io.remote.output_directory`), moved into place when complete.
 
 A dataset whose features include videos (``dtype: video``, frames stored outside the data
 files) is refused: its frames cannot be carried without re-encoding them.
@@ -53,7 +61,6 @@ from __future__ import annotations
 import copy
 import json
 import math
-import shutil
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -64,7 +71,6 @@ from numpy.typing import NDArray
 from ifrecon.core import quaternion as quat
 from ifrecon.core.demonstration import Demonstration
 from ifrecon.exceptions import BadInput, MissingDependency
-from ifrecon.io.atomic import atomic_directory
 from ifrecon.io.feature_map import FeatureMap
 from ifrecon.io.lerobot import (
     CODEBASE_VERSION,
@@ -76,13 +82,20 @@ from ifrecon.io.lerobot import (
     huggingface_metadata,
 )
 from ifrecon.io.lerobot_dataset import (
+    DatasetEpisode,
     data_files,
     dataset_info,
     element_columns,
-    episode_rows,
     numeric_column,
 )
-from ifrecon.io.ownership import claim_output
+from ifrecon.io.remote import (
+    claim_target,
+    join,
+    open_input,
+    open_output,
+    output_directory,
+    remove_output,
+)
 from ifrecon.version import GENERATOR
 
 F64 = NDArray[np.float64]
@@ -257,22 +270,35 @@ def check_liftable(source: str | Path, features: FeatureMap, joints: bool,
                 + "' in the feature map)"
             raise BadInput(f"{f_info}: has a feature {name!r}; expected none of that name: "
                            f"the lifted dataset writes the lift's own there{hint}")
+    pa, pq = _pyarrow()
+    columns = _first_schema(pa, pq, root).names
+    for name in _added_names(features):
+        if name in columns and name not in info["features"]:
+            raise BadInput(f"{data_files(root)[0]}: has a column {name!r} that meta/info.json "
+                           "does not list; expected none of that name: the lifted dataset "
+                           "writes the lift's own there")
 
 
 def write_lifted_lerobot(source: str | Path, features: FeatureMap,
                          episodes: Sequence[LiftedEpisode], out: str | Path, *,
                          lift: str = "paper", overwrite: bool = False,
-                         inputs: Iterable[str | Path] = ()) -> Path:
+                         inputs: Iterable[str | Path] = ()) -> str | Path:
     """Write the lifted episodes of dataset ``source`` as a LeRobot v3 dataset (module doc).
+
+    The episodes are written one at a time (:func:`write_lifted_part`) and merged
+    (:func:`finish_lifted_dataset`), as ``reconstruct``'s workers do.
 
     Args:
         source: The input dataset folder the episodes were read from.
         features: The feature map they were read through.
         episodes: Every episode the reader gave, lifted, in its order.
-        out: The folder to write.
+        out: The folder to write: a path or an fsspec URL (:mod:`ifrecon.io.remote`).
         lift: ``"paper"`` or ``"kinematic"`` (recorded in ``meta/info.json``).
         overwrite: Replace ``out`` if it is a folder ifrecon wrote.
         inputs: Further inputs ``out`` must not be, hold or lie in (``source`` always).
+
+    Returns:
+        ``out`` (a :class:`~pathlib.Path` for a path, the URL as given).
 
     Raises:
         BadInput: the dataset has video features, a feature the output adds under its own
@@ -280,124 +306,293 @@ def write_lifted_lerobot(source: str | Path, features: FeatureMap,
             lifted joints to put in them.
         OutputRefused: ``out`` is an input, lies in one, or is not ifrecon's to replace.
     """
+    from ifrecon.io.lerobot_dataset import lerobot_episodes
+
+    root = Path(source)
+    out = claim_target(out, inputs=[root, *inputs], read_folders=[root], folder=True,
+                       overwrite=overwrite, flag="--force")
+    joints = bool(episodes) and all(ep.lifted.joints is not None for ep in episodes)
+    check_liftable(root, features, joints)
+    listed = lerobot_episodes(root, features, interface=episodes[0].raw.interface
+                              if episodes else None)
+    if len(listed) != len(episodes) or any(
+            len(d) != len(ep.raw) for d, ep in zip(listed, episodes)):
+        raise BadInput(f"{root}: holds {len(listed)} episodes of "
+                       f"{[len(d) for d in listed]} frames; expected the "
+                       f"{len(episodes)} episodes read from it")
+    with output_directory(out, "lifted lerobot dataset", overwrite=overwrite) as stage:
+        parts = [write_lifted_part(d, ep, k, part_path(stage, k), joints)
+                 for k, (d, ep) in enumerate(zip(listed, episodes))]
+        finish_lifted_dataset(root, features, parts, stage, lift)
+    return out
+
+
+PARTS = ".parts"
+"""The folder of a lifted dataset's stage that holds its episodes' parts until they merge."""
+
+
+def part_path(stage: str, k: int) -> str:
+    """Where output episode ``k``'s part is written in the stage (a path or a URL)."""
+    return join(join(stage, PARTS), f"episode_{k:06d}.parquet")
+
+
+class LiftedPart(NamedTuple):
+    """What is kept of one lifted episode written as a part (a worker gives it back).
+
+    Attributes:
+        target: Its Parquet file in the stage (path or URL): the output's frames of it,
+            ``index`` counted from 0 in it.
+        length: Its frames.
+        stats: Each numeric column's statistics of its frames (``index``'s from 0).
+        tasks: Its task strings, in the order its frames have them.
+        feasible: With a robot, whether the arm executes the lifted episode; else None.
+        source: The input episode's name (``DATASET#episode3``).
+        episode: The input episode's ``episode_index``.
+        added: The features the output adds (``observation.commanded``, the joints).
+    """
+
+    target: str
+    length: int
+    stats: dict[str, dict[str, list[Any]]]
+    tasks: list[str]
+    feasible: bool | None
+    source: str
+    episode: int
+    added: dict[str, dict[str, Any]]
+
+
+def _pyarrow() -> tuple[Any, Any]:
     try:
         import pyarrow as pa
         import pyarrow.parquet as pq
     except ImportError as err:
         raise MissingDependency("LeRobot export", "learn") from err
-    root = Path(source)
-    out = claim_output(out, inputs=[root, *inputs], read_folders=[root], folder=True,
-                       overwrite=overwrite, flag="--force")
-    info = dataset_info(root)
-    with_joints = bool(episodes) and all(ep.lifted.joints is not None for ep in episodes)
-    check_liftable(root, features, with_joints, info)
-    table, metadata = _table(pa, pq, root)
-    episode = numeric_column(pa, root / "data", "episode_index",
-                             table.column("episode_index").combine_chunks())[:, 0]
-    frame = numeric_column(pa, root / "data", "frame_index",
+    return pa, pq
+
+
+def _episode_table(pa: Any, pq: Any, episode: DatasetEpisode) -> Any:
+    """Every column of an input episode's rows, in frame order (from its row groups alone)."""
+    parts = []
+    schema = None
+    for name, local in episode.rows:
+        f = Path(name)
+        try:
+            pf = pq.ParquetFile(f)
+            ends = np.cumsum([pf.metadata.row_group(i).num_rows
+                              for i in range(pf.metadata.num_row_groups)])
+            first = int(np.searchsorted(ends, int(local.min()), side="right"))
+            last = int(np.searchsorted(ends, int(local.max()), side="right"))
+            t = pf.read_row_groups(list(range(first, last + 1)))
+        except (pa.ArrowException, OSError, ValueError) as err:
+            raise BadInput(f"{f}: not a readable Parquet file ({err})") from None
+        offset = int(ends[first - 1]) if first else 0
+        t = t.take(pa.array(local - offset)).replace_schema_metadata(None)
+        if schema is not None and t.schema != schema:
+            raise BadInput(f"{f}: columns {t.schema.names} of types differing from "
+                           f"{episode.rows[0][0]}'s; expected one schema in every data file")
+        schema = t.schema
+        parts.append(t)
+    table = pa.concat_tables(parts)
+    frame = numeric_column(pa, Path(episode.rows[0][0]), "frame_index",
                            table.column("frame_index").combine_chunks())[:, 0]
-    kept = [(e, rows) for e, rows in episode_rows(root, episode.astype(np.int64),
-                                                    frame.astype(np.int64)) if len(rows) > 1]
-    if len(kept) != len(episodes) or any(
-            len(rows) != len(ep.raw) for (_, rows), ep in zip(kept, episodes)):
-        raise BadInput(f"{root}: holds {len(kept)} episodes of "
-                       f"{[len(r) for _, r in kept]} frames; expected the "
-                       f"{len(episodes)} episodes read from it")
+    return table.take(pa.array(np.argsort(frame, kind="stable")))
+
+
+def write_lifted_part(episode: DatasetEpisode, lifted: LiftedEpisode, k: int, target: str,
+                      joints: bool) -> LiftedPart:
+    """Write output episode ``k`` of a lifted dataset as a part at ``target``.
+
+    Reads the input episode's rows (all their features: images too), puts the lifted
+    values in (module docstring) and writes them with the output's own ``frame_index``,
+    ``timestamp``, ``episode_index`` (``k``) and ``index`` (from 0: set when the parts are
+    merged). Runs in a worker; the memory it needs is the episode's.
+
+    Args:
+        episode: The input episode (:func:`~ifrecon.io.lerobot_dataset.lerobot_episodes`).
+        lifted: It, lifted.
+        k: Its index in the output.
+        target: Its part file (:func:`part_path`).
+        joints: Whether the output carries joint angles [rad] (a robot-aware lift): then
+            ``lifted`` must have them.
+    """
+    pa, pq = _pyarrow()
+    root, features = Path(episode.root), episode.features
+    info = dataset_info(root)
+    table = _episode_table(pa, pq, episode)
+    if table.num_rows != len(lifted.raw):
+        raise BadInput(f"{episode.source}: {table.num_rows} frames; expected the "
+                       f"{len(lifted.raw)} of the episode lifted")
+    if joints and lifted.lifted.joints is None:
+        raise BadInput(f"{episode.source}: the lift gave no joint angles; expected them of "
+                       "every episode of a robot-aware lift")
     fps = float(info["fps"])
-    grids = [on_grid(ep, fps) for ep in episodes]
-    joints_feature = features.joints.feature if features.joints is not None else \
-        "observation.joints"
-    mask_feature = features.mask.feature if features.mask is not None else \
-        "observation.commanded"
-    for name in (mask_feature, joints_feature):
-        if name in table.column_names and name not in info["features"]:
-            raise BadInput(f"{data_files(root)[0]}: has a column {name!r} that meta/info.json "
-                           "does not list; expected none of that name: the lifted dataset "
-                           "writes the lift's own there")
-    # every output frame's source frame, as a row of the input's table
-    take = np.concatenate([rows[g.source] for (_, rows), g in zip(kept, grids)])
-    lengths = np.array([len(g.held) for g in grids], dtype=np.int64)
-    n = int(lengths.sum())
-    outt = table.take(pa.array(take))
+    grid = on_grid(lifted, fps)
+    outt = table.take(pa.array(grid.source))
     columns: dict[str, Any] = {name: outt.column(name).combine_chunks()
                                for name in outt.column_names}
-    _lift_features(pa, root, info, features, episodes, kept, grids, columns, with_joints)
-    frame_index = np.concatenate([np.arange(m, dtype=np.int64) for m in lengths])
-    own = {"frame_index": frame_index,
-           "timestamp": frame_index / fps,
-           "episode_index": np.repeat(np.arange(len(grids), dtype=np.int64), lengths),
-           "index": np.arange(n, dtype=np.int64)}
+    _lift_features(pa, root, info, features, [lifted], [grid], columns, joints)
+    m = len(grid.held)
+    frame_index = np.arange(m, dtype=np.int64)
+    own = {"frame_index": frame_index, "timestamp": frame_index / fps,
+           "episode_index": np.full(m, k, dtype=np.int64), "index": frame_index}
     for name, v in own.items():
         if name not in columns:  # "index" is lerobot's; a dataset without it gets none
             continue
-        typ = columns[name].type
-        item = typ.value_type if _listed(pa, typ) else typ
-        columns[name] = _rebuild(pa, typ, v.astype(item.to_pandas_dtype()).reshape(-1, 1))
-    new_features: dict[str, dict[str, Any]] = {}
+        columns[name] = _rebuild(pa, columns[name].type,
+                                 v.astype(_item(pa, columns[name].type)).reshape(-1, 1))
+    mask_feature, joints_feature = _added_names(features)
+    added: dict[str, dict[str, Any]] = {}
     if features.mask is None:  # else the map's mask feature has the lifted mask
-        new_features[mask_feature] = {"dtype": COMMANDED_DTYPE, "shape": [7],
-                                      "names": list(COMMANDED_NAMES)}
-        mask = np.concatenate([g.mask for g in grids]).astype(COMMANDED_DTYPE)
+        added[mask_feature] = {"dtype": COMMANDED_DTYPE, "shape": [7],
+                               "names": list(COMMANDED_NAMES)}
+        mask = grid.mask.astype(COMMANDED_DTYPE)
         columns[mask_feature] = _rebuild(pa, pa.list_(pa.from_numpy_dtype(mask.dtype), 7),
                                          mask)
-    if with_joints and features.joints is None:
-        joints = np.concatenate([g.joints for g in grids if g.joints is not None])
-        nv = joints.shape[1]
-        new_features[joints_feature] = {"dtype": "float32", "shape": [nv],
-                                        "names": [f"joint{j + 1}" for j in range(nv)]}
+    if joints and features.joints is None and grid.joints is not None:
+        nv = grid.joints.shape[1]
+        added[joints_feature] = {"dtype": "float32", "shape": [nv],
+                                 "names": [f"joint{j + 1}" for j in range(nv)]}
         columns[joints_feature] = _rebuild(pa, pa.list_(pa.float32(), nv),
-                                           joints.astype(np.float32))
-    feats = copy.deepcopy(info["features"]) | new_features
-    hf = _huggingface(metadata, feats, new_features)
-    data = pa.table(columns).replace_schema_metadata(
-        ({k: v for k, v in (metadata or {}).items() if k != b"huggingface"})
-        | {b"huggingface": hf})
+                                           grid.joints.astype(np.float32))
     numbers = {name: numeric_column(pa, root, name, col) for name, col in columns.items()
                if _numeric(pa, col.type)}
     tasks = _tasks(pa, pq, root)
-    task_names: list[list[str]] = []  # each episode's tasks, in the order its frames have them
+    used = numbers["task_index"][:, 0].tolist() if "task_index" in numbers else []
+    with open_output(target) as handle:
+        pq.write_table(pa.table(columns), handle)
+    return LiftedPart(target, m, {name: feature_stats(v) for name, v in numbers.items()},
+                      [tasks.get(int(t), str(int(t))) for t in dict.fromkeys(used)],
+                      lifted.feasible, episode.source, episode.episode, added)
+
+
+def _item(pa: Any, typ: Any) -> Any:
+    """The NumPy dtype of a column type's values (of its lists' items)."""
+    return (typ.value_type if _listed(pa, typ) else typ).to_pandas_dtype()
+
+
+def _added_names(features: FeatureMap) -> tuple[str, str]:
+    """The features the lifted mask and joints go in: the map's, else the output's own."""
+    return (features.mask.feature if features.mask is not None else "observation.commanded",
+            features.joints.feature if features.joints is not None else "observation.joints")
+
+
+def finish_lifted_dataset(source: str | Path, features: FeatureMap,
+                          parts: Sequence[LiftedPart], stage: str, lift: str) -> None:
+    """Merge the parts into the stage's data file and write ``meta/`` (module docstring).
+
+    The parts are read one at a time, in output order, each written as the row groups of
+    ``data/chunk-000/file-000.parquet`` (``index`` counted on from the episodes before it)
+    and removed; the memory this needs is one episode's. The dataset's statistics are
+    aggregated from the episodes' as lerobot aggregates them (``aggregate_stats``: counts
+    summed, min and max of the episodes', mean weighted by count, the variance pooled, each
+    quantile the count-weighted mean of the episodes'), so that no feature's values need be
+    held whole. ``stage`` is :func:`~ifrecon.io.remote.output_directory`'s (a path or a
+    URL), moved into place when its block ends.
+
+    Raises:
+        BadInput: no episode; parts whose columns differ (data files of differing schemas).
+    """
+    pa, pq = _pyarrow()
+    root = Path(source)
+    if not parts:
+        raise BadInput(f"{root}: no episode was lifted; nothing to write")
+    info = dataset_info(root)
+    metadata = _first_schema(pa, pq, root).metadata
+    feats = copy.deepcopy(info["features"]) | parts[0].added
+    hf = _huggingface(metadata, feats, parts[0].added)
+    meta = {k: v for k, v in (metadata or {}).items() if k != b"huggingface"} | \
+        {b"huggingface": hf}
+    writer = None
     first = 0
-    for m in lengths.tolist():
-        used = numbers["task_index"][first:first + m, 0].tolist() if "task_index" in numbers \
-            else []
-        task_names.append([tasks.get(int(t), str(int(t))) for t in dict.fromkeys(used)])
-        first += m
-    with atomic_directory(out, "lifted lerobot dataset", overwrite=overwrite) as tmp:
-        (tmp / "data" / "chunk-000").mkdir(parents=True)
-        pq.write_table(data, tmp / "data" / "chunk-000" / "file-000.parquet")
-        (tmp / "meta").mkdir()
-        shutil.copyfile(root / "meta" / "tasks.parquet", tmp / "meta" / "tasks.parquet")
-        _write_meta(pa, pq, tmp, info, feats, numbers, lengths, task_names, episodes, kept,
-                    root, lift, features)
+    starts = []
+    try:
+        with open_output(join(stage, "data/chunk-000/file-000.parquet")) as handle:
+            for part in parts:
+                with open_input(part.target) as f:
+                    t = pq.read_table(f)
+                if "index" in t.column_names:
+                    col = t.column("index").combine_chunks()
+                    shifted = numeric_column(pa, root, "index", col) + first
+                    t = t.set_column(t.column_names.index("index"), "index",
+                                     _rebuild(pa, col.type, shifted.astype(
+                                         _item(pa, col.type))))
+                t = t.replace_schema_metadata(meta)
+                if writer is None:
+                    writer = pq.ParquetWriter(handle, t.schema)
+                elif t.schema != writer.schema:
+                    raise BadInput(f"{part.source}: columns {t.schema.names} of types "
+                                   "differing from the first episode's; expected one schema "
+                                   "in every data file")
+                writer.write_table(t)
+                del t
+                remove_output(part.target)
+                starts.append(first)
+                first += part.length
+            if writer is not None:
+                writer.close()
+                writer = None
+    finally:
+        if writer is not None:
+            writer.close()
+    remove_output(join(stage, PARTS))
+    with open(root / "meta" / "tasks.parquet", "rb") as f, \
+            open_output(join(stage, "meta/tasks.parquet")) as handle:
+        handle.write(f.read())
+    _write_meta(pa, pq, stage, info, feats, parts, np.asarray(starts, dtype=np.int64), root,
+                lift, features)
+
+
+def _first_schema(pa: Any, pq: Any, root: Path) -> Any:
+    """The first data file's schema (its columns, its ``huggingface`` metadata)."""
+    f = data_files(root)[0]
+    try:
+        return pq.read_schema(f)
+    except (pa.ArrowException, OSError, ValueError) as err:
+        raise BadInput(f"{f}: not a readable Parquet file ({err})") from None
+
+
+def _shifted(stats: dict[str, list[Any]], offset: int) -> dict[str, list[Any]]:
+    """``index``'s statistics of a part, its values counted on from ``offset``."""
+    return {k: v if k in ("std", "count") else [x + offset for x in v]
+            for k, v in stats.items()}
+
+
+def aggregate_stats(per: Sequence[dict[str, list[Any]]]) -> dict[str, list[Any]]:
+    """A feature's statistics over episodes from theirs, as lerobot's ``aggregate_stats``.
+
+    Counts summed; min and max the episodes' least and greatest; the mean weighted by the
+    counts; the variance pooled (each episode's variance plus its mean's squared distance
+    from the whole's, weighted by count); each quantile (``q01`` …) the count-weighted mean of
+    the episodes' (lerobot's approximation: exact quantiles need every value at once).
+    """
+    counts = np.array([p["count"][0] for p in per], dtype=np.float64)
+    total = counts.sum()
+    w = counts[:, None] / total
+    mean = (np.array([p["mean"] for p in per], dtype=np.float64) * w).sum(axis=0)
+    var = ((np.array([p["std"] for p in per], dtype=np.float64) ** 2
+            + (np.array([p["mean"] for p in per], dtype=np.float64) - mean) ** 2) * w
+           ).sum(axis=0)
+    out: dict[str, list[Any]] = {}
+    for key in per[0]:
+        if key == "count":
+            out[key] = [int(total)]
+        elif key == "min":
+            out[key] = [min(v) for v in zip(*(p["min"] for p in per))]
+        elif key == "max":
+            out[key] = [max(v) for v in zip(*(p["max"] for p in per))]
+        elif key == "mean":
+            out[key] = mean.tolist()
+        elif key == "std":
+            out[key] = np.sqrt(var).tolist()
+        else:
+            out[key] = (np.array([p[key] for p in per], dtype=np.float64) * w).sum(
+                axis=0).tolist()
     return out
 
 
-def _table(pa: Any, pq: Any, root: Path) -> tuple[Any, dict[bytes, bytes] | None]:
-    """Every data file's frames as one table (file order), and the first file's metadata."""
-    tables: list[Any] = []
-    metadata = None
-    files = data_files(root)
-    for f in files:
-        try:
-            t = pq.read_table(f)
-        except (pa.ArrowException, OSError, ValueError) as err:
-            raise BadInput(f"{f}: not a readable Parquet file ({err})") from None
-        if tables and t.schema.remove_metadata() != tables[0].schema.remove_metadata():
-            raise BadInput(f"{f}: columns {t.schema.names} of types differing from "
-                           f"{files[0]}'s; expected one schema in every data file")
-        if metadata is None:
-            metadata = t.schema.metadata
-        tables.append(t)
-    for name in ("episode_index", "frame_index", "timestamp"):
-        if name not in tables[0].column_names:
-            raise BadInput(f"{files[0]}: no column {name!r}; its columns: "
-                           f"{', '.join(tables[0].column_names) or 'none'}")
-    return pa.concat_tables([t.replace_schema_metadata(None) for t in tables]), metadata
-
-
 def _lift_features(pa: Any, root: Path, info: dict[str, Any], features: FeatureMap,
-                   episodes: Sequence[LiftedEpisode], kept: list[tuple[int, Any]],
-                   grids: list[Frames], columns: dict[str, Any], with_joints: bool) -> None:
+                   episodes: Sequence[LiftedEpisode], grids: list[Frames],
+                   columns: dict[str, Any], with_joints: bool) -> None:
     """Put the lifted values into the mapped features' columns (module docstring)."""
     entries = {k: getattr(features, k) for k in ("position", "orientation", "gripper", "mode",
                                                  "joints", "mask")
@@ -516,46 +711,46 @@ def _input_episode_stats(pa: Any, pq: Any, root: Path, names: list[str]
     return out
 
 
-def _write_meta(pa: Any, pq: Any, tmp: Path, info: dict[str, Any], feats: dict[str, Any],
-                numbers: dict[str, NDArray[Any]], lengths: I64, tasks: list[list[str]],
-                episodes: Sequence[LiftedEpisode], kept: list[tuple[int, Any]], root: Path,
-                lift: str, features: FeatureMap) -> None:
+def _write_meta(pa: Any, pq: Any, stage: str, info: dict[str, Any], feats: dict[str, Any],
+                parts: Sequence[LiftedPart], starts: I64, root: Path, lift: str,
+                features: FeatureMap) -> None:
     """``meta/``: info.json, stats.json and the episodes table (as :mod:`ifrecon.io.lerobot`)."""
+    lengths = np.array([p.length for p in parts], dtype=np.int64)
     n_ep, n = len(lengths), int(lengths.sum())
-    starts = np.concatenate(([0], np.cumsum(lengths)[:-1])).astype(np.int64)
     zeros = np.zeros(n_ep, dtype=np.int64)
     table: dict[str, Any] = {
         "episode_index": pa.array(np.arange(n_ep, dtype=np.int64)),
-        "tasks": pa.array(tasks, pa.list_(pa.string())),
-        "length": pa.array(lengths.astype(np.int64)),
+        "tasks": pa.array([p.tasks for p in parts], pa.list_(pa.string())),
+        "length": pa.array(lengths),
         "data/chunk_index": pa.array(zeros), "data/file_index": pa.array(zeros),
         "dataset_from_index": pa.array(starts),
         "dataset_to_index": pa.array(starts + lengths),
     }
+    numbers = parts[0].stats
     stat_names = [k for k in feats if k in numbers] + [k for k in numbers if k not in feats]
-    per = [{k: feature_stats(numbers[k][a:a + m]) for k in stat_names}
-           for a, m in zip(starts.tolist(), lengths.tolist())]
+    per = [{k: _shifted(p.stats[k], int(a)) if k == "index" else p.stats[k]
+            for k in stat_names} for p, a in zip(parts, starts.tolist())]
     for k in stat_names:
-        for stat in per[0][k] if per else ():
-            typ = pa.int64() if stat == "count" or (
-                stat in ("min", "max") and numbers[k].dtype.kind in "iu") else pa.float64()
+        for stat in per[0][k]:
+            whole = all(isinstance(x, int) for x in per[0][k][stat])
+            typ = pa.int64() if stat == "count" or (stat in ("min", "max") and whole) \
+                else pa.float64()
             table[f"stats/{k}/{stat}"] = pa.array([p[k][stat] for p in per], pa.list_(typ))
     carried = [k for k in feats if k not in numbers]  # images: the input's stats, if any
     given = _input_episode_stats(pa, pq, root, carried)
     for column, (typ, by_episode) in given.items():
-        if all(e in by_episode for e, _ in kept):
-            table[column] = pa.array([by_episode[e] for e, _ in kept], typ)
+        if all(p.episode in by_episode for p in parts):
+            table[column] = pa.array([by_episode[p.episode] for p in parts], typ)
     table |= {"meta/episodes/chunk_index": pa.array(zeros),
               "meta/episodes/file_index": pa.array(zeros),
-              "feasible": pa.array([e.feasible for e in episodes], pa.bool_()),
-              "source": pa.array([f"{root}#episode{e}" for e, _ in kept]),
-              "source_episode_index": pa.array([e for e, _ in kept], pa.int64())}
-    (tmp / "meta" / "episodes" / "chunk-000").mkdir(parents=True)
-    pq.write_table(pa.table(table), tmp / "meta" / "episodes" / "chunk-000" /
-                   "file-000.parquet")
-    stats = {k: feature_stats(numbers[k]) for k in stat_names} if n else {}
+              "feasible": pa.array([p.feasible for p in parts], pa.bool_()),
+              "source": pa.array([p.source for p in parts]),
+              "source_episode_index": pa.array([p.episode for p in parts], pa.int64())}
+    with open_output(join(stage, "meta/episodes/chunk-000/file-000.parquet")) as handle:
+        pq.write_table(pa.table(table), handle)
+    stats = {k: aggregate_stats([p[k] for p in per]) for k in stat_names} if n else {}
     stats |= {k: v for k, v in _input_stats(root).items() if k in carried}
-    (tmp / "meta" / "stats.json").write_text(json.dumps(stats, indent=4), encoding="utf-8")
+    _write_json(join(stage, "meta/stats.json"), stats)
     written = copy.deepcopy(info)
     written.pop("ifrecon", None)
     written |= {
@@ -576,8 +771,14 @@ def _write_meta(pa: Any, pq: Any, tmp: Path, info: dict[str, Any], feats: dict[s
                       "longer part's sample at the same step of the time warp",
             "rotation": _rotation_convention(features),
             "observation.commanded": COMMANDED_MEANING}}
-    (tmp / "meta" / "info.json").write_text(json.dumps(written, indent=4), encoding="utf-8")
+    _write_json(join(stage, "meta/info.json"), written)
 
 
-__all__ = ["Frames", "LiftedEpisode", "check_liftable", "on_grid", "roll_pitch_yaw",
-           "write_lifted_lerobot"]
+def _write_json(target: str, value: Any) -> None:
+    with open_output(target) as handle:
+        handle.write(json.dumps(value, indent=4).encode("utf-8"))
+
+
+__all__ = ["PARTS", "Frames", "LiftedEpisode", "LiftedPart", "aggregate_stats",
+           "check_liftable", "finish_lifted_dataset", "on_grid", "part_path", "roll_pitch_yaw",
+           "write_lifted_lerobot", "write_lifted_part"]

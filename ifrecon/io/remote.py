@@ -32,7 +32,7 @@ import secrets
 import tempfile
 from collections.abc import Iterable, Iterator
 from pathlib import Path, PurePosixPath
-from typing import Any
+from typing import IO, Any
 
 from ifrecon.exceptions import BadInput, MissingDependency, OutputFailed, OutputRefused
 from ifrecon.io.atomic import MARKER, atomic_directory, host_tag
@@ -151,7 +151,8 @@ def _file_is_ours(fs: Any, path: str, kind: str | None) -> bool:
 
 
 def claim_url(url: str, *, folder: bool = False, overwrite: bool = False,
-              inputs: Iterable[str | Path] = (), kind: str | None = None) -> str:
+              inputs: Iterable[str | Path] = (), kind: str | None = None,
+              read_folders: Iterable[str | Path] = (), flag: str = "--force") -> str:
     """Check before any work that ``url`` may be written (the module's rules).
 
     Args:
@@ -161,6 +162,9 @@ def claim_url(url: str, *, folder: bool = False, overwrite: bool = False,
         inputs: The command's inputs (a ``file://`` output may name one).
         kind: The format the output is written in (as
             :func:`~ifrecon.io.ownership.claim_output`).
+        read_folders: Input folders whose files are read (a ``file://`` output may not lie
+            in them).
+        flag: How the caller spells ``overwrite``, for the message.
 
     Raises:
         OutputRefused: naming the URL, what is there and how to proceed.
@@ -169,7 +173,8 @@ def claim_url(url: str, *, folder: bool = False, overwrite: bool = False,
     if _local(fs):
         from ifrecon.io.ownership import claim_output
 
-        claim_output(path, inputs=inputs, folder=folder, overwrite=overwrite, kind=kind)
+        claim_output(path, inputs=inputs, read_folders=read_folders, folder=folder,
+                     overwrite=overwrite, kind=kind, flag=flag)
         return url
     try:
         if not fs.exists(path):
@@ -190,9 +195,131 @@ def claim_url(url: str, *, folder: bool = False, overwrite: bool = False,
     except OSError as err:
         raise OutputFailed(url, str(err)[:200]) from err
     if not overwrite:
-        raise OutputRefused(url, "exists (an earlier ifrecon output); pass --force to replace "
-                            "it")
+        raise OutputRefused(url, f"exists (an earlier ifrecon output); pass {flag} to "
+                            "replace it")
     return url
+
+
+def claim_target(target: str | Path, *, inputs: Iterable[str | Path] = (),
+                 read_folders: Iterable[str | Path] = (), folder: bool = False,
+                 overwrite: bool = False, flag: str = "--force", kind: str | None = None
+                 ) -> str | Path:
+    """Check before any work that ``target`` (a path or a URL) may be written.
+
+    :func:`claim_url` for a URL (returned as given), else
+    :func:`~ifrecon.io.ownership.claim_output` (a :class:`~pathlib.Path`).
+    """
+    if is_url(target):
+        return claim_url(str(target), folder=folder, overwrite=overwrite, inputs=inputs,
+                         kind=kind, read_folders=read_folders, flag=flag)
+    from ifrecon.io.ownership import claim_output
+
+    return claim_output(target, inputs=inputs, read_folders=read_folders, folder=folder,
+                        overwrite=overwrite, flag=flag, kind=kind)
+
+
+@contextlib.contextmanager
+def open_output(target: str | Path, mode: str = "wb") -> Iterator[IO[Any]]:
+    """A file inside a folder being built (a stage of :func:`output_directory`), opened.
+
+    Not atomic on its own: the folder is (its stage is moved into place whole). Its parent
+    folders are made. ``target`` is a local path or a URL.
+    """
+    try:
+        if is_url(target):
+            fs, path = filesystem(str(target))
+            parent = path.rstrip("/").rpartition("/")[0]
+            if parent:
+                fs.makedirs(parent, exist_ok=True)
+            with fs.open(path, mode) as handle:
+                yield handle
+        else:
+            Path(target).parent.mkdir(parents=True, exist_ok=True)
+            with open(target, mode) as handle:
+                yield handle
+    except OSError as err:
+        raise OutputFailed(str(target), str(err)[:200]) from err
+
+
+def open_input(target: str | Path) -> Any:
+    """A file of a folder being built, opened to read back (bytes), local or at a URL."""
+    if is_url(target):
+        fs, path = filesystem(str(target))
+        return fs.open(path, "rb")
+    return open(target, "rb")
+
+
+def remove_output(target: str | Path) -> None:
+    """Remove a file or folder this process made inside a stage (a part merged since)."""
+    with contextlib.suppress(OSError, FileNotFoundError):
+        if is_url(target):
+            fs, path = filesystem(str(target))
+            fs.rm(path, recursive=True)
+        elif Path(target).is_dir():
+            import shutil
+
+            shutil.rmtree(target)
+        else:
+            Path(target).unlink()
+
+
+@contextlib.contextmanager
+def local_folder(target: str | Path, what: str, *, overwrite: bool = False
+                 ) -> Iterator[Path]:
+    """A local folder to build the folder output ``target`` in, put in place when it is done.
+
+    A local path or a ``file://`` URL: :func:`~ifrecon.io.atomic.atomic_directory` itself.
+    Another URL: a scratch folder of this machine, uploaded file by file into the stage of
+    :func:`url_directory` when the block ends without error (the stage is then moved into
+    place as that says). For writers that build a whole folder in one process (the
+    exports); workers writing into one output write into :func:`output_directory`'s stage.
+    """
+    if not is_url(target):
+        with atomic_directory(target, what, overwrite=overwrite) as local:
+            yield local
+        return
+    fs, path = filesystem(str(target))
+    if _local(fs):
+        with atomic_directory(path, what, overwrite=overwrite) as local:
+            yield local
+        return
+    with url_directory(str(target), what, overwrite=overwrite) as stage, \
+            tempfile.TemporaryDirectory(prefix="ifrecon-") as scratch:
+        yield Path(scratch)
+        _, stage_path = filesystem(stage)
+        try:
+            for f in sorted(Path(scratch).rglob("*")):
+                if f.is_file():
+                    dest = f"{stage_path}/{f.relative_to(scratch).as_posix()}"
+                    fs.makedirs(dest.rpartition("/")[0], exist_ok=True)
+                    fs.put_file(str(f), dest)
+        except OSError as err:
+            raise OutputFailed(str(target), str(err)[:200]) from err
+
+
+@contextlib.contextmanager
+def local_file(target: str | Path, *, overwrite: bool = False, kind: str | None = None
+               ) -> Iterator[IO[bytes]]:
+    """A binary file to write the file output ``target`` through, put in place when done.
+
+    A local path or a ``file://`` URL: :func:`~ifrecon.io.atomic.atomic_write` itself.
+    Another URL: a scratch file of this machine, uploaded by :func:`put_file` (under a
+    temporary name there, then moved) when the block ends without error.
+    """
+    from ifrecon.io.atomic import atomic_write
+
+    if is_url(target):
+        fs, path = filesystem(str(target))
+        if not _local(fs):
+            with tempfile.TemporaryDirectory(prefix="ifrecon-") as scratch:
+                local = Path(scratch) / name_of(target)
+                with open(local, "wb") as handle:
+                    yield handle
+                put_file(local, str(target), overwrite=overwrite, kind=kind)
+            return
+        target = path
+    with atomic_write(target, "wb") as handle:
+        yield handle
 
 
 def put_file(local: Path, url: str, *, overwrite: bool = False, kind: str | None = None
@@ -315,5 +442,6 @@ def _swap(fs: Any, stage: str, path: str, url: str, overwrite: bool) -> None:
     _move_folder(fs, stage, path)
 
 
-__all__ = ["claim_url", "filesystem", "is_url", "join", "name_of", "output_directory",
-           "put_file", "save_output", "save_url", "url_directory"]
+__all__ = ["claim_target", "claim_url", "filesystem", "is_url", "join", "local_file",
+           "local_folder", "name_of", "open_input", "open_output", "output_directory",
+           "put_file", "remove_output", "save_output", "save_url", "url_directory"]

@@ -36,9 +36,8 @@ import numpy as np
 
 from ifrecon.core.dataset import ROTATION, Dataset
 from ifrecon.exceptions import MissingDependency
-from ifrecon.io.atomic import atomic_write
 from ifrecon.io.lerobot import episode_sources, task_label
-from ifrecon.io.ownership import claim_output
+from ifrecon.io.remote import claim_target, local_file
 from ifrecon.version import GENERATOR
 
 
@@ -48,7 +47,8 @@ def to_robomimic(ds: Dataset, out: str | Path, env_name: str = "ifrecon", *,
 
     Args:
         ds: The dataset.
-        out: The file to write.
+        out: The file to write: a path, or an fsspec URL (:mod:`ifrecon.io.remote`; returned
+            as given).
         env_name: robomimic's ``env_name``.
         overwrite: Replace ``out`` if it is a file ifrecon wrote.
         inputs: Further inputs ``out`` must not be (the episodes' sources always count).
@@ -57,9 +57,10 @@ def to_robomimic(ds: Dataset, out: str | Path, env_name: str = "ifrecon", *,
         import h5py
     except ImportError as err:
         raise MissingDependency("robomimic export", "learn") from err
-    out = claim_output(out, inputs=[*episode_sources(ds), *inputs], overwrite=overwrite,
+    out = claim_target(out, inputs=[*episode_sources(ds), *inputs], overwrite=overwrite,
                        flag="overwrite=True", kind=".hdf5")
-    with atomic_write(out, "wb") as handle, h5py.File(handle, "w") as f:
+    with local_file(out, overwrite=overwrite, kind=".hdf5") as handle, \
+            h5py.File(handle, "w") as f:
         f.attrs["generator"] = GENERATOR
         data = f.create_group("data")
         names = []
@@ -112,7 +113,7 @@ def to_robomimic(ds: Dataset, out: str | Path, env_name: str = "ifrecon", *,
         mask["all"] = np.array(names, dtype="S")
         mask["train"] = np.array([m for k, m in enumerate(names) if k not in valid], dtype="S")
         mask["valid"] = np.array([names[k] for k in sorted(valid)], dtype="S")
-    return out
+    return out  # type: ignore[return-value]
 
 
 GYM_TYPE = 2

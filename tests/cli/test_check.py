@@ -2,25 +2,9 @@
 
 import json
 
-import numpy as np
-import pytest
-
 from ifrecon import load, save
 from ifrecon.cli import main
 from ifrecon.io.atomic import MARKER
-
-
-@pytest.fixture
-def reachable(tmp_path, xarm):
-    """Two feasible demonstrations, a.csv and b.csv (a joint-0 sweep and back)."""
-    from tests.kinematics_helpers import demo_from_joints
-
-    path = np.tile(xarm.home, (50, 1))
-    path[:, 0] = np.linspace(0, 0.2, 50)
-    folder = tmp_path / "in"
-    save(demo_from_joints(xarm, path), folder / "a.csv")
-    save(demo_from_joints(xarm, path[::-1].copy()), folder / "b.csv")
-    return folder
 
 
 def test_the_text_report_names_robot_frame_and_solver(reachable, capsys):

@@ -156,6 +156,50 @@ def test_the_lifted_dataset_has_the_schema_lerobot_itself_writes(lifted):
     assert np.array_equal(got["index"], np.arange(len(ts)))
 
 
+def test_the_datasets_stats_are_its_episodes_aggregated_as_lerobot_does(lifted):
+    # written as the episodes come, the whole's stats are the episodes' aggregated: exact
+    # but for the quantiles, the count-weighted mean of the episodes' (lerobot's rule)
+    _, out, _ = lifted
+    stats = json.loads((out / "meta" / "stats.json").read_text())
+    got = read_frames(out)
+    episodes = pq.read_table(out / "meta" / "episodes" / "chunk-000" /
+                             "file-000.parquet").to_pydict()
+    lengths = np.array(episodes["length"], dtype=float)
+    for name in ("observation.state", "action", "index", "observation.commanded"):
+        v = got[name].reshape(len(got[name]), -1).astype(np.float64)
+        s = stats[name]
+        assert s["count"] == [len(v)] and s["min"] == v.min(axis=0).tolist()
+        assert s["max"] == v.max(axis=0).tolist()
+        np.testing.assert_allclose(s["mean"], v.mean(axis=0), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(s["std"], v.std(axis=0), rtol=1e-9, atol=1e-12)
+        per = np.array(episodes[f"stats/{name}/q50"])
+        np.testing.assert_allclose(s["q50"], (per * lengths[:, None]).sum(0) / lengths.sum(),
+                                   rtol=1e-12, atol=1e-12)
+    # each episode's own statistics are exact: index counted on from the episodes before
+    second = got["episode_index"] == 1
+    assert episodes["stats/index/min"][1] == [int(got["index"][second].min())]
+    assert episodes["stats/index/q50"][1] == [float(np.quantile(got["index"][second], 0.5))]
+    assert not (out / ".parts").exists()
+
+
+def test_aggregated_stats_of_two_episodes_are_the_whole_ones_but_for_quantiles():
+    from ifrecon.io.lerobot import feature_stats
+    from ifrecon.io.lerobot_lifted import aggregate_stats
+
+    a = np.array([[1.0, 10.0], [3.0, 14.0]])
+    b = np.array([[0.0, 7.0], [5.0, 7.0], [10.0, 7.0]])
+    got = aggregate_stats([feature_stats(a), feature_stats(b)])
+    whole = feature_stats(np.vstack([a, b]))
+    for key in ("count", "min", "max"):
+        assert got[key] == whole[key], key
+    np.testing.assert_allclose(got["mean"], whole["mean"], rtol=1e-15)
+    np.testing.assert_allclose(got["std"], whole["std"], rtol=1e-15)
+    # q50: a's 2.0 and 12.0 weighted 2, b's 5.0 and 7.0 weighted 3
+    assert got["q50"] == [(2 * 2.0 + 3 * 5.0) / 5, (2 * 12.0 + 3 * 7.0) / 5]
+    ints = aggregate_stats([feature_stats(np.array([3, 9])), feature_stats(np.array([1]))])
+    assert ints["min"] == [1] and ints["max"] == [9] and isinstance(ints["min"][0], int)
+
+
 def test_a_lifted_dataset_cannot_overwrite_its_input_or_a_folder_ifrecon_did_not_write(
         lifted, tmp_path, capsys):
     root, _, _ = lifted

@@ -125,3 +125,151 @@ def test_a_bag_converted_to_a_url_is_the_files_a_local_folder_gets(tmp_path, mem
     for name in ("episode_000.npz", "episode_001.npz"):
         assert memory.cat_file(f"/bucket/converted/{name}") == (local / name).read_bytes()
     assert main([*argv, "memory://bucket/converted"]) == 2  # not again without --force
+
+
+def _download(fs, root, to):
+    """The folder ``root`` of ``fs`` copied to the local folder ``to`` (to read it back)."""
+    for p in fs.find(root):
+        dest = to / p[len(root) + 1:]
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        dest.write_bytes(fs.cat_file(p))
+    return to
+
+
+def _bytes_of(folder):
+    """Every file under a local folder but ifrecon's marker (it holds modification times)."""
+    return {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file() and p.name != MARKER}
+
+
+def test_joints_written_to_a_url_are_the_files_a_local_check_writes(tmp_path, reachable,
+                                                                   memory, capsys):
+    argv = ["check", str(reachable), "--robot", "xarm7", "--jobs", "1", "--write-joints"]
+    assert main([*argv, str(tmp_path / "local")]) == 0
+    assert main([*argv, "memory://bucket/joints"]) == 0
+    local = _bytes_of(tmp_path / "local")
+    assert sorted(local) == ["a.csv", "b.csv"]
+    assert _bytes_of(_download(memory, "/bucket/joints", tmp_path / "back")) == local
+    assert main([*argv, "memory://bucket/joints"]) == 2  # not again without --force
+    assert "pass --force to replace it" in capsys.readouterr().err
+    # one input: one file at the URL, the local file's bytes
+    one = ["check", str(reachable / "a.csv"), "--robot", "xarm7", "--write-joints"]
+    assert main([*one, "memory://bucket/a.csv"]) == 0
+    assert memory.cat_file("/bucket/a.csv") == local["a.csv"]
+    memory.pipe_file("/bucket/theirs.csv", b"time,x\n0,1\n")
+    assert main([*one, "memory://bucket/theirs.csv", "--force"]) == 2
+    assert "was not written by ifrecon" in capsys.readouterr().err
+    assert memory.cat_file("/bucket/theirs.csv") == b"time,x\n0,1\n"
+
+
+def test_a_lerobot_export_to_a_url_reads_back_and_has_lerobots_schema(tmp_path, inputs,
+                                                                       memory):
+    pytest.importorskip("pyarrow", reason="pyarrow (the learn extra) is not installed")
+    from ifrecon.io.feature_map import feature_map
+    from ifrecon.io.lerobot_dataset import read_lerobot
+    from tests.io.lerobot_schema import assert_reference_schema
+
+    argv = ["export", str(inputs), "--format", "lerobot", "--jobs", "1", "-o"]
+    assert main([*argv, str(tmp_path / "local")]) == 0
+    assert main([*argv, "memory://bucket/ds"]) == 0
+    back = _download(memory, "/bucket/ds", tmp_path / "back")
+    assert _bytes_of(back) == _bytes_of(tmp_path / "local")
+    marker = json.loads((back / MARKER).read_text())
+    assert set(marker["files"]) == set(_bytes_of(back))  # the manifest: every file, sizes
+    assert_reference_schema(back, ("timestamp", "frame_index", "episode_index", "index",
+                                   "task_index", "observation.state"))
+    fmap = feature_map({"position": {"feature": "observation.state",
+                                     "names": ["x", "y", "z"]},
+                        "orientation": {"feature": "observation.state",
+                                        "names": ["rx", "ry", "rz"], "rotation": "rotvec"}})
+    assert [len(e) for e in read_lerobot(back, fmap)] == [300, 200]
+    assert main([*argv, "memory://bucket/ds"]) == 2  # not again without --force
+    memory.pipe_file("/bucket/ds/notes.txt", b"mine")
+    assert main([*argv, "memory://bucket/ds", "--force"]) == 2
+    assert memory.cat_file("/bucket/ds/notes.txt") == b"mine"
+
+
+def test_a_robomimic_export_to_a_url_is_the_file_a_local_export_writes(tmp_path, inputs,
+                                                                       memory, capsys):
+    h5py = pytest.importorskip("h5py", reason="h5py (the learn extra) is not installed")
+    argv = ["export", str(inputs), "--format", "robomimic", "--jobs", "1", "-o"]
+    assert main([*argv, str(tmp_path / "local.hdf5")]) == 0
+    assert main([*argv, "memory://bucket/d.hdf5"]) == 0
+    (tmp_path / "back.hdf5").write_bytes(memory.cat_file("/bucket/d.hdf5"))
+
+    def contents(path):
+        out = {}
+        with h5py.File(path, "r") as f:
+            f.visititems(lambda name, item: out.__setitem__(name, item[()].tolist())
+                         if isinstance(item, h5py.Dataset) else None)
+            out["attrs"] = dict(f["data"].attrs)
+        return out
+    assert contents(tmp_path / "back.hdf5") == contents(tmp_path / "local.hdf5")
+    assert sorted(memory.find("/bucket")) == ["/bucket/d.hdf5"]  # no temporary left
+    assert main([*argv, "memory://bucket/d.hdf5", "--force"]) == 0  # its own: replaced
+    memory.pipe_file("/bucket/theirs.hdf5", b"\x89HDF\r\n\x1a\n")
+    assert main([*argv, "memory://bucket/theirs.hdf5", "--force"]) == 2
+    assert "was not written by ifrecon" in capsys.readouterr().err
+
+
+def test_an_export_a_url_cannot_take_is_refused_naming_the_formats_that_can(inputs, memory,
+                                                                             capsys):
+    assert main(["export", str(inputs), "--format", "joint-csv", "-o",
+                 "memory://bucket/j"]) == 2
+    err = capsys.readouterr().err
+    assert "memory://bucket/j" in err and "lerobot or robomimic" in err
+    assert memory.find("/bucket") == []
+
+
+def _lerobot_dataset(tmp_path):
+    pytest.importorskip("pyarrow", reason="pyarrow (the learn extra) is not installed")
+    from ifrecon.sim.synthetic import PICK_AND_PLACE, staircase
+    from tests.io.lerobot_datasets import MAP, write_dataset
+
+    root = write_dataset(tmp_path / "ds", [staircase(PICK_AND_PLACE, "sip-puff"),
+                                           staircase(PICK_AND_PLACE[:5], "sip-puff", pause=3)])
+    features = tmp_path / "features.toml"
+    features.write_text(MAP + "interface = 'sip-puff'\n")
+    return root, features
+
+
+def test_a_lifted_dataset_at_a_url_is_the_dataset_a_local_folder_gets(tmp_path, memory):
+    from ifrecon.io.feature_map import load_feature_map
+    from ifrecon.io.lerobot_dataset import read_lerobot
+    from tests.io.lerobot_schema import assert_reference_schema
+
+    root, features = _lerobot_dataset(tmp_path)
+    argv = ["reconstruct", str(root), "--features", str(features), "--jobs", "1", "-o"]
+    assert main([*argv, str(tmp_path / "local")]) == 0
+    assert main([*argv, "memory://bucket/lifted"]) == 0
+    back = _download(memory, "/bucket/lifted", tmp_path / "back")
+    local = _bytes_of(tmp_path / "local")
+    assert _bytes_of(back) == local and "data/chunk-000/file-000.parquet" in local
+    assert not [p for p in memory.find("/bucket") if ".parts" in p or ".tmp" in p]
+    assert_reference_schema(back, ("timestamp", "frame_index", "episode_index", "index",
+                                   "task_index", "observation.state"),
+                            carried_stats=("observation.image",))
+    lifted_map = tmp_path / "lifted.toml"
+    lifted_map.write_text(features.read_text() + "mask = { feature = 'observation.commanded' }\n")
+    episodes = read_lerobot(back, load_feature_map(lifted_map))
+    info = json.loads((back / "meta" / "info.json").read_text())
+    import pyarrow.parquet as pq
+
+    lengths = pq.read_table(back / "meta" / "episodes" / "chunk-000" / "file-000.parquet"
+                            ).column("length").to_pylist()
+    assert [len(e) for e in episodes] == lengths and len(lengths) == 2
+    assert sum(lengths) == info["total_frames"]
+    assert main([*argv, "memory://bucket/lifted"]) == 2  # not again without --force
+
+
+def test_a_lifted_dataset_at_a_file_url_is_written_by_the_workers_as_a_local_one(tmp_path):
+    root, features = _lerobot_dataset(tmp_path)
+    argv = ["reconstruct", str(root), "--features", str(features), "-o"]
+    assert main([*argv, str(tmp_path / "local"), "--jobs", "1"]) == 0
+    out = tmp_path / "at-url"
+    assert main([*argv, f"file://{out}", "--jobs", "2"]) == 0
+    assert _bytes_of(out) == _bytes_of(tmp_path / "local")
+    assert sorted(p.name for p in tmp_path.iterdir() if ".tmp" in p.name) == []
+    # a file:// URL may not land in its input
+    assert main([*argv, f"file://{root / 'lifted'}", "--jobs", "1"]) == 2
+    assert not (root / "lifted").exists()
