@@ -28,6 +28,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -63,10 +64,16 @@ def simulated(n: int, seconds: float | None = None) -> list:
     base = [simulate(t, "sip-puff", robot, np.random.default_rng(k))[0].with_(joints=None)
             for k, t in enumerate(names)]
     if seconds is not None:
-        fields = ("time", "position", "orientation", "gripper", "mode", "mask", "clearance")
-        base = [d.with_(**{f: getattr(d, f)[:int(seconds * 100)] for f in fields
-                           if getattr(d, f) is not None}) for d in base]
+        base = [first_seconds(d, seconds) for d in base]
     return [base[k % len(base)] for k in range(n)]
+
+
+def first_seconds(demo: Any, seconds: float) -> Any:
+    """A 100 Hz demonstration's first ``seconds`` [s] (its per-sample fields cut)."""
+    fields = ("time", "position", "orientation", "gripper", "mode", "mask", "clearance",
+              "joints")
+    return demo.with_(**{f: getattr(demo, f)[:int(seconds * 100)] for f in fields
+                         if getattr(demo, f) is not None})
 
 
 def write_recordings(n: int, where: Path, seconds: float | None) -> int:

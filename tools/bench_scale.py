@@ -19,8 +19,17 @@ With ``--input bag`` the same episodes are one MCAP bag (rosbags' writer, an epi
 ``reconstruct DATASET --features MAP -o DIR``: a lifted dataset): the recordings' episode
 paths, where the parent lists the episodes and each worker reads its own.
 
-Run: ``python tools/bench_scale.py [--episodes 24] [--repeat 2] [--command reconstruct]
-[--input folder|bag|lerobot] [--no-ray]``.
+The simulated episodes' costs are far from even: of the 12 sip/puff episodes of the default 24,
+the kinematics-aware lift of one (a 337 s pour) is 82 % of the serial time and another (a
+233 s pick-and-place) 17 % (profiled 2026-12-15: the parent's listing of the bag 2.6 s, each
+worker's read of its episode 0.1–2.3 s, the small episodes' lift and write 0.2–0.5 s), so no
+executor can take ``--input bag|lerobot`` at the default past 1.2×: the batch waits for that
+one episode. ``--episodes 48 --seconds 60`` (24 sip/puff episodes, their first minute) is a
+workload where the longest episode is below half the whole, which an executor of two cores
+can split evenly (its lift-time bound is 2.0×).
+
+Run: ``python tools/bench_scale.py [--episodes 24] [--seconds S] [--repeat 2]
+[--command reconstruct] [--input folder|bag|lerobot] [--no-ray]``.
 """
 
 from __future__ import annotations
@@ -45,26 +54,32 @@ from ifrecon.sim.tasks import TASKS
 INTERFACES = ("sip-puff", "joystick")
 
 
-def write_episodes(n: int, out: Path, kind: str = "folder") -> tuple[int, int, list[str]]:
+def write_episodes(n: int, out: Path, kind: str = "folder", seconds: float | None = None
+                   ) -> tuple[int, int, list[str]]:
     """``n`` simulated episodes (tasks and interfaces in turn) in ``out``.
 
     ``kind``: a folder of CSV files, a bag (``out/rec.mcap``) or a LeRobot dataset
-    (``out/dataset``); a recording's map has one interface: the sip/puff ones. Returns the episodes
+    (``out/dataset``); a recording's map has one interface: the sip/puff ones. ``seconds``:
+    each episode's first so many seconds [s] (None: all of it). Returns the episodes
     written, their samples and the command's input arguments.
     """
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    from tools.bench_recording_memory import first_seconds
+
     robot = load_robot("xarm7")
     names = sorted(TASKS)
     demos = []
     for k in range(n):
         task, interface = names[k % len(names)], INTERFACES[(k // len(names)) % 2]
         demo, _, _ = simulate(task, interface, robot, np.random.default_rng(k))
-        demos.append((f"{k:03d}_{task}_{interface}.csv", demo.with_(joints=None)))
+        demo = demo.with_(joints=None)
+        demos.append((f"{k:03d}_{task}_{interface}.csv",
+                      demo if seconds is None else first_seconds(demo, seconds)))
     samples = sum(len(d) for _, d in demos)
     if kind == "folder":
         for name, demo in demos:
             save(demo, out / name)
         return n, samples, [str(out)]
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
     from tests.cli.recordings import TOPICS, topics_toml, write_bag
     from tests.io.lerobot_datasets import MAP, write_dataset
     from tools.bench_recording_memory import row_group_an_episode
@@ -118,6 +133,8 @@ def main() -> None:
                         "(interleaved); the median is reported")
     parser.add_argument("--command", choices=("reconstruct", "check"), default="reconstruct")
     parser.add_argument("--input", choices=("folder", "bag", "lerobot"), default="folder")
+    parser.add_argument("--seconds", type=float, default=None, metavar="S",
+                        help="each episode's first S seconds (default: all of it)")
     parser.add_argument("--no-ray", action="store_true", help="the pool and serial runs only")
     args = parser.parse_args()
     if args.input != "folder" and args.command == "check":
@@ -126,7 +143,8 @@ def main() -> None:
     try:
         demos = scratch / "demos"
         demos.mkdir()
-        args.episodes, samples, given = write_episodes(args.episodes, demos, args.input)
+        args.episodes, samples, given = write_episodes(args.episodes, demos, args.input,
+                                                       args.seconds)
         print(f"{args.input}: {args.episodes} simulated episodes, {samples} samples "
               f"({samples / 100 / 60:.1f} min at 100 Hz) in {demos}; "
               f"load {os.getloadavg()[0]:.2f}, {os.cpu_count()} cores", flush=True)
