@@ -149,3 +149,14 @@ def test_a_failing_episode_of_one_file_out_writes_nothing(dataset, tmp_path, cap
                  "--jobs", "2"]) == 2
     assert "#episode0: a bad episode" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_a_failing_episode_of_a_dataset_out_leaves_neither_output_nor_parts(
+        dataset, tmp_path, capsys, episode_two_fails):
+    # the workers have written the other episodes' parts into the stage: it goes, whole
+    root, features = dataset
+    out = tmp_path / "lifted"
+    assert main(["reconstruct", str(root), "-o", str(out), "--features", str(features),
+                 "--jobs", "2"]) == 2
+    assert "#episode2: a bad episode" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
