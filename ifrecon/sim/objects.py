@@ -23,6 +23,7 @@ from ifrecon.core.demonstration import Demonstration
 from ifrecon.core.environment_state import EnvironmentState
 from ifrecon.exceptions import BadParameter
 from ifrecon.robot.model import Robot, load_robot, pin
+from ifrecon.robot.scene import Obstacle
 from ifrecon.sim.geometry import TaskFrame
 from ifrecon.sim.tasks import TASKS, Task, task
 
@@ -65,29 +66,91 @@ def environment_state(demo: Demonstration, robot: str | Robot | None = None
     closes = np.flatnonzero(closed & ~np.r_[False, closed[:-1]])
     tool_R = _matrices(demo.orientation)
     for o in (s for s in t.objects if s.state):
-        placed = tf.obstacle(o.obstacle)
-        R0 = pin.rpy.rpyToMatrix(*placed.rpy)
-        p = np.tile(np.array(placed.xyz, dtype=float), (n, 1))
-        R = np.tile(R0, (n, 1, 1))
-        if o.movable:
-            for k in closes.tolist():
-                if np.linalg.norm(demo.position[k] - p[k]) > GRASP_REACH:
-                    continue
-                opened = np.flatnonzero(~closed[k:])
-                stop = k + int(opened[0]) if len(opened) else n
-                # held from k to stop: the object's pose in the tool frame stays as at k
-                local_p = tool_R[k].T @ (p[k] - demo.position[k])
-                local_R = tool_R[k].T @ R[k]
-                p[k:stop] = demo.position[k:stop] + tool_R[k:stop] @ local_p
-                R[k:stop] = tool_R[k:stop] @ local_R
-                p[stop:], R[stop:] = p[stop - 1], R[stop - 1]  # let go: it stays
+        p, R, _ = _carried(demo, tf.obstacle(o.obstacle), o.movable, closed, closes, tool_R)
         if o.movable:
             q = quat.continuous(np.array([pin.Quaternion(m).coeffs() for m in R]))
         else:
-            q = np.tile(pin.Quaternion(R0).coeffs(), (n, 1))
+            q = np.tile(pin.Quaternion(R[0]).coeffs(), (n, 1))
         columns += [p, q]
     values = np.column_stack(columns) if columns else np.zeros((n, 0))
     return EnvironmentState(objects_of(t), values, t.name)
+
+
+def _carried(demo: Demonstration, placed: Obstacle, movable: bool, closed: NDArray[np.bool_],
+             closes: NDArray[np.intp], tool_R: F64
+             ) -> tuple[F64, F64, list[tuple[int, int]]]:
+    """An object's positions (N, 3) [m], rotations (N, 3, 3) and the rows it is held, [k, stop)."""
+    n = len(demo)
+    R0 = pin.rpy.rpyToMatrix(*placed.rpy)
+    p = np.tile(np.array(placed.xyz, dtype=float), (n, 1))
+    R = np.tile(R0, (n, 1, 1))
+    holds: list[tuple[int, int]] = []
+    if not movable:
+        return p, R, holds
+    for k in closes.tolist():
+        if np.linalg.norm(demo.position[k] - p[k]) > GRASP_REACH:
+            continue
+        opened = np.flatnonzero(~closed[k:])
+        stop = k + int(opened[0]) if len(opened) else n
+        # held from k to stop: the object's pose in the tool frame stays as at k
+        local_p = tool_R[k].T @ (p[k] - demo.position[k])
+        local_R = tool_R[k].T @ R[k]
+        p[k:stop] = demo.position[k:stop] + tool_R[k:stop] @ local_p
+        R[k:stop] = tool_R[k:stop] @ local_R
+        p[stop:], R[stop:] = p[stop - 1], R[stop - 1]  # let go: it stays
+        holds.append((k, stop))
+    return p, R, holds
+
+
+def lowest_point(o: Obstacle, R: F64, p: F64) -> float:
+    """Height [m] of the lowest point of shape ``o`` (its kind and size) at rotation R, centre p.
+
+    In the frame ``R`` (3, 3) and ``p`` (3,) [m] are given in (the base frame: the table top
+    at z = 0). Boxes, spheres and cylinders (axis along the shape's z).
+
+    Raises:
+        BadParameter: a mesh (no closed form).
+    """
+    if o.kind == "box":
+        return float(p[2] - 0.5 * np.abs(R[2]) @ np.asarray(o.size))
+    if o.kind == "sphere":
+        return float(p[2] - o.size[0])
+    if o.kind == "cylinder":
+        r, length = o.size
+        az = float(R[2, 2])
+        return float(p[2] - 0.5 * length * abs(az) - r * np.sqrt(max(0.0, 1.0 - az * az)))
+    raise BadParameter("obstacle kind", o.kind, "box, sphere or cylinder")
+
+
+def released_heights(demo: Demonstration, robot: str | Robot, row: int) -> dict[str, float]:
+    """The objects the gripper's last opening at or before ``row`` let go of, and their heights.
+
+    Args:
+        demo: A demonstration of a simulated task, raw or lifted (``demo.task``).
+        robot: The arm it ran on.
+        row: A sample of ``demo``.
+
+    Returns:
+        Object name → height [m] of its lowest point above the table (z = 0 of the base
+        frame) where it was let go; empty when nothing held was let go by ``row``.
+    """
+    arm = load_robot(robot)
+    t = task(str(demo.task))
+    tf = TaskFrame(arm)
+    closed = np.asarray(demo.gripper) > CLOSED_ABOVE
+    closes = np.flatnonzero(closed & ~np.r_[False, closed[:-1]])
+    opens = np.flatnonzero(~closed[: row + 1] & np.r_[False, closed[:row]])
+    if not len(opens):
+        return {}
+    last = int(opens[-1])
+    tool_R = _matrices(demo.orientation)
+    out = {}
+    for o in (s for s in t.objects if s.movable):
+        placed = tf.obstacle(o.obstacle)
+        p, R, holds = _carried(demo, placed, True, closed, closes, tool_R)
+        if any(stop == last for _, stop in holds):
+            out[o.obstacle.name] = lowest_point(placed, R[last], p[last])
+    return out
 
 
 def _matrices(q: F64) -> F64:
@@ -100,4 +163,5 @@ def _matrices(q: F64) -> F64:
     ], axis=1)
 
 
-__all__ = ["CLOSED_ABOVE", "GRASP_REACH", "environment_state", "objects_of"]
+__all__ = ["CLOSED_ABOVE", "GRASP_REACH", "environment_state", "lowest_point", "objects_of",
+           "released_heights"]

@@ -25,8 +25,9 @@ from ifrecon.robot.model import Robot, load_robot, pin
 from ifrecon.robot.scene import Obstacle, Scene
 from ifrecon.sim.contact import TOUCH, describe, first_collision, task_contact
 from ifrecon.sim.geometry import TaskFrame, point_clearance
+from ifrecon.sim.objects import CLOSED_ABOVE, GRASP_REACH, lowest_point, released_heights
 from ifrecon.sim.operator import Operator, OperatorModel
-from ifrecon.sim.tasks import Task, rotation_matrix, task
+from ifrecon.sim.tasks import SET_DOWN_AIM, Task, rotation_matrix, task
 
 F64 = NDArray[np.float64]
 RATE_HZ = 100.0
@@ -225,6 +226,8 @@ def check_success(t: Task, robot: Robot, demo: Demonstration, route: bool = True
             demonstrations and learned policies: route waypoints are skipped; every other
             waypoint is checked whole, position, orientation and gripper, a position it keeps
             from a route waypoint included (the cup is flipped where it was carried to).
+            A release that sets an object down (``rest``) also asks that the object let go
+            be on the table (its lowest point within ``rest`` of it), raw, lifted or learned.
 
     Returns:
         Overall success and, per reported sub-goal, whether it was met (after all before it).
@@ -256,6 +259,9 @@ def check_success(t: Task, robot: Robot, demo: Demonstration, route: bool = True
             ok = np.zeros_like(ok)
             if len(first):
                 ok[first[0]] = bool(dp[first[0]] <= w.check[0] and ang[first[0]] <= w.check[1])
+            if w.rest is not None and ok.any():  # and what it let go of is on the table
+                heights = released_heights(demo, robot, start + int(first[0]))
+                ok[first[0]] = bool(heights) and max(heights.values()) <= w.rest
         hit = np.flatnonzero(ok)
         met.append(bool(len(hit)))
         labels.setdefault(w.label, met[-1])
@@ -332,6 +338,17 @@ def simulate(t: Task | str, interface: str | Interface, robot: str | Robot,
             modes.append(op.mode)
         wp_index.append(k)
 
+    def actuate(k: int, goal: float) -> float:
+        """Switch to the gripper and drive it to ``goal``, the arm holding its pose."""
+        nonlocal g, current
+        for _mode, _twist, rate in op.gripper(g, goal):
+            g = float(np.clip(g + rate * dt, 0.0, 1.0))
+            ik.step(world * current, dt)
+            current = base_inv * ik.pose
+            record(k)
+        return goal
+
+    held: list[tuple[Obstacle, pin.SE3]] = []  # what the gripper holds, in the tool frame
     scene_gap, scene_travel, scene_angles = -np.inf, 0.0, ik.angles.copy()
     record(0)
     gap_was = scene_was = np.inf  # the last gaps [m]: the arm's own, the scene's (inf: far)
@@ -363,14 +380,11 @@ def simulate(t: Task | str, interface: str | Interface, robot: str | Robot,
         if fumble == "drop" and k == which - 1:
             goal = Targets(tg.position, tg.rotation, 0.0)
             made = f"dropped before '{w.name}'"
-        if abs(goal.gripper - g) > 1e-9:
-            chunk = op.gripper(g, goal.gripper)
-            for _mode, _twist, rate in chunk:
-                g = float(np.clip(g + rate * dt, 0.0, 1.0))
-                ik.step(world * current, dt)
-                current = base_inv * ik.pose
-                record(k)
-            g = goal.gripper
+        if w.rest is not None:  # set the carried object down: lower it first, then let go
+            goal = set_down_goal(goal, held)
+        elif abs(goal.gripper - g) > 1e-9:
+            g = actuate(k, goal.gripper)
+            held = holding(t, tf, current) if g > CLOSED_ABOVE else []
         tol = np.array([w.tolerance[0]] * 3 + [w.tolerance[1]] * 3)
         habit = bool(rng.random() < habit_p)
         seen = op.misjudgement()  # the error the operator sees at the pose itself
@@ -425,6 +439,9 @@ def simulate(t: Task | str, interface: str | Interface, robot: str | Robot,
             op.progress(err, pose_error(goal, current.translation, current.rotation) + seen)
         else:
             timed_out = True
+        if w.rest is not None and abs(goal.gripper - g) > 1e-9:
+            g = actuate(k, goal.gripper)
+            held = []
     if fumble == "offset" and not made:
         made = "offset (not reached)"
     xyzq = np.array(poses)
@@ -445,6 +462,38 @@ def simulate(t: Task | str, interface: str | Interface, robot: str | Robot,
         source=f"{t.name}/{iface.name}/{robot.name}", task=t.name,
     )
     return demo, made, timed_out
+
+
+def holding(t: Task, tf: TaskFrame, tool: pin.SE3) -> list[tuple[Obstacle, pin.SE3]]:
+    """The movable objects a gripper closed at ``tool`` (base frame) picks up, in its frame.
+
+    Each (shape in the base frame where the task stands it, its pose in the tool frame), for
+    the objects within :data:`~ifrecon.sim.objects.GRASP_REACH` [m] of the tool point.
+    """
+    out = []
+    for o in t.objects:
+        if o.movable:
+            placed = tf.obstacle(o.obstacle)
+            if np.linalg.norm(tool.translation - np.array(placed.xyz)) <= GRASP_REACH:
+                out.append((placed, tool.inverse() * placed.placement()))
+    return out
+
+
+def set_down_goal(goal: Targets, held: list[tuple[Obstacle, pin.SE3]]) -> Targets:
+    """``goal`` with its height set so that what the gripper holds rests on the table.
+
+    The tool's height [m] at which, with the goal's orientation, the lowest held object's
+    lowest point is :data:`~ifrecon.sim.tasks.SET_DOWN_AIM` above the table (z = 0 of the
+    base frame), as a person lowers a cup until it is on the table whatever its hold; the
+    goal unchanged when nothing is held.
+    """
+    if not held:
+        return goal
+    below = max(-lowest_point(o, goal.rotation @ T.rotation, goal.rotation @ T.translation)
+                for o, T in held)  # how far [m] the held objects reach below the tool point
+    position = goal.position.copy()
+    position[2] = SET_DOWN_AIM + below
+    return Targets(position, goal.rotation, goal.gripper)
 
 
 SCENE_FILE = "scene.toml"

@@ -48,6 +48,11 @@ class Waypoint:
             lifting before carrying) rather than a pose the task itself needs. Lifting composes
             such moves, so a lifted demonstration or a policy learned from one need not pass
             through it; outcome checks (``check_success(..., route=False)``) skip it.
+        rest: A release that sets the carried object down on the table: the operator first
+            lowers the tool until the object, as it is actually held, has its lowest point
+            :data:`SET_DOWN_AIM` above the table (``position`` is where the tool is for an
+            object held as the task plans it), then opens the gripper; the check asks that
+            at the release the object's lowest point be within ``rest`` [m] of the table.
     """
 
     name: str
@@ -58,6 +63,7 @@ class Waypoint:
     check: tuple[float, float] = (0.015, math.radians(8))
     label: str = ""
     route: bool = False
+    rest: float | None = None
 
 
 @dataclass(frozen=True)
@@ -179,24 +185,46 @@ def _task(task: Task) -> None:
 # raised above it, so that the raw demonstrations' paths and durations are those of the
 # paper's Tables 2 and 3 (ifrecon.sim.calibration prints them side by side).
 CUP_Y, PLACE_Y = 0.29, -0.29
+CUP_HEIGHT = 0.16
+"""The cup's height [m] (radius 3.5 cm): a tall tumbler, held at mid-height from the side.
+Upright, the tool point is then at 8 cm, upside down and set down on its rim again at 8 cm:
+the lowest the arms hold the turned gripper over the table (their wrists and the xArm7's
+elbow keep 3 mm clear of it there, the gripper's capsule 3.5 cm). A 10 cm cup held 2 cm below
+its top (as before) hung only 2 cm below the tool point upside down, and was let go 7 cm above
+the table; held lower (at 6 cm), the wrist and elbow met the table on the way."""
+CUP_GRASP_Z = CUP_HEIGHT / 2
+"""Height [m] of the tool point at the grasp: the cup's middle."""
+SET_DOWN_AIM = 0.005
+"""Height [m] above the table of a set-down object's lowest point at which the operator lets
+it go: a careful person's "on the table", above the controller's stop gap (3 mm,
+:data:`~ifrecon.sim.simulate.STOP_GAP`) so that the protection does not hold the last
+millimetres."""
+SET_DOWN = (0.004, math.radians(4.0))
+"""The operator's tolerance setting an object down: position [m], angle [rad]."""
+PLACED_WITHIN = 0.01
+"""Height [m] above the table within which a released object's lowest point counts as put
+down ("Cup placed down?")."""
 
 _task(Task(
     "pick-and-place",
     "Pick up an upright cup at one end of the workspace, carry it to the other end and "
     "place it upside-down.",
-    (TABLE, SceneObject(Obstacle("cup", "cylinder", (0.035, 0.10), (0.120, CUP_Y, 0.05)),
-                        until=4, movable=True)),
+    (TABLE, SceneObject(Obstacle("cup", "cylinder", (0.035, CUP_HEIGHT),
+                                 (0.120, CUP_Y, CUP_HEIGHT / 2)), until=4, movable=True)),
     (
         Waypoint("turn the gripper", (0.020, CUP_Y, 0.20), _rot(SIDE), OPEN, ROUGH,
                  ROUGH_CHECK, route=True),
-        Waypoint("behind the cup", (0.020, CUP_Y, 0.08), route=True),
-        Waypoint("at the cup", (0.085, CUP_Y, 0.08)),
+        Waypoint("behind the cup", (0.020, CUP_Y, CUP_GRASP_Z), route=True),
+        Waypoint("at the cup", (0.085, CUP_Y, CUP_GRASP_Z)),
         Waypoint("grasp", gripper=CLOSED, label="Cup picked up?"),
         Waypoint("lift", (0.085, CUP_Y, 0.24), route=True),
         Waypoint("carry", (0.085, PLACE_Y, 0.24), route=True),
         Waypoint("flip", rotation=FLIP, label="Cup flipped?"),
-        Waypoint("lower", (0.085, PLACE_Y, 0.09)),
-        Waypoint("release", gripper=OPEN, label="Cup placed down?"),
+        # upside down, the cup hangs from mid-height: its rim 3 cm above the table here
+        Waypoint("lower", (0.085, PLACE_Y, CUP_HEIGHT - CUP_GRASP_Z + 0.03)),
+        Waypoint("release", (0.085, PLACE_Y, CUP_HEIGHT - CUP_GRASP_Z + SET_DOWN_AIM),
+                 gripper=OPEN, tolerance=SET_DOWN, label="Cup placed down?",
+                 rest=PLACED_WITHIN),
         Waypoint("retreat", (0.000, PLACE_Y, 0.12), route=True),
     ),
 ))
