@@ -24,8 +24,12 @@ def add_parser(sub: Any) -> None:
         "evaluate", help="train behaviour-cloning policies on raw / paper-lifted / "
         "kinematics-aware data and roll them out",
         description="Simulate the demonstrations, then for raw, paper-lifted and "
-        "kinematics-aware-lifted data: leave-one-out MSE (Table 4), a policy trained on all "
-        "demonstrations and its rollout's sub-goal checks, beside the paper's results.",
+        "kinematics-aware-lifted data leave each demonstration out in turn: a policy trained "
+        "on the others is scored on the one left out (Table 4's MSE) and rolled out on the "
+        "simulated arm from the task's start with the Appendix's sub-goal checks, so no "
+        "policy is rolled out having learned the demonstration it is judged against (a pair "
+        "with one demonstration trains on it and says so). Reports why each failed rollout "
+        "failed, beside the paper's results.",
     )
     p.add_argument("--robot", default="xarm7", metavar="xarm7|jaco2|NAME|FILE.toml",
                    help="the arm the demonstrations are simulated and rolled out on")

@@ -84,11 +84,15 @@ class LearnResult:
     data_failures: list[dict[str, str]] = field(default_factory=list)
 
     def passed(self, question: str) -> str:
-        """``"k/n"``: the held-out rollouts that passed ``question``."""
+        """``"k/n"``: the held-out rollouts that passed ``question``.
+
+        ``"k/n (not held out)"`` where the pair had a single demonstration, which its one
+        policy was trained on.
+        """
         if not self.rollouts:
             return "yes" if self.checks.get(question) else "no"
         k = sum(1 for r in self.rollouts if r.get(question))
-        return f"{k}/{len(self.rollouts)}"
+        return f"{k}/{len(self.rollouts)}" + ("" if self.held_out else " (not held out)")
 
     def why_failed(self) -> Counter[str]:
         """Each failed rollout's first failed check and why, counted (:func:`first_failure`)."""

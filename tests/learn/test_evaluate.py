@@ -118,3 +118,13 @@ def test_each_rollout_is_of_a_policy_that_never_saw_the_demo_left_out(monkeypatc
         assert len(pairs[k] - others) > 1000  # demo k's own pairs (all but the idle start)
         assert not (pairs[k] - others) & seen  # and none of them was
         np.testing.assert_allclose(demos[k].joints[0], arm.home, atol=1e-12)
+
+
+def test_a_pair_with_one_demonstration_says_its_policy_was_not_held_out():
+    from ifrecon.learn.evaluate import LearnResult
+
+    one = {"Overall success?": True}
+    alone = LearnResult("pour", "sip-puff", "raw", 1, rollouts=[one], held_out=False)
+    assert alone.passed("Overall success?") == "1/1 (not held out)"
+    held = LearnResult("pour", "joystick", "raw", 2, rollouts=[one, {}])
+    assert held.passed("Overall success?") == "1/2"

@@ -10,11 +10,12 @@ from ifrecon import load, save
 from ifrecon.core import quaternion as quat
 from ifrecon.exceptions import BadParameter
 from ifrecon.lift.reconstruction import reconstruct
-from ifrecon.robot.model import load_robot
+from ifrecon.robot.model import load_robot, pin
+from ifrecon.robot.scene import Obstacle
 from ifrecon.sim.geometry import TaskFrame
-from ifrecon.sim.objects import environment_state, objects_of
+from ifrecon.sim.objects import environment_state, lowest_point, objects_of, released_heights
 from ifrecon.sim.simulate import simulate
-from ifrecon.sim.tasks import CUP_Y, TASKS
+from ifrecon.sim.tasks import CUP_HEIGHT, CUP_Y, TASKS
 
 XARM = load_robot("xarm7")
 
@@ -38,7 +39,8 @@ def test_the_cup_stands_until_grasped_moves_with_the_tool_and_stays_where_let_go
     assert env.objects == ("cup",) and env.values.shape == (len(pick), 7)
     cup, q = env.values[:, :3], env.values[:, 3:]
     tf = TaskFrame(XARM)
-    np.testing.assert_allclose(cup[0], tf.point(np.array([0.120, CUP_Y, 0.05])), atol=1e-12)
+    np.testing.assert_allclose(cup[0], tf.point(np.array([0.120, CUP_Y, CUP_HEIGHT / 2])),
+                               atol=1e-12)
     closed = pick.gripper > 0.5
     grasp = int(np.flatnonzero(closed)[0])
     release = grasp + int(np.flatnonzero(~closed[grasp:])[0])
@@ -71,3 +73,43 @@ def test_the_task_is_recorded_in_csv_and_npz_files(pick, tmp_path):
         assert back.task == "pick-and-place" and back.equals(pick)
     with pytest.raises(BadParameter, match="one of the simulator's tasks"):
         environment_state(pick.with_(task=None))
+
+
+def test_the_lowest_point_of_a_shape_is_exact_for_small_cases():
+    up = np.eye(3)
+    cup = Obstacle("cup", "cylinder", (0.035, 0.16))
+    assert lowest_point(cup, up, np.array([0.0, 0.0, 0.08])) == pytest.approx(0.0, abs=1e-15)
+    # on its side: the radius below the axis; tilted 90° about x either way alike
+    side = pin.exp3(np.array([np.pi / 2, 0.0, 0.0]))
+    assert lowest_point(cup, side, np.array([0.0, 0.0, 0.1])) == pytest.approx(0.065)
+    # tilted by a: half the length times cos a plus the radius times sin a
+    a = 0.3
+    tilt = pin.exp3(np.array([0.0, a, 0.0]))
+    assert lowest_point(cup, tilt, np.zeros(3)) == pytest.approx(
+        -(0.08 * np.cos(a) + 0.035 * np.sin(a)), abs=1e-15)
+    box = Obstacle("box", "box", (0.2, 0.1, 0.04))
+    assert lowest_point(box, up, np.array([0.0, 0.0, 0.5])) == pytest.approx(0.48)
+    turned = pin.exp3(np.array([0.0, np.pi / 2, 0.0]))  # stood on its 0.1 x 0.04 end
+    assert lowest_point(box, turned, np.array([0.0, 0.0, 0.5])) == pytest.approx(0.4)
+    ball = Obstacle("ball", "sphere", (0.09,))
+    assert lowest_point(ball, tilt, np.array([1.0, 2.0, 0.3])) == pytest.approx(0.21)
+    with pytest.raises(BadParameter, match="box, sphere or cylinder"):
+        lowest_point(Obstacle("m", "mesh", (1.0, 1.0, 1.0), file="x.stl"), up, np.zeros(3))
+
+
+def test_the_height_a_released_cup_is_let_go_at_is_its_rims_above_the_table(pick):
+    closed = pick.gripper > 0.5
+    grasp = int(np.flatnonzero(closed)[0])
+    release = grasp + int(np.flatnonzero(~closed[grasp:])[0])
+    assert released_heights(pick, XARM, release - 1) == {}  # still held: nothing let go
+    heights = released_heights(pick, XARM, release)
+    assert heights == released_heights(pick, XARM, len(pick) - 1)  # let go, it stays
+    # upside down the cup's rim is its lowest point: below the cup's centre by half its height
+    # and, as the cup's axis tilts by th from the vertical, by cos th and the radius's sin th
+    env = environment_state(pick)
+    axis = Rotation.from_quat(env.values[release, 3:]).as_matrix()[:, 2]
+    th = np.arccos(abs(axis[2]))
+    assert 0.01 < th < 0.1  # held turned a little (measured 2°): the rim's edge is lower
+    rim = env.values[release, 2] - CUP_HEIGHT / 2 * np.cos(th) - 0.035 * np.sin(th)
+    assert heights["cup"] == pytest.approx(rim, abs=1e-12)
+    assert 0.0 < heights["cup"] <= 0.01  # set down on the table

@@ -10,6 +10,7 @@ from ifrecon.cli import main
 from ifrecon.compare.metrics import active_dimensions
 from ifrecon.robot.model import load_robot, pin
 from ifrecon.sim.geometry import TaskFrame
+from ifrecon.sim.objects import released_heights
 from ifrecon.sim.simulate import (
     Targets,
     check_success,
@@ -21,7 +22,7 @@ from ifrecon.sim.simulate import (
     simulator_ik,
     waypoint_targets,
 )
-from ifrecon.sim.tasks import CUP_Y, TASKS
+from ifrecon.sim.tasks import CUP_GRASP_Z, CUP_Y, PLACED_WITHIN, TASKS
 from ifrecon.sim.tasks import task as task_of
 
 ROBOTS = {name: load_robot(name) for name in ("xarm7", "jaco2")}
@@ -77,6 +78,19 @@ def test_the_success_check_fails_on_fumbled_attempts():
 
 
 @pytest.mark.slow  # out of the default run (issue 14: under 4 minutes); make test runs it
+@pytest.mark.parametrize("interface", ["sip-puff", "joystick"])
+def test_the_simulated_operator_sets_the_cup_down_on_the_table(interface):
+    # as a person does: lowered until it rests on its rim, let go within 1 cm of the table
+    # (measured 2.9-8.9 mm), not 6-8 cm above it as the operator once did
+    arm = ROBOTS["xarm7"]
+    result = run_protocol("pick-and-place", interface, arm, 0, successes=2, max_attempts=6)
+    assert len(result.successes) == 2
+    for a in result.successes:
+        heights = released_heights(a.demo, arm, len(a.demo) - 1)
+        assert heights.keys() == {"cup"} and 0.0 < heights["cup"] <= PLACED_WITHIN, heights
+
+
+@pytest.mark.slow  # out of the default run (issue 14: under 4 minutes); make test runs it
 def test_protocol_counts_successes_and_is_seeded():
     a = run_protocol("peg-in-hole", "sip-puff", "xarm7", seed=1)
     b = run_protocol("peg-in-hole", "sip-puff", "xarm7", seed=1)
@@ -113,7 +127,7 @@ def test_a_waypoint_keeps_whatever_it_does_not_specify():
     np.testing.assert_array_equal(targets["grasp"].rotation, targets["at the cup"].rotation)
     assert (targets["at the cup"].gripper, targets["grasp"].gripper) == (0.0, 1.0)
     np.testing.assert_allclose(targets["at the cup"].position,
-                               tf.point(np.array([0.085, CUP_Y, 0.08])), atol=1e-15)
+                               tf.point(np.array([0.085, CUP_Y, CUP_GRASP_Z])), atol=1e-15)
 
 
 def test_the_scene_of_a_task_is_its_obstacles_in_the_base_frame():
@@ -156,7 +170,8 @@ def _through(t, arm, targets, samples=10):
     """A demonstration that drives straight to each target in turn, as a lifted one would.
 
     Each move is ``samples`` rows (position linear, rotation along its geodesic); a change of
-    the gripper is made at rest, ramped over as many rows.
+    the gripper is made at rest, ramped over as many rows: before the waypoint's move, but
+    after it where the gripper opens (a set-down: lowered, then let go, as the operator does).
     """
     from ifrecon.core.demonstration import Demonstration
     from ifrecon.core.interface import JOYSTICK
@@ -164,16 +179,15 @@ def _through(t, arm, targets, samples=10):
     tf = TaskFrame(arm)
     p, R, g = tf.home_position, tf.home_rotation, t.gripper
     rows = [(p, R, g)]
+    steps = np.linspace(0.0, 1.0, samples + 1)[1:]
     for tg in targets:
-        for s in np.linspace(0.0, 1.0, samples + 1)[1:]:
-            if abs(tg.gripper - g) > 1e-9:
-                rows.append((p, R, g + s * (tg.gripper - g)))
-            else:
-                rows.append((p + s * (tg.position - p),
-                             pin.exp3(s * pin.log3(tg.rotation @ R.T)) @ R, g))
-        if abs(tg.gripper - g) > 1e-9:  # then the move, if the waypoint also asks one
-            rows += [(p + s * (tg.position - p), pin.exp3(s * pin.log3(tg.rotation @ R.T)) @ R,
-                      tg.gripper) for s in np.linspace(0.0, 1.0, samples + 1)[1:]]
+        def move(grip, p=p, R=R, tg=tg):
+            return [(p + s * (tg.position - p), pin.exp3(s * pin.log3(tg.rotation @ R.T)) @ R,
+                     grip) for s in steps]
+
+        grip = [(tg.position if tg.gripper < g else p, tg.rotation if tg.gripper < g else R,
+                 g + s * (tg.gripper - g)) for s in steps] if abs(tg.gripper - g) > 1e-9 else []
+        rows += move(g) + grip if tg.gripper < g else grip + move(tg.gripper)
         p, R, g = tg.position, tg.rotation, tg.gripper
     n = len(rows)
     return Demonstration(
@@ -194,6 +208,12 @@ def _wrong(t, tf, how):
             tg = Targets(tg.position, at["carry"].rotation, tg.gripper)
         elif how == "flipped where picked" and name == "flip":
             tg = Targets(at["lift"].position, tg.rotation, tg.gripper)
+        elif how == "let go above the table" and name == "release":  # where it once was
+            tg = Targets(tg.position + np.array([0.0, 0.0, 0.065]), tg.rotation, tg.gripper)
+        elif how == "held high" and name in ("at the cup", "grasp"):
+            # grasped 12 mm above the cup's middle (within the check): set down at the
+            # planned tool pose, the cup hangs 12 mm higher, its rim 17 mm above the table
+            tg = Targets(tg.position + np.array([0.0, 0.0, 0.012]), tg.rotation, tg.gripper)
         elif how == "poured over the shelf" and name in ("over the bowl", "pour"):
             tg = Targets(at["lift off the shelf"].position, tg.rotation, tg.gripper)
         elif how == "beside the hole" and name == "inserted":
@@ -212,6 +232,8 @@ def _wrong(t, tf, how):
 @pytest.mark.parametrize(("task", "how", "question"), [
     ("pick-and-place", "not flipped", "Cup flipped?"),
     ("pick-and-place", "flipped where picked", "Cup flipped?"),
+    ("pick-and-place", "let go above the table", "Cup placed down?"),
+    ("pick-and-place", "held high", "Cup placed down?"),
     ("pour", "poured over the shelf", "Cereal in bowl?"),
     ("peg-in-hole", "beside the hole", "Peg inserted in hole?"),
     ("stir", "not stirred", "Robot whisked?"),
