@@ -127,10 +127,7 @@ def train(states: F64, actions: F64, *, epochs: int = 50, batch_size: int = 64,
     X = torch.as_tensor((states - mean_s) / std_s, dtype=torch.float32, device=device)
     Y = torch.as_tensor((actions - mean_a) / std_a, dtype=torch.float32, device=device)
     model = mlp(states.shape[1], actions.shape[1]).to(device)
-    # foreach: one batched update of all parameters per step instead of a loop over them —
-    # the same arithmetic, bit for bit (tests/learn/test_bc.py), 3× faster on a CPU thread,
-    # where the per-parameter loop's small operations dominate a step of this small network
-    opt = torch.optim.Adam(model.parameters(), lr=lr, foreach=True)
+    opt = torch.optim.Adam(model.parameters(), lr=lr)
     loss_fn = torch.nn.MSELoss()
     losses = []
     n = len(X)

@@ -24,28 +24,6 @@ def test_trainer_fits_a_small_set_and_is_reproducible():
     np.testing.assert_array_equal(p1(s[:5]), p2(s[:5]))
 
 
-def test_training_is_bit_for_bit_the_per_parameter_adam_loop(monkeypatch):
-    # train() asks Adam for its foreach update (3x faster on a CPU thread): the same
-    # arithmetic as the per-parameter loop, so every weight and loss is the same
-    torch = pytest.importorskip("torch")
-    rng = np.random.default_rng(1)
-    s, a = rng.normal(size=(700, 8)), rng.normal(size=(700, 7))
-    fast = train(s, a, epochs=3, seed=2)
-    adam = torch.optim.Adam
-    asked = []
-
-    def loop(params, **kwargs):
-        asked.append(kwargs.pop("foreach"))
-        return adam(params, foreach=False, **kwargs)
-
-    monkeypatch.setattr(torch.optim, "Adam", loop)
-    slow = train(s, a, epochs=3, seed=2)
-    assert asked == [True]
-    assert fast.losses == slow.losses
-    for x, y in zip(fast.model.parameters(), slow.model.parameters(), strict=True):
-        assert torch.equal(x, y)
-
-
 def test_leave_one_out_scores_each_demo(dataset):
     pytest.importorskip("torch")
     from ifrecon.learn.bc import leave_one_out
