@@ -44,6 +44,9 @@ def add_parser(sub: Any) -> None:
                    metavar="FILE.json")
     p.add_argument("--json-file", dest="output", metavar="FILE.json", help=argparse.SUPPRESS)
     add_json_arg(p, "the results")
+    p.add_argument("--report", metavar="FILE.json",
+                   help="print the report of an earlier run from the file its --output wrote "
+                   "(nothing is simulated or trained)")
     p.add_argument("--force", action="store_true",
                    help="replace the --output file when an earlier ifrecon run wrote it")
     p.set_defaults(run=run)
@@ -58,6 +61,8 @@ def run(args: argparse.Namespace) -> int:
     from ifrecon.sim.tasks import task
     from ifrecon.version import GENERATOR
 
+    if args.report:
+        return _report(args.report)
     tasks = [task(t).name for t in (args.tasks or TASK_ORDER)]
     if args.output:
         claim(args.output, args, [args.robot], kind=".json")
@@ -80,4 +85,22 @@ def run(args: argparse.Namespace) -> int:
     print(report(results, args.robot))
     if args.output:
         print(f"wrote {args.output}")
+    return 0
+
+
+def _report(path: str) -> int:
+    """Print the report of the results an earlier ``ifrecon evaluate -o`` wrote to ``path``."""
+    from ifrecon.exceptions import BadInput
+    from ifrecon.learn.evaluate import report, results_from_json
+
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = json.load(f)
+    except OSError as err:
+        raise BadInput(f"{path}: cannot be read ({err.strerror})") from err
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise BadInput(f"{path}: found no JSON ({err}); expected a file 'ifrecon evaluate "
+                       "-o' wrote") from err
+    results = results_from_json(data, path)
+    print(report(results, str(data.get("robot", "?"))))
     return 0

@@ -18,7 +18,7 @@ from __future__ import annotations
 import os
 import re
 from collections import Counter
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -41,12 +41,34 @@ PAPER_MSE: dict[str, tuple[float | None, ...]] = {
     "peg-in-hole": (0.052, 3.776, 0.043, 0.661), "stir": (0.004, 9e-5, 0.002, 2e-4),
     "brush-hair": (0.006, 0.002, 0.002, 0.010), "cut-food": (0.001, 0.038, 0.005, 0.069),
 }
+_Y, _N, _L = True, False, None
+PAPER_APPENDIX: dict[str, dict[str, tuple[bool | None, ...]]] = {
+    "pick-and-place": {"Overall success?": (_Y, _Y, _N, _N), "Collision free?": (_Y,) * 4,
+                       "Within joint limits?": (_Y, _Y, _N, _N), "Cup picked up?": (_Y,) * 4,
+                       "Cup flipped?": (_Y,) * 4, "Cup placed down?": (_Y, _Y, _L, _L)},
+    "pour": {"Overall success?": (_Y, _Y, _N, _N), "Collision free?": (_Y,) * 4,
+             "Within joint limits?": (_Y, _Y, _N, _N), "Cereal picked up?": (_Y,) * 4,
+             "Cereal in bowl?": (_Y, _Y, _L, _L)},
+    "peg-in-hole": {"Overall success?": (_Y, _Y, _N, _N), "Collision free?": (_Y, _Y, _N, _Y),
+                    "Within joint limits?": (_Y,) * 4, "Peg inserted in hole?": (_Y, _Y, _N, _N)},
+    "stir": {"Overall success?": (_Y,) * 4, "Collision free?": (_Y,) * 4,
+             "Within joint limits?": (_Y,) * 4, "Robot whisked?": (_Y,) * 4},
+    "brush-hair": {"Overall success?": (_Y,) * 4, "Collision free?": (_Y,) * 4,
+                   "Within joint limits?": (_Y,) * 4, "Brush contacted head?": (_Y,) * 4,
+                   "Hair brushed?": (_Y,) * 4},
+    "cut-food": {"Overall success?": (_Y,) * 4, "Collision free?": (_Y,) * 4,
+                 "Within joint limits?": (_Y,) * 4, "Food cut?": (_Y,) * 4},
+}
+"""The paper's Appendix tables (xArm7): per task and sub-goal, the rollout of the policy of
+raw joystick, raw sip/puff, reconstructed joystick, reconstructed sip/puff data passed it
+(True), failed it (False) or did not get to it because the arm exceeded a joint limit
+(None, the paper's "---")."""
 # The paper's overall rollout success (xArm7): raw joystick, raw sip/puff, recon. joy, sip/puff
 PAPER_SUCCESS: dict[str, tuple[bool, ...]] = {
-    "pick-and-place": (True, True, False, False), "pour": (True, True, False, False),
-    "peg-in-hole": (True, True, False, False), "stir": (True, True, True, True),
-    "brush-hair": (True, True, True, True), "cut-food": (True, True, True, True),
-}
+    t: tuple(bool(v) for v in qs["Overall success?"]) for t, qs in PAPER_APPENDIX.items()}
+APPENDIX_MARGIN = 0.25
+"""How far [share of the rollouts] our pass rate of a sub-goal may lie from the paper's (1 for
+a check mark, 0 for a cross or "---") before the comparison flags it."""
 
 
 @dataclass
@@ -249,6 +271,13 @@ def report(results: list[LearnResult], robot: str) -> str:
         text.append(format_table(["sub-goal", *names], rows,
                                  title=f"{t} on {robot} - policy rollouts (held-out policies "
                                        "that passed / rolled out)"))
+    comparison = appendix_comparison(results)
+    if comparison:
+        text.append(format_table(
+            ["task", "interface", "lift", "overall ours", "paper", "sub-goals off the paper's "
+             f"by > {100 * APPENDIX_MARGIN:.0f} % (ours / paper)"], comparison,
+            title=f"Against the paper's Appendix ({robot}; the paper's reconstructed column "
+                  "beside both lifts; --- = not reached, a joint limit exceeded)"))
     rows = []
     for r in results:
         why = r.why_failed()
@@ -264,3 +293,57 @@ def report(results: list[LearnResult], robot: str) -> str:
             rows, title=f"Why policies fail on {robot} - per failed rollout, its first failed "
                         "check (the data it learned from, judged by the same checks)"))
     return "\n".join(text)
+
+
+def _paper_mark(v: bool | None) -> str:
+    return "yes" if v else "---" if v is None else "no"
+
+
+def appendix_comparison(results: list[LearnResult]) -> list[list[str]]:
+    """Per task, interface and lift with rollouts, ours beside the paper's Appendix.
+
+    Rows of: task, interface, lift, our overall pass rate (``"k/n"``), the paper's overall
+    mark, and the sub-goals whose pass rate lies more than :data:`APPENDIX_MARGIN` from the
+    paper's (a mark counts 1, a cross or "---" 0): ``"Cup placed down? 1/5 / yes"``, or
+    ``"-"`` where none does. The paper's reconstructed column is compared with both lifts.
+    Tasks the paper has no table of are left out.
+    """
+    rows = []
+    for r in results:
+        paper = PAPER_APPENDIX.get(r.task)
+        if paper is None or not r.rollouts or r.interface not in INTERFACES:
+            continue
+        col = INTERFACES.index(r.interface) + (0 if r.lift == "raw" else 2)
+        off = []
+        for q, marks in paper.items():
+            if q == "Overall success?":
+                continue
+            share = sum(1 for c in r.rollouts if c.get(q)) / len(r.rollouts)
+            if abs(share - (1.0 if marks[col] else 0.0)) > APPENDIX_MARGIN:
+                off.append(f"{q} {r.passed(q)} / {_paper_mark(marks[col])}")
+        rows.append([r.task, r.interface, r.lift, r.passed("Overall success?"),
+                     _paper_mark(paper["Overall success?"][col]), "; ".join(off) or "-"])
+    return rows
+
+
+def results_from_json(data: Any, where: str) -> list[LearnResult]:
+    """The results of a file ``ifrecon evaluate -o`` wrote (its ``results`` list).
+
+    Raises:
+        BadInput: ``data`` is not such a file's content (``where`` names the file).
+    """
+    from ifrecon.exceptions import BadInput
+
+    names = {f.name for f in fields(LearnResult)}
+    items = data.get("results") if isinstance(data, dict) else None
+    if not isinstance(items, list):
+        raise BadInput(f"{where}: found no 'results' list; expected a file "
+                       "'ifrecon evaluate -o' wrote")
+    out = []
+    for k, item in enumerate(items):
+        if not isinstance(item, dict) or not {"task", "interface", "lift", "demos"} <= set(item):
+            raise BadInput(f"{where}: results[{k}]: found {type(item).__name__} without task, "
+                           "interface, lift and demos; expected one result of "
+                           "'ifrecon evaluate'")
+        out.append(LearnResult(**{key: v for key, v in item.items() if key in names}))
+    return out

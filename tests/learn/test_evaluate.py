@@ -128,3 +128,46 @@ def test_a_pair_with_one_demonstration_says_its_policy_was_not_held_out():
     assert alone.passed("Overall success?") == "1/1 (not held out)"
     held = LearnResult("pour", "joystick", "raw", 2, rollouts=[one, {}])
     assert held.passed("Overall success?") == "1/2"
+
+
+def test_the_comparison_with_the_appendix_flags_sub_goals_off_the_papers_by_a_quarter():
+    from ifrecon.learn.evaluate import LearnResult, appendix_comparison
+
+    ok = {"Overall success?": True, "Collision free?": True, "Within joint limits?": True,
+          "Cereal picked up?": True, "Cereal in bowl?": True}
+    stopped = {**ok, "Overall success?": False, "Within joint limits?": False,
+               "Cereal in bowl?": False}
+    raw = LearnResult("pour", "sip-puff", "raw", 4, rollouts=[ok, ok, ok, stopped])
+    lifted = LearnResult("pour", "joystick", "kinematic", 4, rollouts=[ok, ok, stopped, stopped])
+    rows = appendix_comparison([raw, lifted,
+                                LearnResult("my-task", "joystick", "raw", 2, rollouts=[ok])])
+    # 3 of 4 against the paper's mark: off by exactly a quarter, not flagged
+    assert rows[0] == ["pour", "sip-puff", "raw", "3/4", "yes", "-"]
+    # the paper's reconstructed joystick policy exceeded a joint limit ("---" for the bowl):
+    # ours 2 of 4 within the limits, 2 of 4 in the bowl, both off its 0 by a half
+    assert rows[1] == ["pour", "joystick", "kinematic", "2/4", "no",
+                       "Within joint limits? 2/4 / no; Cereal in bowl? 2/4 / ---"]
+    assert len(rows) == 2  # no table of the paper's for my-task
+
+
+def test_evaluate_reprints_an_earlier_runs_report_and_refuses_other_files(tmp_path, capsys):
+    import dataclasses
+    import json
+
+    from ifrecon.cli import main
+    from ifrecon.learn.evaluate import LearnResult
+
+    ok = {"Overall success?": True, "Robot whisked?": True}
+    res = LearnResult("stir", "joystick", "raw", 2, mse=[0.1, 0.3], checks=ok,
+                      rollouts=[ok, ok], failures=[{}, {}])
+    path = tmp_path / "eval.json"
+    path.write_text(json.dumps({"robot": "jaco2", "results": [dataclasses.asdict(res)]}))
+    assert main(["evaluate", "--report", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "Table 4 on jaco2" in out and "0.2*" in out and "Against the paper's Appendix" in out
+    path.write_text('{"results": [3]}')
+    assert main(["evaluate", "--report", str(path)]) == 2
+    assert "results[0]: found int" in capsys.readouterr().err
+    path.write_text("not json")
+    assert main(["evaluate", "--report", str(path)]) == 2
+    assert "found no JSON" in capsys.readouterr().err
