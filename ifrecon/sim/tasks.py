@@ -187,11 +187,12 @@ def _task(task: Task) -> None:
 CUP_Y, PLACE_Y = 0.29, -0.29
 CUP_HEIGHT = 0.16
 """The cup's height [m] (radius 3.5 cm): a tall tumbler, held at mid-height from the side.
-Upright, the tool point is then at 8 cm, upside down and set down on its rim again at 8 cm:
-the lowest the arms hold the turned gripper over the table (their wrists and the xArm7's
-elbow keep 3 mm clear of it there, the gripper's capsule 3.5 cm). A 10 cm cup held 2 cm below
-its top (as before) hung only 2 cm below the tool point upside down, and was let go 7 cm above
-the table; held lower (at 6 cm), the wrist and elbow met the table on the way."""
+Upright, the tool point is then at 8 cm, where the grasp always was; upside down and set
+down on its rim, at 8.5 cm. A 10 cm cup held 2 cm below its top (as before) hung only 2 cm
+below the tool point upside down, and was let go 57-78 mm above the table; a 12 cm cup held
+at 6 cm left the gripper's capsule (radius 4.5 cm, ending at the tool point) clear of the
+table, but the arm's wrist and elbow (link4, link5 of the xArm7) met its collision
+protection on the way down, and the operator gave up (measured: 4 of 6 attempts timed out)."""
 CUP_GRASP_Z = CUP_HEIGHT / 2
 """Height [m] of the tool point at the grasp: the cup's middle."""
 SET_DOWN_AIM = 0.005
