@@ -1,5 +1,7 @@
 """The teleoperation simulator (issue 5)."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -250,5 +252,10 @@ def test_each_tasks_success_check_fails_on_a_deliberately_wrong_trajectory(task,
     t, tf = TASKS[task], TaskFrame(arm)
     ok, subgoals = check_success(t, arm, _through(t, arm, waypoint_targets(t, tf)), route)
     assert ok and all(subgoals.values()), subgoals  # the right trajectory passes
-    ok, subgoals = check_success(t, arm, _through(t, arm, _wrong(t, tf, how)), route)
+    wrong = _through(t, arm, _wrong(t, tf, how))
+    ok, subgoals = check_success(t, arm, wrong, route)
     assert not ok and not subgoals[question], subgoals
+    if how == "held high":  # the tool's release pose is right: the cup's height fails it
+        loose = dataclasses.replace(t, waypoints=tuple(
+            dataclasses.replace(w, rest=None) for w in t.waypoints))
+        assert check_success(loose, arm, wrong, route)[1][question]
