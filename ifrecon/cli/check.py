@@ -133,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
         if many:
             require_distinct_names(files, "--write-joints DIR")
         if not many:
-            file_format(Path(name_of(out)))
+            file_format(Path(name_of(out)) if is_url(out) else out)
         claim(out, args, [*args.inputs, args.interface, args.scene], folder=many)
     batch = Batch([] if episodic else files, "check", args.fail_fast, args.debug,
                   unit="episode" if episodic else "file", many=many or None)
